@@ -1,0 +1,64 @@
+// Run settings: a struct whose defaults are the paper's values (SPEC §3, §4), read from and
+// written to JSON so every run records exactly what it used.
+#pragma once
+
+#include <Eigen/Dense>
+#include <cstdint>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "linear_model.h"
+#include "policy_iteration.h"
+
+namespace epinet {
+
+using json = nlohmann::json;
+
+// Bad user input (config, flags, models). The CLI turns it into exit status 2.
+class ConfigError : public std::invalid_argument {
+ public:
+  using std::invalid_argument::invalid_argument;
+};
+
+struct Settings {
+  std::string plant = "pointmass";  // "pointmass" | "cartpole"
+  std::string backend = "linear";   // "linear" (the paper's Euler model)
+  int n = 10;
+  double dt = 0.1;
+  double gamma = 0.99;
+  int T = 0;  // 0 = the plant's paper value (500 point mass, 400 cart-pole)
+  double sigma2 = 0.01;
+  std::uint64_t seed = 1;
+  double tol = 1e-6;
+  int max_iter = 50;
+  // "default" resolves to "zero" (point mass) or "nominal" (cart-pole, SPEC §4);
+  // "matrix" uses W0_matrix (n × n').
+  std::string W0 = "default";
+  Eigen::MatrixXd W0_matrix;
+  std::optional<LesionSchedule> lesion;
+  LstsqSolver solver = LstsqSolver::kQR;
+  double divergence_bound = 1e8;
+  double theta0_max_deg = 10.0;  // cart-pole D: θ0 ~ U(−θmax, θmax)
+  PointMassParams pointmass;
+  Eigen::Vector2d target{1.0, 0.0};  // point-mass target p_T
+  CartPoleParams cartpole;
+
+  int m() const { return 2; }
+  int state_dim() const { return 2 * m() + n; }
+  int feature_count() const;  // p = (n'+n)(n'+n+1)/2
+};
+
+// Parses a JSON config on top of `base`; every key is optional.
+// @throws ConfigError naming the offending key or value.
+Settings SettingsFromJson(const json& j, Settings base = {});
+// Reads and parses FILE.  @throws ConfigError if it is missing or malformed.
+Settings SettingsFromFile(const std::string& path, Settings base = {});
+// Fills plant-dependent defaults (T, W0) and checks the whole: T ≥ p, shapes, ranges.
+// @throws ConfigError.
+void ResolveSettings(Settings& s);
+json SettingsToJson(const Settings& s);
+
+}  // namespace epinet

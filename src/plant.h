@@ -1,0 +1,26 @@
+// The plant interface the learner drives (SPEC §1: Ω = [Ψ; ν; x], u ∈ R^n the network input).
+// Implementations: LinearPlant (the paper's models) and MujocoPlant (MuJoCo physics with the
+// network held in C++).
+#pragma once
+
+#include <Eigen/Dense>
+#include <vector>
+
+namespace epinet {
+
+class Plant {
+ public:
+  virtual ~Plant() = default;
+  virtual int state_dim() const = 0;  // n' = 2m + n
+  virtual int input_dim() const = 0;  // n
+  // Start an episode from Ω0.  @throws std::invalid_argument on a wrong size.
+  virtual void Reset(const Eigen::VectorXd& Omega0) = 0;
+  // Advance one control period with network input u; returns Ω_{t+1}.
+  virtual const Eigen::VectorXd& Step(const Eigen::VectorXd& u) = 0;
+  virtual const Eigen::VectorXd& state() const = 0;
+  // Zero the listed columns of the readout b (paper §III-C); an empty list restores the
+  // intact network.  @throws std::invalid_argument for an index outside [0, n).
+  virtual void SetLesion(const std::vector<int>& units) = 0;
+};
+
+}  // namespace epinet
