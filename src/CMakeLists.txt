@@ -14,5 +14,5 @@ target_include_directories(epinet_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(epinet_core PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json)
 
 
-add_executable(epinet main.cc cli.cc)
+add_executable(epinet main.cc cli.cc cli_learn.cc)
 target_link_libraries(epinet PRIVATE epinet_core CLI11::CLI11)

@@ -1,0 +1,19 @@
+// Subcommands of the `epinet` command line. Each Add*Command registers its flags on `app` and
+// returns the function that runs it once parsed; the run function throws ConfigError for bad
+// input (exit 2) and returns the exit status otherwise.
+#pragma once
+
+#include <CLI/CLI.hpp>
+#include <functional>
+#include <vector>
+
+namespace epinet {
+
+struct Subcommand {
+  CLI::App* app = nullptr;
+  std::function<int()> run;
+};
+
+Subcommand AddLearnCommand(CLI::App& app);  // cli_learn.cc
+
+}  // namespace epinet

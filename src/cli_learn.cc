@@ -1,0 +1,62 @@
+// `epinet learn`.
+#include <iostream>
+#include <memory>
+#include <optional>
+#include <string>
+
+#include "cli_commands.h"
+#include "config.h"
+#include "learn_job.h"
+
+namespace epinet {
+namespace {
+
+struct LearnFlags {
+  std::string plant, config, out, backend;
+  std::optional<long long> seed;
+  bool quiet = false;
+};
+
+Settings ResolveLearnSettings(const LearnFlags& f) {
+  Settings s;
+  if (!f.config.empty()) s = SettingsFromFile(f.config, s);
+  if (!f.plant.empty()) s.plant = f.plant;
+  if (!f.backend.empty()) s.backend = f.backend;
+  if (f.seed) {
+    if (*f.seed < 0) throw ConfigError("--seed must be non-negative");
+    s.seed = static_cast<std::uint64_t>(*f.seed);
+  }
+  ResolveSettings(s);
+  return s;
+}
+
+int DoLearn(const LearnFlags& f) {
+  const Settings s = ResolveLearnSettings(f);
+  const std::string out = f.out.empty() ? "runs/learn-" + s.plant + "-" + s.backend : f.out;
+  CheckWritableOutput(out);
+  const LearnReport rep = RunLearn(s);
+  WriteLearnOutputs(out, rep);
+  if (!f.quiet) std::cout << LearnSummary(rep) << "  output     " << out << "/\n";
+  return 0;
+}
+
+}  // namespace
+
+Subcommand AddLearnCommand(CLI::App& app) {
+  auto flags = std::make_shared<LearnFlags>();
+  CLI::App* learn = app.add_subcommand(
+      "learn", "Learn W with Algorithm 1 and compare it with the known-model optimum W*.");
+  learn->add_option("--plant", flags->plant, "pointmass | cartpole (overrides the config)")
+      ->check(CLI::IsMember({"pointmass", "cartpole"}));
+  learn->add_option("--config", flags->config,
+                    "JSON config; every key optional, defaults = the paper's values. Keys: plant, "
+                    "backend, n, dt, gamma, T, sigma2, seed, tol, max_iter, W0 (\"zero\" | \"nominal\" | "
+                    "\"paper\" | matrix), lesion {units: [...], at: k | \"converged\"}, solver (qr | "
+                    "colpiv_qr | normal), divergence_bound, theta0_max (deg), target, physics");
+  learn->add_option("--seed", flags->seed, "random seed (b, exploration noise, initial states)");
+  learn->add_option("--out", flags->out, "output directory (default runs/learn-PLANT-BACKEND)");
+  learn->add_flag("--quiet", flags->quiet, "print nothing on success");
+  return {learn, [flags] { return DoLearn(*flags); }};
+}
+
+}  // namespace epinet
