@@ -1,1 +1,10 @@
+find_package(benchmark REQUIRED)
 
+# epinet_add_bench(NAME SOURCES... [LIBS lib...])
+function(epinet_add_bench name)
+  cmake_parse_arguments(ARG "" "" "LIBS" ${ARGN})
+  add_executable(${name} ${ARG_UNPARSED_ARGUMENTS})
+  target_link_libraries(${name} PRIVATE epinet_core ${ARG_LIBS} benchmark::benchmark)
+endfunction()
+
+epinet_add_bench(bench_learner bench_learner.cc)
