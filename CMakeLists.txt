@@ -19,6 +19,8 @@ find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(nlohmann_json 3.10 REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(Threads REQUIRED)
+# MuJoCo 2.2.2 (Debian libmujoco-dev); its config references the qhull headers (libqhull-dev).
+find_package(mujoco REQUIRED)
 
 # -Wno-maybe-uninitialized: GCC 12 false positives inside Eigen's AVX-512 kernels.
 add_compile_options(-Wall -Wextra -Wpedantic -Wno-maybe-uninitialized)

@@ -14,5 +14,17 @@ target_include_directories(epinet_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(epinet_core PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json)
 
 
-add_executable(epinet main.cc cli.cc cli_learn.cc)
-target_link_libraries(epinet PRIVATE epinet_core CLI11::CLI11)
+# MuJoCo plants: model loading, the plant, linearisations, physical-parameter read-out, the
+# backend that plugs them into `learn`, and the nonlinear-vs-linear gap study.
+add_library(epinet_mujoco
+  mujoco_model.cc
+  mujoco_physics.cc
+  mujoco_linearize.cc
+  mujoco_linearize_job.cc
+  mujoco_plant.cc
+)
+target_link_libraries(epinet_mujoco PUBLIC epinet_core mujoco::mujoco)
+target_compile_definitions(epinet_mujoco PRIVATE EPINET_MODEL_DIR="${PROJECT_SOURCE_DIR}/models")
+
+add_executable(epinet main.cc cli.cc cli_learn.cc cli_mujoco.cc)
+target_link_libraries(epinet PRIVATE epinet_core epinet_mujoco CLI11::CLI11)

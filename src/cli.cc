@@ -20,6 +20,7 @@ int RunCli(int argc, char** argv) {
 
   std::vector<Subcommand> commands;
   commands.push_back(AddLearnCommand(app));
+  commands.push_back(AddLinearizeCommand(app));
 
   try {
     app.parse(argc, argv);

@@ -15,5 +15,6 @@ struct Subcommand {
 };
 
 Subcommand AddLearnCommand(CLI::App& app);  // cli_learn.cc
+Subcommand AddLinearizeCommand(CLI::App& app);  // cli_mujoco.cc
 
 }  // namespace epinet
