@@ -26,5 +26,10 @@ add_library(epinet_mujoco
 target_link_libraries(epinet_mujoco PUBLIC epinet_core mujoco::mujoco)
 target_compile_definitions(epinet_mujoco PRIVATE EPINET_MODEL_DIR="${PROJECT_SOURCE_DIR}/models")
 
-add_executable(epinet main.cc cli.cc cli_learn.cc cli_mujoco.cc)
-target_link_libraries(epinet PRIVATE epinet_core epinet_mujoco CLI11::CLI11)
+# Experiments composed of learner runs (`epinet reproduce`): both backends.
+add_library(epinet_experiments reproduce.cc)
+target_link_libraries(epinet_experiments PUBLIC epinet_core epinet_mujoco Threads::Threads)
+target_compile_definitions(epinet_experiments PRIVATE EPINET_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+add_executable(epinet main.cc cli.cc cli_learn.cc cli_mujoco.cc cli_reproduce.cc)
+target_link_libraries(epinet PRIVATE epinet_core epinet_mujoco epinet_experiments CLI11::CLI11)

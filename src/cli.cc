@@ -21,6 +21,8 @@ int RunCli(int argc, char** argv) {
   std::vector<Subcommand> commands;
   commands.push_back(AddLearnCommand(app));
   commands.push_back(AddLinearizeCommand(app));
+  commands.push_back(AddReproduceCommand(app));
+  commands.push_back(AddMergeCommand(app));
 
   try {
     app.parse(argc, argv);

@@ -14,7 +14,9 @@ struct Subcommand {
   std::function<int()> run;
 };
 
-Subcommand AddLearnCommand(CLI::App& app);  // cli_learn.cc
+Subcommand AddLearnCommand(CLI::App& app);      // cli_learn.cc
+Subcommand AddReproduceCommand(CLI::App& app);  // cli_reproduce.cc
+Subcommand AddMergeCommand(CLI::App& app);      // cli_reproduce.cc
 Subcommand AddLinearizeCommand(CLI::App& app);  // cli_mujoco.cc
 
 }  // namespace epinet

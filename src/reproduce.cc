@@ -1,0 +1,471 @@
+#include "reproduce.h"
+
+#include <unistd.h>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <mutex>
+#include <numeric>
+#include <set>
+#include <sstream>
+#include <thread>
+
+#include "config.h"
+#include "io.h"
+#include "learn_job.h"
+#include "lqr.h"
+#include "problem.h"
+
+#ifndef EPINET_SOURCE_DIR
+#define EPINET_SOURCE_DIR "."
+#endif
+
+namespace epinet {
+namespace {
+
+constexpr double kDeg = M_PI / 180.0;
+
+std::string Join(const std::vector<std::string>& v, char sep = ',') {
+  std::string s;
+  for (size_t i = 0; i < v.size(); ++i) s += (i ? std::string(1, sep) : "") + v[i];
+  return s;
+}
+std::string Num(double v) { return CsvNumber(v); }
+std::string Int(long long v) { return std::to_string(v); }
+std::string Bool(bool b) { return b ? "1" : "0"; }
+
+Settings Base(const std::string& plant, const std::string& backend, std::uint64_t seed) {
+  Settings s;
+  s.plant = plant;
+  s.backend = backend;
+  s.seed = seed;
+  ResolveSettings(s);
+  return s;
+}
+
+// Units to lesion: `count` distinct indices of [0, n), drawn from their own seed.
+std::vector<int> RandomUnits(int n, int count, std::uint64_t seed) {
+  std::vector<int> all(n);
+  std::iota(all.begin(), all.end(), 0);
+  Rng rng(seed);
+  std::shuffle(all.begin(), all.end(), rng);
+  std::vector<int> pick(all.begin(), all.begin() + count);
+  std::sort(pick.begin(), pick.end());
+  return pick;
+}
+
+std::string UnitsString(const std::vector<int>& u) {
+  std::vector<std::string> s;
+  for (int x : u) s.push_back(Int(x));
+  return Join(s, ';');
+}
+
+// Plant coordinates of a trajectory point: point mass (p1, p2); cart-pole (p, θ in degrees).
+std::pair<double, double> Coordinates(const Problem& pr, const Eigen::VectorXd& Om) {
+  if (pr.settings.plant == "pointmass") return {Om(0) + pr.settings.target(0), Om(1) + pr.settings.target(1)};
+  return {Om(0), Om(1) / kDeg};
+}
+
+void TrajectoryRows(const Problem& pr, const TaskOutcome& task, const std::string& prefix,
+                    std::vector<std::string>& rows, size_t max_steps = 1000000) {
+  for (size_t t = 0; t < task.trajectory.size() && t < max_steps; ++t) {
+    const auto [a, b] = Coordinates(pr, task.trajectory[t]);
+    rows.push_back(prefix + "," + Int(static_cast<long long>(t)) + "," + Num(t * pr.settings.dt) + "," + Num(a) +
+                   "," + Num(b));
+  }
+}
+
+const char* kTimingNames[] = {"before", "k1", "converged"};
+
+LesionSchedule Timing(int timing, const std::vector<int>& units) {
+  LesionSchedule l;
+  l.units = units;
+  if (timing == 0) l.at_episode = 0;
+  if (timing == 1) l.at_episode = 5;
+  if (timing == 2) l.after_convergence = true;
+  return l;
+}
+
+// The nine elements of W shown in the paper's element plots: rows 0–2 × columns {0, 2, 2m}.
+std::vector<std::pair<int, int>> NineElements(int m) {
+  std::vector<std::pair<int, int>> e;
+  for (int i = 0; i < 3; ++i)
+    for (int j : {0, 2, 2 * m}) e.push_back({i, j});
+  return e;
+}
+
+// ---- experiments -------------------------------------------------------------------------
+
+TableRows Convergence(const std::string& plant, const std::string& backend, std::uint64_t seed, bool detail) {
+  const Settings s = Base(plant, backend, seed);
+  const LearnReport rep = RunLearn(s);
+  const Problem& pr = rep.problem;
+  TableRows t;
+  const std::string key = plant + "," + backend + "," + Int(static_cast<long long>(seed));
+  for (size_t i = 0; i < rep.learn.history.size(); ++i) {
+    const auto& r = rep.learn.history[i];
+    const auto& m = rep.metrics[i];
+    t["convergence"].push_back(key + "," + Int(r.k) + "," + Num(m.W_rel_err) + "," + Num(m.J_ratio - 1.0) + "," +
+                               Num(m.H_eval_err) + "," + Num(r.dH_rel) + "," + ToString(rep.learn.status));
+  }
+  if (!detail) return t;
+  const std::string pb = plant + "," + backend;
+  for (const auto& [name, M] : {std::pair<std::string, Eigen::MatrixXd>{"W_star", rep.W_star}, {"W_learned", rep.learn.W}})
+    for (int i = 0; i < M.rows(); ++i)
+      for (int j = 0; j < M.cols(); ++j)
+        t["heatmap"].push_back(pb + "," + name + "," + Int(i) + "," + Int(j) + "," + Num(M(i, j)));
+  const auto elems = NineElements(pr.m);
+  for (const auto& r : rep.learn.history)
+    for (const auto& [i, j] : elems)
+      t["w_elements"].push_back(pb + "," + Int(r.k) + "," + "W" + Int(i) + "_" + Int(j) + "," + Num(r.W(i, j)) + "," +
+                                Num(rep.W_star(i, j)));
+  const int ns = 2 * pr.m;
+  for (size_t k = 0; k < rep.task.trajectory.size() && k < 100; ++k)
+    for (int u = 0; u < pr.n; ++u)
+      t["activity"].push_back(pb + "," + Int(static_cast<long long>(k)) + "," + Int(u) + "," +
+                              Num(rep.task.trajectory[k](ns + u)));
+  auto plant_ptr = MakePlant(pr);
+  const TaskOutcome opt = RunTaskCheck(pr, *plant_ptr, rep.W_star);
+  TrajectoryRows(pr, rep.task, pb + ",learned", t["trajectories"]);
+  TrajectoryRows(pr, opt, pb + ",optimal", t["trajectories"]);
+  return t;
+}
+
+TableRows EpisodeLength(const std::string& plant, const std::string& backend, double ratio, std::uint64_t seed) {
+  Settings s = Base(plant, backend, seed);
+  const int p = s.feature_count();
+  s.T = std::max(1, static_cast<int>(std::lround(ratio * p)));
+  s.max_iter = 30;
+  const LearnReport rep = RunLearn(s);
+  TableRows t;
+  t["episode_length"].push_back(plant + "," + backend + "," + Int(s.n) + "," + Int(p) + "," + Int(s.T) + "," +
+                                Num(static_cast<double>(s.T) / p) + "," + Int(static_cast<long long>(seed)) + "," +
+                                ToString(rep.learn.status) + "," + Num(rep.W_rel_err) + "," +
+                                Int(rep.learn.iterations));
+  return t;
+}
+
+TableRows Threshold(const std::string& plant, int n, int offset) {
+  Settings s = Base(plant, "linear", 1);
+  s.n = n;
+  s.T = 0;
+  s.W0 = "default";
+  s.T = s.feature_count() + 10;
+  ResolveSettings(s);
+  const int p = s.feature_count();
+  s.T = p + offset;
+  s.max_iter = 40;
+  const LearnReport rep = RunLearn(s);
+  TableRows t;
+  t["threshold"].push_back(plant + "," + Int(n) + "," + Int(p) + "," + Int(s.T) + "," + Int(offset) + "," +
+                           ToString(rep.learn.status) + "," + Num(rep.W_rel_err));
+  return t;
+}
+
+TableRows Discount(const std::string& plant, const std::string& backend, double gamma) {
+  Settings s = Base(plant, backend, 1);
+  s.gamma = gamma;
+  Rng rng(s.seed);
+  const Problem pr = BuildProblem(s, rng);
+  const AugmentedSystem sys = pr.ReferenceSystem();
+  const DareResult opt = DiscountedDare(sys.A, sys.B, pr.cost.Q, pr.cost.R, gamma);
+  auto plant_ptr = MakePlant(pr);
+  const TaskOutcome task = RunTaskCheck(pr, *plant_ptr, opt.W);
+  const LearnReport rep = RunLearn(s);
+  TableRows t;
+  const std::string pb = plant + "," + backend + "," + Num(gamma);
+  t["discount"].push_back(pb + "," + Bool(task.success) + "," + Num(task.final_error) + "," +
+                          Num(SpectralRadius(sys.A + sys.B * opt.W)) + "," + ToString(rep.learn.status) + "," +
+                          Num(rep.W_rel_err) + "," + Bool(rep.task.success));
+  for (size_t k = 0; k < task.trajectory.size(); ++k) {
+    const Eigen::VectorXd& Om = task.trajectory[k];
+    const Eigen::VectorXd u = opt.W * Om;
+    t["discount_cost"].push_back(pb + "," + Int(static_cast<long long>(k)) + "," +
+                                 Num(Om.dot(pr.cost.Q * Om) + u.dot(pr.cost.R * u)));
+  }
+  return t;
+}
+
+TableRows Exploration(const std::string& plant, const std::string& backend, double sigma2, std::uint64_t seed) {
+  Settings s = Base(plant, backend, seed);
+  s.sigma2 = sigma2;
+  const LearnReport rep = RunLearn(s);
+  TableRows t;
+  const std::string key = plant + "," + backend + "," + Num(sigma2) + "," + Int(static_cast<long long>(seed));
+  t["exploration"].push_back(key + "," + ToString(rep.learn.status) + "," + Num(rep.W_rel_err) + "," +
+                             Int(rep.learn.iterations) + "," + Bool(rep.task.success));
+  for (const auto& [i, j] : NineElements(2))
+    t["exploration_w"].push_back(key + ",W" + Int(i) + "_" + Int(j) + "," + Num(rep.learn.W(i, j)) + "," +
+                                 Num(rep.W_star(i, j)));
+  return t;
+}
+
+TableRows LesionTiming(const std::string& plant, const std::string& backend, int timing) {
+  Settings s = Base(plant, backend, 1);
+  const std::vector<int> units = RandomUnits(s.n, s.n / 2, 1);
+  s.lesion = Timing(timing, units);
+  const LearnReport rep = RunLearn(s);
+  const Problem& pr = rep.problem;
+  const AugmentedSystem les = pr.ReferenceSystem(units);
+  const Eigen::MatrixXd W_les = DiscountedDare(les.A, les.B, pr.cost.Q, pr.cost.R, s.gamma).W;
+  TableRows t;
+  const std::string key = plant + "," + backend + "," + kTimingNames[timing];
+  for (const auto& r : rep.learn.history) {
+    if (!r.W_next.size()) continue;
+    t["lesion_timing"].push_back(key + "," + Int(r.k) + "," + Bool(r.lesioned) + "," +
+                                 Num((r.W_next - rep.W_star_intact).norm() / rep.W_star_intact.norm()) + "," +
+                                 Num((r.W_next - W_les).norm() / W_les.norm()));
+  }
+  auto plant_ptr = MakePlant(pr);
+  const TaskOutcome intact = RunTaskCheck(pr, *plant_ptr, rep.W_star_intact);
+  plant_ptr->SetLesion(units);
+  const TaskOutcome before = RunTaskCheck(pr, *plant_ptr, rep.W_star_intact);
+  const TaskOutcome after = RunTaskCheck(pr, *plant_ptr, rep.learn.W);
+  TrajectoryRows(pr, intact, key + ",intact", t["lesion_trajectories"]);
+  TrajectoryRows(pr, before, key + ",lesioned_not_relearned", t["lesion_trajectories"]);
+  TrajectoryRows(pr, after, key + ",lesioned_relearned", t["lesion_trajectories"]);
+  return t;
+}
+
+TableRows Robustness(const std::string& plant, const std::string& backend, int timing, int percent,
+                     std::uint64_t seed, int subset) {
+  Settings s = Base(plant, backend, seed);
+  const int count = static_cast<int>(std::lround(percent / 100.0 * s.n));
+  const std::vector<int> units = RandomUnits(s.n, count, 1000 * seed + static_cast<std::uint64_t>(subset));
+  s.lesion = Timing(timing, units);
+  const LearnReport rep = RunLearn(s);
+  const Problem& pr = rep.problem;
+  auto plant_ptr = MakePlant(pr);
+  plant_ptr->SetLesion(units);
+  const bool learned_ok = rep.learn.W.allFinite() && RunTaskCheck(pr, *plant_ptr, rep.learn.W).success;
+  const AugmentedSystem les = pr.ReferenceSystem(units);
+  const Eigen::MatrixXd W_les = DiscountedDare(les.A, les.B, pr.cost.Q, pr.cost.R, s.gamma).W;
+  const bool dare_ok = RunTaskCheck(pr, *plant_ptr, W_les).success;
+  TableRows t;
+  t["robustness"].push_back(plant + "," + backend + "," + kTimingNames[timing] + "," + Int(percent) + "," +
+                            Int(static_cast<long long>(seed)) + "," + Int(subset) + "," + UnitsString(units) + "," +
+                            ToString(rep.learn.status) + "," + Bool(learned_ok) + "," + Bool(dare_ok) + "," +
+                            Num(rep.W_rel_err));
+  return t;
+}
+
+std::string Eta(double s) {
+  char b[32];
+  if (s < 90)
+    std::snprintf(b, sizeof b, "%.0f s", s);
+  else
+    std::snprintf(b, sizeof b, "%.1f min", s / 60);
+  return b;
+}
+
+}  // namespace
+
+const std::vector<std::string>& ExperimentNames() {
+  static const std::vector<std::string> names = {"convergence", "episode_length", "threshold", "discount",
+                                                 "exploration", "lesion_timing",  "robustness"};
+  return names;
+}
+
+const std::map<std::string, std::string>& TableHeaders() {
+  static const std::map<std::string, std::string> h = {
+      {"convergence", "plant,backend,seed,k,W_rel_err,J_ratio_minus_1,H_eval_err,dH_rel,status"},
+      {"heatmap", "plant,backend,matrix,i,j,value"},
+      {"w_elements", "plant,backend,k,element,value,optimum"},
+      {"activity", "plant,backend,t,unit,x"},
+      {"trajectories", "plant,backend,controller,t,time,q1,q2"},
+      {"episode_length", "plant,backend,n,p,T,T_over_p,seed,status,W_rel_err,iterations"},
+      {"threshold", "plant,n,p,T,T_minus_p,status,W_rel_err"},
+      {"discount", "plant,backend,gamma,W_star_task_success,W_star_final_error,W_star_rho,learned_status,"
+                   "learned_W_rel_err,learned_task_success"},
+      {"discount_cost", "plant,backend,gamma,t,cost"},
+      {"exploration", "plant,backend,sigma2,seed,status,W_rel_err,iterations,task_success"},
+      {"exploration_w", "plant,backend,sigma2,seed,element,value,optimum"},
+      {"lesion_timing", "plant,backend,timing,k,lesioned,rel_to_intact_opt,rel_to_lesioned_opt"},
+      {"lesion_trajectories", "plant,backend,timing,condition,t,time,q1,q2"},
+      {"robustness", "plant,backend,timing,percent,seed,subset,units,status,task_success,dare_task_success,W_rel_err"},
+  };
+  return h;
+}
+
+std::vector<ExperimentRun> PlanRuns(const ReproduceOptions& opt) {
+  for (const auto& name : opt.only)
+    if (std::find(ExperimentNames().begin(), ExperimentNames().end(), name) == ExperimentNames().end())
+      throw ConfigError("unknown experiment \"" + name + "\" (known: " + Join(ExperimentNames(), ' ') + ")");
+  auto selected = [&](const std::string& n) {
+    return opt.only.empty() || std::find(opt.only.begin(), opt.only.end(), n) != opt.only.end();
+  };
+  const int seeds = opt.quick ? 2 : 5;
+  const int subsets = opt.quick ? 1 : 4;
+  const std::vector<std::string> plants = {"pointmass", "cartpole"};
+  std::vector<ExperimentRun> runs;
+  auto add = [&](const std::string& e, std::function<TableRows()> f) { runs.push_back({e, std::move(f)}); };
+  for (const auto& b : opt.backends)
+    for (const auto& p : plants) {
+      if (selected("convergence"))
+        for (int sd = 1; sd <= seeds; ++sd) add("convergence", [=] { return Convergence(p, b, sd, sd == 1); });
+      if (selected("episode_length"))
+        for (double r : {0.5, 0.8, 0.9, 0.95, 0.99, 1.0, 1.01, 1.05, 1.1, 1.25, 1.5, 2.0, 3.0})
+          for (int sd = 1; sd <= seeds; ++sd) add("episode_length", [=] { return EpisodeLength(p, b, r, sd); });
+      if (selected("discount"))
+        for (double g : {0.3, 0.5, 0.7, 0.8, 0.9, 0.95, 0.97, 0.99, 0.995, 0.999})
+          add("discount", [=] { return Discount(p, b, g); });
+      if (selected("exploration"))
+        for (double s2 : {1e-8, 1e-6, 1e-4, 1e-2, 1.0})
+          for (int sd = 1; sd <= seeds; ++sd) add("exploration", [=] { return Exploration(p, b, s2, sd); });
+      if (selected("lesion_timing"))
+        for (int tm = 0; tm < 3; ++tm) add("lesion_timing", [=] { return LesionTiming(p, b, tm); });
+      if (selected("robustness"))
+        for (int tm = 0; tm < 3; ++tm)
+          for (int pc = 10; pc <= 90; pc += 10)
+            for (int sd = 1; sd <= seeds; ++sd)
+              for (int sub = 0; sub < subsets; ++sub)
+                add("robustness", [=] { return Robustness(p, b, tm, pc, sd, sub); });
+    }
+  if (selected("threshold"))
+    for (const auto& p : {std::string("pointmass"), std::string("cartpole")})
+      for (int n : {2, 4, 6, 8, 10, 12, 16})
+        for (int off : {-1, 0}) add("threshold", [=] { return Threshold(p, n, off); });
+  return runs;
+}
+
+int RunReproduce(const ReproduceOptions& opt) {
+  const std::vector<ExperimentRun> runs = PlanRuns(opt);
+  std::vector<size_t> mine;
+  for (size_t i = 0; i < runs.size(); ++i)
+    if (static_cast<int>(i % opt.shard_count) == opt.shard_index) mine.push_back(i);
+  std::vector<TableRows> results(runs.size());
+  std::vector<std::string> errors(runs.size());
+  const int jobs = std::max(1, opt.jobs > 0 ? opt.jobs : static_cast<int>(std::thread::hardware_concurrency()));
+  std::atomic<size_t> next{0}, done{0};
+  std::mutex print_mutex;
+  const auto t0 = std::chrono::steady_clock::now();
+  const bool tty = ::isatty(2);
+  size_t last_printed = 0;
+  auto report_progress = [&](size_t finished, const std::string& exp) {
+    if (!opt.progress) return;
+    std::lock_guard<std::mutex> lock(print_mutex);
+    const double el = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    const double eta = finished ? el / finished * (mine.size() - finished) : 0.0;
+    if (!tty && finished != mine.size() && finished - last_printed < std::max<size_t>(1, mine.size() / 10)) return;
+    last_printed = finished;
+    std::fprintf(stderr, "%sreproduce: %-15s %zu/%zu runs, %s elapsed, ETA %s   %s", tty ? "\r" : "", exp.c_str(),
+                 finished, mine.size(), Eta(el).c_str(), Eta(eta).c_str(), tty ? "" : "\n");
+    std::fflush(stderr);
+  };
+  auto worker = [&] {
+    for (;;) {
+      const size_t j = next.fetch_add(1);
+      if (j >= mine.size()) return;
+      const size_t i = mine[j];
+      try {
+        results[i] = runs[i].run();
+      } catch (const std::exception& e) {
+        errors[i] = e.what();
+      }
+      report_progress(done.fetch_add(1) + 1, runs[i].experiment);
+    }
+  };
+  std::vector<std::thread> pool;
+  for (int k = 0; k < std::min<int>(jobs, static_cast<int>(mine.size())); ++k) pool.emplace_back(worker);
+  for (auto& th : pool) th.join();
+  if (opt.progress && tty) std::fprintf(stderr, "\n");
+  for (size_t i : mine)
+    if (!errors[i].empty()) throw std::runtime_error("run " + std::to_string(i) + " (" + runs[i].experiment + "): " + errors[i]);
+
+  EnsureDirectory(opt.out);
+  std::map<std::string, std::ostringstream> tables;
+  std::set<std::string> experiments;
+  for (const auto& r : runs) experiments.insert(r.experiment);
+  for (size_t i : mine)
+    for (const auto& [table, rows] : results[i])
+      for (const auto& row : rows) tables[table] << i << ',' << row << '\n';
+  json manifest;
+  manifest["quick"] = opt.quick;
+  manifest["backends"] = opt.backends;
+  manifest["experiments"] = std::vector<std::string>(experiments.begin(), experiments.end());
+  manifest["shard_index"] = opt.shard_index;
+  manifest["shard_count"] = opt.shard_count;
+  manifest["runs_total"] = runs.size();
+  manifest["runs_in_shard"] = mine.size();
+  std::vector<std::string> written;
+  for (auto& [table, body] : tables) {
+    WriteFileAtomic(opt.out + "/" + table + ".csv", "run," + TableHeaders().at(table) + "\n" + body.str());
+    written.push_back(table);
+  }
+  manifest["tables"] = written;
+  manifest["wall_s"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  WriteFileAtomic(opt.out + "/manifest.json", manifest.dump(2) + "\n");
+  return static_cast<int>(mine.size());
+}
+
+void MergeShards(const std::vector<std::string>& dirs, const std::string& out) {
+  if (dirs.empty()) throw ConfigError("merge needs at least one shard directory");
+  json first;
+  std::set<int> shards;
+  std::map<std::string, std::vector<std::pair<long long, std::string>>> rows;
+  for (const auto& d : dirs) {
+    std::ifstream in(d + "/manifest.json");
+    if (!in) throw ConfigError(d + " is not a reproduce output (no manifest.json)");
+    json m;
+    try {
+      m = json::parse(in);
+    } catch (const json::parse_error& e) {
+      throw ConfigError(d + "/manifest.json is malformed: " + e.what());
+    }
+    if (first.is_null()) first = m;
+    for (const char* k : {"quick", "backends", "experiments", "shard_count", "runs_total"})
+      if (m[k] != first[k]) throw ConfigError(d + " was made with other settings (" + k + ") than " + dirs[0]);
+    if (!shards.insert(m["shard_index"].get<int>()).second)
+      throw ConfigError(d + " repeats shard " + std::to_string(m["shard_index"].get<int>()));
+    for (const auto& table : m["tables"]) {
+      std::ifstream csv(d + "/" + table.get<std::string>() + ".csv");
+      if (!csv) throw ConfigError("missing " + d + "/" + table.get<std::string>() + ".csv");
+      std::string line;
+      std::getline(csv, line);  // header
+      while (std::getline(csv, line))
+        if (!line.empty()) rows[table.get<std::string>()].push_back({std::stoll(line.substr(0, line.find(','))), line});
+    }
+  }
+  if (static_cast<int>(shards.size()) != first["shard_count"].get<int>())
+    std::cerr << "epinet merge: warning: " << shards.size() << " of " << first["shard_count"] << " shards given\n";
+  EnsureDirectory(out);
+  std::vector<std::string> written;
+  for (auto& [table, r] : rows) {
+    std::stable_sort(r.begin(), r.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
+    std::ostringstream body;
+    body << "run," << TableHeaders().at(table) << '\n';
+    for (const auto& x : r) body << x.second << '\n';
+    WriteFileAtomic(out + "/" + table + ".csv", body.str());
+    written.push_back(table);
+  }
+  json m = first;
+  m["shard_index"] = 0;
+  m["merged_from"] = dirs;
+  m["shard_count"] = 1;
+  m["tables"] = written;
+  WriteFileAtomic(out + "/manifest.json", m.dump(2) + "\n");
+}
+
+bool MakeReport(const std::string& dir) {
+  const char* env = std::getenv("EPINET_SCRIPTS");
+  const std::string script = std::string(env ? env : EPINET_SOURCE_DIR "/scripts") + "/report.py";
+  if (!std::filesystem::exists(script)) {
+    std::cerr << "epinet: report script " << script << " not found; the CSVs are in " << dir << "\n";
+    return false;
+  }
+  if (std::system("/usr/bin/python3 -c 'import sys' > /dev/null 2>&1") != 0) {
+    std::cerr << "epinet: /usr/bin/python3 is missing (./setup.sh installs it): no figures or report; the CSVs are in "
+              << dir << "\n";
+    return false;
+  }
+  const std::string cmd = "/usr/bin/python3 '" + script + "' '" + dir + "'";
+  return std::system(cmd.c_str()) == 0;
+}
+
+}  // namespace epinet
