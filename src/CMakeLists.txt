@@ -22,6 +22,7 @@ add_library(epinet_mujoco
   mujoco_linearize.cc
   mujoco_linearize_job.cc
   mujoco_plant.cc
+  mujoco_backend.cc
 )
 target_link_libraries(epinet_mujoco PUBLIC epinet_core mujoco::mujoco)
 target_compile_definitions(epinet_mujoco PRIVATE EPINET_MODEL_DIR="${PROJECT_SOURCE_DIR}/models")

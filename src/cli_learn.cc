@@ -3,16 +3,19 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "cli_commands.h"
 #include "config.h"
 #include "learn_job.h"
+#include "mujoco_backend.h"
 
 namespace epinet {
 namespace {
 
 struct LearnFlags {
-  std::string plant, config, out, backend;
+  std::string plant, config, out, backend, model;
+  std::vector<std::string> joints, actuators;
   std::optional<long long> seed;
   bool quiet = false;
 };
@@ -22,6 +25,11 @@ Settings ResolveLearnSettings(const LearnFlags& f) {
   if (!f.config.empty()) s = SettingsFromFile(f.config, s);
   if (!f.plant.empty()) s.plant = f.plant;
   if (!f.backend.empty()) s.backend = f.backend;
+  if (!f.model.empty()) s.model = f.model;
+  if (!f.joints.empty()) s.joints = f.joints;
+  if (!f.actuators.empty()) s.actuators = f.actuators;
+  if (s.backend != "mujoco" && (!s.model.empty() || !s.joints.empty() || !s.actuators.empty()))
+    throw ConfigError("--model, --joints and --actuators need --backend mujoco");
   if (f.seed) {
     if (*f.seed < 0) throw ConfigError("--seed must be non-negative");
     s.seed = static_cast<std::uint64_t>(*f.seed);
@@ -34,7 +42,9 @@ int DoLearn(const LearnFlags& f) {
   const Settings s = ResolveLearnSettings(f);
   const std::string out = f.out.empty() ? "runs/learn-" + s.plant + "-" + s.backend : f.out;
   CheckWritableOutput(out);
-  const LearnReport rep = RunLearn(s);
+  if (s.backend == "mujoco") RouteMujocoWarningsToStderr();
+  const std::unique_ptr<PlantBackend> backend = MakeBackend(s);  // loads and checks a MuJoCo model
+  const LearnReport rep = RunLearn(s, *backend);
   WriteLearnOutputs(out, rep);
   if (!f.quiet) std::cout << LearnSummary(rep) << "  output     " << out << "/\n";
   return 0;
@@ -52,7 +62,18 @@ Subcommand AddLearnCommand(CLI::App& app) {
                     "JSON config; every key optional, defaults = the paper's values. Keys: plant, "
                     "backend, n, dt, gamma, T, sigma2, seed, tol, max_iter, W0 (\"zero\" | \"nominal\" | "
                     "\"paper\" | matrix), lesion {units: [...], at: k | \"converged\"}, solver (qr | "
-                    "colpiv_qr | normal), divergence_bound, theta0_max (deg), target, physics");
+                    "colpiv_qr | normal), divergence_bound, theta0_max (deg), target, physics; MuJoCo backend: model, "
+                    "joints, actuators, fall_angle (deg, default 90)");
+  learn->add_option("--backend", flags->backend,
+                    "linear (the paper's Euler model) | mujoco (MuJoCo physics, models/PLANT.xml or --model)")
+      ->check(CLI::IsMember({"linear", "mujoco"}));
+  learn->add_option("--model", flags->model, "MJCF file for --backend mujoco (default models/PLANT.xml)");
+  learn->add_option("--joints", flags->joints,
+                    "MuJoCo joints carrying [p, theta] / [x, y], comma-separated (default: all, in model order)")
+      ->delimiter(',');
+  learn->add_option("--actuators", flags->actuators,
+                    "MuJoCo actuators receiving F = b x, comma-separated (default: all, in model order)")
+      ->delimiter(',');
   learn->add_option("--seed", flags->seed, "random seed (b, exploration noise, initial states)");
   learn->add_option("--out", flags->out, "output directory (default runs/learn-PLANT-BACKEND)");
   learn->add_flag("--quiet", flags->quiet, "print nothing on success");

@@ -32,6 +32,7 @@ void CheckWritableFile(const std::string& path) {
 }
 
 int DoLinearize(const LinearizeFlags& f) {
+  RouteMujocoWarningsToStderr();
   const std::string model = f.model.empty() ? DefaultModelPath(f.plant) : f.model;
   const std::string stem = std::filesystem::path(model).stem().string();
   const std::string out = f.out.empty() ? "runs/linearize-" + stem + ".json" : f.out;

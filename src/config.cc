@@ -53,7 +53,8 @@ int Settings::feature_count() const { return FeatureCount(state_dim() + n); }
 Settings SettingsFromJson(const json& j, Settings s) {
   CheckKeys(j, "config",
             {"plant", "backend", "n", "dt", "gamma", "T", "sigma2", "seed", "tol", "max_iter", "W0",
-             "lesion", "solver", "divergence_bound", "theta0_max", "physics", "target"});
+             "lesion", "solver", "divergence_bound", "theta0_max", "physics", "target", "model", "joints",
+             "actuators", "fall_angle"});
   if (j.contains("plant")) s.plant = GetString(j["plant"], "plant");
   if (j.contains("backend")) s.backend = GetString(j["backend"], "backend");
   if (j.contains("n")) {
@@ -74,7 +75,10 @@ Settings SettingsFromJson(const json& j, Settings s) {
     if (seed < 0) Fail("config key \"seed\" must be non-negative");
     s.seed = static_cast<std::uint64_t>(seed);
   }
-  if (j.contains("tol")) s.tol = GetNumber(j["tol"], "tol");
+  if (j.contains("tol")) {
+    s.tol = GetNumber(j["tol"], "tol");
+    s.tol_given = true;
+  }
   if (j.contains("max_iter")) {
     const long long it = GetInteger(j["max_iter"], "max_iter");
     if (it < 1 || it > 1000000) Fail("config key \"max_iter\" must be a positive integer");
@@ -132,6 +136,16 @@ Settings SettingsFromJson(const json& j, Settings s) {
   }
   if (j.contains("divergence_bound")) s.divergence_bound = GetNumber(j["divergence_bound"], "divergence_bound");
   if (j.contains("theta0_max")) s.theta0_max_deg = GetNumber(j["theta0_max"], "theta0_max");
+  if (j.contains("model")) s.model = GetString(j["model"], "model");
+  auto names = [&](const char* key, std::vector<std::string>& dst) {
+    if (!j.contains(key)) return;
+    if (!j[key].is_array()) Fail(std::string("config key \"") + key + "\" must be an array of names");
+    dst.clear();
+    for (const auto& v : j[key]) dst.push_back(GetString(v, key));
+  };
+  names("joints", s.joints);
+  names("actuators", s.actuators);
+  if (j.contains("fall_angle")) s.fall_angle_deg = GetNumber(j["fall_angle"], "fall_angle");
   if (j.contains("target")) {
     const json& t = j["target"];
     if (!t.is_array() || t.size() != 2) Fail("config key \"target\" must be an array of 2 numbers");
@@ -193,7 +207,9 @@ void ResolveSettings(Settings& s) {
   if (s.T < p)
     Fail("T = " + std::to_string(s.T) + " is below the number of unknowns p = " + std::to_string(p) +
          " (n = " + std::to_string(s.n) + "): the regression would be under-determined");
-  if (s.W0 == "default") s.W0 = (s.plant == "pointmass") ? "zero" : "nominal";
+  if (s.backend == "mujoco" && s.plant == "cartpole" && !s.tol_given) s.tol = kMujocoTol;
+  if (!(s.fall_angle_deg > 0)) Fail("fall_angle must be positive (degrees)");
+  if (s.W0 == "default") s.W0 = (s.plant == "pointmass") ? "zero" : (s.backend == "mujoco" ? "paper" : "nominal");
   if (s.W0 == "nominal" && s.plant != "cartpole") Fail("W0 \"nominal\" is defined for the cart-pole only");
   if (s.W0 == "matrix" && (s.W0_matrix.rows() != s.n || s.W0_matrix.cols() != s.state_dim()))
     Fail("W0 has shape " + std::to_string(s.W0_matrix.rows()) + "×" + std::to_string(s.W0_matrix.cols()) +
@@ -238,6 +254,12 @@ json SettingsToJson(const Settings& s) {
     j["theta0_max"] = s.theta0_max_deg;
     const auto& c = s.cartpole;
     j["physics"] = {{"mp", c.mp}, {"l", c.l}, {"I", c.I}, {"M", c.M}, {"bf", c.bf}, {"g", c.g}};
+  }
+  if (s.backend == "mujoco") {
+    j["model"] = s.model;
+    j["joints"] = s.joints;
+    j["actuators"] = s.actuators;
+    if (s.plant == "cartpole") j["fall_angle"] = s.fall_angle_deg;
   }
   return j;
 }

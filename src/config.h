@@ -23,6 +23,13 @@ class ConfigError : public std::invalid_argument {
   using std::invalid_argument::invalid_argument;
 };
 
+// Default stop-rule tolerance of the cart-pole on the MuJoCo backend (the point mass is linear
+// on MuJoCo too and keeps 1e-6). The plant is nonlinear, so the Bellman
+// regression is no longer exact: its H fluctuates from episode to episode by the nonlinear
+// remainder (cart-pole trained at θ0 ≤ 2°: ‖ΔH‖/‖H‖ ≈ 2e-4…2e-3 once converged, measured),
+// and a tolerance below that floor only runs to max_iter.
+constexpr double kMujocoTol = 1e-3;
+
 struct Settings {
   std::string plant = "pointmass";  // "pointmass" | "cartpole"
   std::string backend = "linear";   // "linear" (the paper's Euler model)
@@ -32,9 +39,12 @@ struct Settings {
   int T = 0;  // 0 = the plant's paper value (500 point mass, 400 cart-pole)
   double sigma2 = 0.01;
   std::uint64_t seed = 1;
-  double tol = 1e-6;
+  double tol = 1e-6;  // stop rule; MuJoCo cart-pole: kMujocoTol unless the config sets it
+  bool tol_given = false;  // the config set "tol"
   int max_iter = 50;
-  // "default" resolves to "zero" (point mass) or "nominal" (cart-pole, SPEC §4);
+  // "default" resolves to "zero" (point mass), "nominal" (cart-pole on the linear backend,
+  // SPEC §4) or "paper" (cart-pole on MuJoCo: the Euler-designed nominal W0 does not stabilise
+  // the sampled nonlinear plant, the paper's own W* does, SPEC §6);
   // "matrix" uses W0_matrix (n × n').
   std::string W0 = "default";
   Eigen::MatrixXd W0_matrix;
@@ -45,6 +55,11 @@ struct Settings {
   PointMassParams pointmass;
   Eigen::Vector2d target{1.0, 0.0};  // point-mass target p_T
   CartPoleParams cartpole;
+  // MuJoCo backend (SPEC §6). The paper model's physics are then read out of the MJCF.
+  std::string model;                   // MJCF file; "" = models/<plant>.xml
+  std::vector<std::string> joints;     // mapped joints in order; empty = all, in model order
+  std::vector<std::string> actuators;  // mapped actuators; empty = all, in model order
+  double fall_angle_deg = 90.0;        // cart-pole on MuJoCo: |θ| beyond this ends a run as "fell"
 
   int m() const { return 2; }
   int state_dim() const { return 2 * m() + n; }

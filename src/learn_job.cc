@@ -34,7 +34,25 @@ double PolicyCost(const AugmentedSystem& sys, const Problem& pr, const Eigen::Ma
 
 std::unique_ptr<Plant> MakePlant(const Problem& pr) {
   if (pr.settings.backend == "linear") return MakeLinearPlant(pr);
-  throw ConfigError("backend \"" + pr.settings.backend + "\" is not available in this build");
+  throw ConfigError("backend \"" + pr.settings.backend + "\" needs its PlantBackend (MakeBackend in mujoco_backend.h)");
+}
+
+namespace {
+class LinearPlantBackend final : public PlantBackend {
+ public:
+  std::unique_ptr<Plant> MakePlant(const Problem& pr) const override { return MakeLinearPlant(pr); }
+};
+}  // namespace
+
+const PlantBackend& LinearBackend() {
+  static const LinearPlantBackend backend;
+  return backend;
+}
+
+LearnReport RunLearn(const Settings& s) {
+  if (s.backend != "linear")
+    throw ConfigError("backend \"" + s.backend + "\" needs its PlantBackend (MakeBackend in mujoco_backend.h)");
+  return RunLearn(s, LinearBackend());
 }
 
 std::vector<IterationMetrics> ComputeIterationMetrics(const Problem& pr, const LearnResult& r) {
@@ -77,13 +95,14 @@ std::vector<IterationMetrics> ComputeIterationMetrics(const Problem& pr, const L
   return out;
 }
 
-LearnReport RunLearn(const Settings& s) {
+LearnReport RunLearn(const Settings& s, const PlantBackend& backend) {
   const auto t0 = std::chrono::steady_clock::now();
   LearnReport rep;
   Rng rng(s.seed);
   rep.problem = BuildProblem(s, rng);
+  backend.Prepare(rep.problem);
   const Problem& pr = rep.problem;
-  std::unique_ptr<Plant> plant = MakePlant(pr);
+  std::unique_ptr<Plant> plant = backend.MakePlant(pr);
 
   PolicyIterationSettings ps;
   ps.gamma = s.gamma;
@@ -94,6 +113,7 @@ LearnReport RunLearn(const Settings& s) {
   ps.divergence_bound = s.divergence_bound;
   ps.solver = s.solver;
   ps.lesion = s.lesion;
+  ps.fell = backend.FellPredicate(pr);
   rep.learn = RunPolicyIteration(*plant, pr.cost, pr.D, pr.W0, ps, rng);
 
   const bool lesioned = s.lesion && rep.learn.lesion_episode >= 0;
@@ -169,6 +189,7 @@ void WriteLearnOutputs(const std::string& dir, const LearnReport& rep) {
     prob["A_reference"] = MatrixToJson(r.A);
     prob["B_reference"] = MatrixToJson(r.B);
   }
+  if (!pr.backend_info.is_null()) prob["mujoco"] = pr.backend_info;
   prob["Omega0_mean"] = std::vector<double>(pr.D.mean.data(), pr.D.mean.data() + pr.D.mean.size());
   prob["Omega0_half_width"] =
       std::vector<double>(pr.D.half_width.data(), pr.D.half_width.data() + pr.D.half_width.size());

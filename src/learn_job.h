@@ -2,6 +2,7 @@
 // known-model optimum, and write config.json, problem.json, iterations.csv, result.json.
 #pragma once
 
+#include <functional>
 #include <memory>
 #include <string>
 #include <vector>
@@ -34,10 +35,29 @@ struct LearnReport {
   double wall_s = 0.0;
 };
 
-// Builds the plant for the problem's backend.  @throws ConfigError for an unusable backend/model.
+// What a simulation backend supplies to `learn`. The linear backend (the paper's Euler model)
+// is built in; the MuJoCo backend lives in epinet_mujoco (mujoco_backend.h, MakeBackend).
+class PlantBackend {
+ public:
+  virtual ~PlantBackend() = default;
+  // Completes a problem built by BuildProblem (same b, same generator state): the reference
+  // map W* is computed for, the paper model where the backend defines it, backend_info, W0.
+  virtual void Prepare(Problem& problem) const { (void)problem; }
+  virtual std::unique_ptr<Plant> MakePlant(const Problem& problem) const = 0;
+  // Task failure that ends a run as "fell" (empty = none).
+  virtual std::function<bool(const Eigen::VectorXd&)> FellPredicate(const Problem& problem) const {
+    (void)problem;
+    return {};
+  }
+};
+const PlantBackend& LinearBackend();
+
+// The linear plant of the problem.  @throws ConfigError if the problem's backend is not "linear".
 std::unique_ptr<Plant> MakePlant(const Problem& problem);
 
 // @throws ConfigError on bad settings.
+LearnReport RunLearn(const Settings& resolved, const PlantBackend& backend);
+// RunLearn on the linear backend.  @throws ConfigError if settings.backend is not "linear".
 LearnReport RunLearn(const Settings& resolved);
 
 // Known-model metrics of a learner run on `problem` (W* per lesion state, H_W, J ratios).

@@ -47,6 +47,15 @@ std::string DefaultModelPath(const std::string& plant) {
   return std::string(EPINET_MODEL_DIR) + "/" + plant + ".xml";
 }
 
+void RouteMujocoWarningsToStderr() {
+  mju_user_warning = [](const char* msg) {
+    std::string line = msg;
+    for (char& c : line)
+      if (c == '\n') c = ' ';
+    std::fprintf(stderr, "epinet: MuJoCo warning: %s\n", line.c_str());
+  };
+}
+
 std::string MujocoName(const mjModel* m, int type, int id) {
   const char* name = mj_id2name(m, type, id);
   return (name && *name) ? std::string(name) : "#" + std::to_string(id);

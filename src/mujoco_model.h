@@ -53,6 +53,11 @@ JointMapping ResolveMapping(const mjModel* m, const std::vector<std::string>& jo
 // @throws ConfigError if the model's timestep does not divide dt (to 1e-9 relative).
 int SubstepCount(const mjModel* m, double dt);
 
+// Routes MuJoCo's warnings to stderr as one line "epinet: MuJoCo warning: …" instead of its
+// default (stdout plus a MUJOCO_LOG.TXT in the working directory). Process-wide: the command
+// line calls it once; tests install their own handlers.
+void RouteMujocoWarningsToStderr();
+
 // "name" of object `id` of type `type`, or "#id" if it has none.
 std::string MujocoName(const mjModel* m, int type, int id);
 

@@ -50,7 +50,13 @@ Problem BuildProblem(const Settings& s, Rng& rng) {
     for (int j = 0; j < s.n; ++j) pr.b(i, j) = unit(rng);
   pr.paper = DiscretizeEuler(pr.continuous, s.dt);
   pr.reference = pr.paper;
+  BuildInitialPolicy(pr);
+  return pr;
+}
 
+void BuildInitialPolicy(Problem& pr) {
+  const Settings& s = pr.settings;
+  const int ns = s.state_dim();
   try {
     if (s.W0 == "zero") {
       pr.W0 = Eigen::MatrixXd::Zero(s.n, ns);
@@ -65,7 +71,6 @@ Problem BuildProblem(const Settings& s, Rng& rng) {
   } catch (const std::invalid_argument& e) {
     throw ConfigError(std::string("cannot build W0 \"") + s.W0 + "\": " + e.what());
   }
-  return pr;
 }
 
 Eigen::VectorXd TaskInitialState(const Problem& pr, double theta0_deg) {

@@ -24,6 +24,7 @@ struct Problem {
   CostWeights cost;
   InitialStateDistribution D;
   Eigen::MatrixXd W0;  // n × n'
+  nlohmann::json backend_info;  // what the backend used (MuJoCo: model, mapping, substeps…); null on linear
 
   // Augmented (A, B) of the paper's Euler model / of the reference map, lesioned as given.
   AugmentedSystem PaperSystem(const std::vector<int>& lesion = {}) const;
@@ -33,6 +34,11 @@ struct Problem {
 // Draws b from `rng` (U(0, 1), row by row) and assembles the problem; the learner continues
 // with the same generator.  @throws ConfigError if W0 cannot be built (e.g. a DARE failure).
 Problem BuildProblem(const Settings& resolved, Rng& rng);
+
+// (Re)builds problem.W0 from settings.W0 for the problem's paper map and b ("zero", "nominal",
+// "paper" or the given matrix); BuildProblem calls it, and a backend that changes the paper
+// model calls it again.  @throws ConfigError (e.g. a DARE failure).
+void BuildInitialPolicy(Problem& problem);
 
 // The cart-pole's default start (SPEC §4): the discounted-LQR gain of the nominal model
 // NominalCartPole(params) with the true readout b.
