@@ -14,6 +14,7 @@ option(EPINET_NATIVE "Optimise for the build machine's CPU (-march=native)" ON)
 option(EPINET_SANITIZE "Build with AddressSanitizer + UndefinedBehaviorSanitizer" OFF)
 option(EPINET_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(EPINET_BUILD_BENCH "Build the Google Benchmark programs" ON)
+option(EPINET_RENDER "Offscreen rendering to PNG/MP4 (OSMesa, libpng, ffmpeg): epinet render" ON)
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(nlohmann_json 3.10 REQUIRED)
@@ -33,6 +34,9 @@ if(EPINET_SANITIZE)
 endif()
 
 add_subdirectory(src)
+if(EPINET_RENDER)
+  add_subdirectory(src/render)
+endif()
 
 if(EPINET_BUILD_TESTS)
   enable_testing()

@@ -21,6 +21,9 @@ int RunCli(int argc, char** argv) {
   std::vector<Subcommand> commands;
   commands.push_back(AddLearnCommand(app));
   commands.push_back(AddLinearizeCommand(app));
+#ifdef EPINET_WITH_RENDER
+  commands.push_back(AddRenderCommand(app));
+#endif
   commands.push_back(AddReproduceCommand(app));
   commands.push_back(AddMergeCommand(app));
 

@@ -19,4 +19,8 @@ Subcommand AddReproduceCommand(CLI::App& app);  // cli_reproduce.cc
 Subcommand AddMergeCommand(CLI::App& app);      // cli_reproduce.cc
 Subcommand AddLinearizeCommand(CLI::App& app);  // cli_mujoco.cc
 
+#ifdef EPINET_WITH_RENDER
+Subcommand AddRenderCommand(CLI::App& app);  // cli_render.cc (EPINET_RENDER)
+#endif
+
 }  // namespace epinet

@@ -20,7 +20,7 @@ target_include_directories(epinet_render PUBLIC ${CMAKE_CURRENT_SOURCE_DIR} PRIV
 target_link_libraries(epinet_render PUBLIC epinet_core mujoco::mujoco PRIVATE PNG::PNG ${OSMESA_LIBRARY})
 
 # The `epinet render` subcommand: episodes from the MuJoCo plant (learned / lesioned / learning).
-if(TARGET epinet_mujoco AND EXISTS ${PROJECT_SOURCE_DIR}/src/cli_render.cc)
+if(TARGET epinet_mujoco)
   add_library(epinet_render_job render_job.cc)
   target_link_libraries(epinet_render_job PUBLIC epinet_render epinet_mujoco)
   target_sources(epinet PRIVATE ${PROJECT_SOURCE_DIR}/src/cli_render.cc)

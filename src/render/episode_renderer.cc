@@ -131,6 +131,7 @@ EpisodeRenderer::EpisodeRenderer(const mjModel* model, PlantKind kind, const Ren
     target_world_ = BodyPosition(q);
     for (int g = 0; g < m_->ngeom; ++g)
       if (m_->geom_bodyid[g] == body_) body_radius_ = std::max(body_radius_, double(m_->geom_rbound[g]));
+    if (!(body_radius_ > 0)) body_radius_ = 0.05;
   }
   if (s.camera == "auto") FrameEpisodes({});
 }
@@ -228,7 +229,9 @@ void EpisodeRenderer::AddPointMassDecor(const RecordedEpisode& ep, size_t i) {
   };
   // Target and its 5 % tolerance disc (SPEC §3 task check).
   const double tol = std::max(0.05 * settings_.target.norm(), 1e-3);
-  const mjtNum pos[3] = {target_world_(0), target_world_(1), target_world_(2)};
+  // Decorations lie just under the body's centre plane, so the body is drawn over them.
+  const double dz = -0.9 * body_radius_;
+  const mjtNum pos[3] = {target_world_(0), target_world_(1), target_world_(2) + dz};
   const mjtNum disc_size[3] = {tol, tol, 0.002};
   const mjtNum mark_size[3] = {0.35 * body_radius_, 0.35 * body_radius_, 0.35 * body_radius_};
   const float disc_rgba[4] = {0.2f, 0.9f, 0.35f, 0.35f};
@@ -262,7 +265,7 @@ void EpisodeRenderer::AddPointMassDecor(const RecordedEpisode& ep, size_t i) {
     mjv_initGeom(g, mjGEOM_NONE, nullptr, nullptr, nullptr, path_rgba);
     const Eigen::Vector3d& a = path_[prev];
     const Eigen::Vector3d& b = path_[cur];
-    mjv_makeConnector(g, mjGEOM_LINE, 3.0, a(0), a(1), a(2), b(0), b(1), b(2));
+    mjv_makeConnector(g, mjGEOM_LINE, 3.0, a(0), a(1), a(2) + dz, b(0), b(1), b(2) + dz);
     g->category = mjCAT_DECOR;
     prev = cur;
   }

@@ -98,7 +98,7 @@ class EpisodeRenderer {
   // body they move.
   int slide_adr_ = -1, hinge_adr_ = -1, slide2_adr_ = -1, body_ = -1;
   Eigen::Vector3d target_world_ = Eigen::Vector3d::Zero();
-  double body_radius_ = 0.05;
+  double body_radius_ = 0.0;  // largest rbound of the point-mass body's geoms
   // Point-mass path of the episode last rendered (world positions of every frame).
   const RecordedEpisode* path_episode_ = nullptr;
   size_t path_frames_ = 0;
