@@ -9,6 +9,11 @@ add_library(epinet_core
   lqr.cc
   policy_iteration.cc
   problem.cc
+  # learner strategies beyond Algorithm 1
+  strategy.cc
+  transitions.cc
+  discount_annealing.cc
+  sample_reuse.cc
 )
 target_include_directories(epinet_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(epinet_core PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json)

@@ -1,0 +1,181 @@
+// Strategies beyond Algorithm 1 (issue 6): discount annealing from W0 = 0, lesion recovery,
+// sample reuse. The known-model numerics (lqr.h) serve only as the oracle here.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <numeric>
+
+#include "config.h"
+#include "discount_annealing.h"
+#include "learn_job.h"
+#include "lqr.h"
+#include "problem.h"
+#include "sample_reuse.h"
+#include "strategy.h"
+#include "test_util.h"
+#include "transitions.h"
+
+namespace epinet {
+namespace {
+
+using testing::RelFro;
+
+Settings CartPole(std::uint64_t seed, Strategy kind) {
+  Settings s;
+  s.plant = "cartpole";
+  s.seed = seed;
+  s.strategy.kind = kind;
+  return s;
+}
+
+long long TotalSamples(const LearnResult& r) {
+  long long n = 0;
+  for (const IterationRecord& rec : r.history) n += rec.samples;
+  return n;
+}
+
+// Environment steps until the learned W_{k+1} first reaches `tol` (−1 if never).
+long long SamplesTo(const LearnReport& rep, double tol) {
+  long long n = 0;
+  for (size_t i = 0; i < rep.learn.history.size(); ++i) {
+    n += rep.learn.history[i].samples;
+    if (rep.metrics[i].W_rel_err <= tol) return n;
+  }
+  return -1;
+}
+
+// The growth rate of noise-free rollouts is the closed loop's spectral radius: open-loop
+// cart-pole ρ(A) = 1.5565 (SPEC §4).
+TEST(Annealing, GrowthRateMeasuresTheSpectralRadius) {
+  Settings s = CartPole(1, Strategy::kAnneal);
+  ResolveSettings(s);
+  Rng rng(s.seed);
+  const Problem pr = BuildProblem(s, rng);
+  auto plant = MakeLinearPlant(pr);
+  const AugmentedSystem sys = pr.PaperSystem();
+  const Eigen::MatrixXd W0 = Eigen::MatrixXd::Zero(s.n, s.state_dim());
+  PolicyIterationSettings ps;
+  const GrowthEstimate g = MeasureGrowthRate(*plant, pr.D, W0, 60, 4, ps, rng);
+  EXPECT_NEAR(g.rate, SpectralRadius(sys.A), 1e-3 * SpectralRadius(sys.A));
+  EXPECT_NEAR(SpectralRadius(sys.A), 1.5565, 1e-4);
+  // The stabilising nominal W0 decays: γ = target at once.
+  const GrowthEstimate gn = MeasureGrowthRate(*plant, pr.D, pr.W0, 60, 4, ps, rng);
+  EXPECT_NEAR(gn.rate, SpectralRadius(sys.A + sys.B * pr.W0), 0.02);
+  EXPECT_EQ(DiscountFromGrowth(0.98, 0.95, 0.99), 0.99);
+  EXPECT_NEAR(DiscountFromGrowth(1.5, 0.9, 0.99), 0.36, 1e-15);
+  EXPECT_EQ(RolloutLengthFromGrowth(1.5565, 10.0, 20), 5);
+  EXPECT_EQ(RolloutLengthFromGrowth(1.05, 10.0, 20), 20);
+}
+
+// P = [I; W]'H[I; W] ≻ 0 certifies admissibility; its bound γ/(1−λ) is a true bound.
+TEST(Annealing, CertificateFromTheQFunction) {
+  Settings s = CartPole(2, Strategy::kAnneal);
+  ResolveSettings(s);
+  Rng rng(s.seed);
+  const Problem pr = BuildProblem(s, rng);
+  const AugmentedSystem sys = pr.PaperSystem();
+  const double gamma = 0.3;
+  const Eigen::MatrixXd W0 = Eigen::MatrixXd::Zero(s.n, s.state_dim());
+  ASSERT_TRUE(IsAdmissible(sys.A, sys.B, W0, gamma));  // 0.3 · 1.5565² < 1
+  const Eigen::MatrixXd P = PolicyValue(sys.A, sys.B, pr.cost.Q, pr.cost.R, W0, gamma);
+  const Eigen::MatrixXd H = QFunction(sys.A, sys.B, pr.cost.Q, pr.cost.R, P, gamma);
+  const AdmissibilityCertificate c = CertifyFromQFunction(H, W0, pr.cost, gamma);
+  ASSERT_TRUE(c.admissible) << c.reason;
+  EXPECT_GT(c.gamma_bound, gamma);
+  EXPECT_TRUE(IsAdmissible(sys.A, sys.B, W0, 0.999 * c.gamma_bound));
+  EXPECT_LE(c.gamma_bound, 1.0 / std::pow(SpectralRadius(sys.A), 2) * (1 + 1e-12));
+
+  // From data at γ = 0.99, where W0 = 0 is not admissible: the regression returns the
+  // indefinite Stein solution and the certificate refuses it.
+  auto plant = MakeLinearPlant(pr);
+  TransitionBuffer buf(s.state_dim(), s.n);
+  RolloutRequest req;
+  req.length = 5;
+  req.total_steps = 400;
+  req.sigma2 = s.sigma2;
+  CollectRollouts(*plant, pr.cost, pr.D, W0, req, rng, buf);
+  const Evaluation ev = EvaluatePolicy(buf, W0, 0.99, LstsqSolver::kQR);
+  ASSERT_TRUE(ev.ls.full_rank);
+  EXPECT_FALSE(CertifyFromQFunction(ev.H, W0, pr.cost, 0.99).admissible);
+  const Evaluation ok = EvaluatePolicy(buf, W0, gamma, LstsqSolver::kQR);
+  ASSERT_TRUE(ok.ls.full_rank);
+  EXPECT_LT(RelFro(ok.H, H), 1e-9);  // short rollouts identify H_W exactly
+}
+
+// Issue 6, done-when: the cart-pole from W0 = 0 converges to W* and does the task.
+TEST(Annealing, CartPoleFromZeroReachesTheOptimum) {
+  for (std::uint64_t seed : {1, 2}) {
+    Settings s = CartPole(seed, Strategy::kAnneal);
+    s.W0 = "zero";
+    ResolveSettings(s);
+    const LearnReport rep = RunLearn(s);
+    ASSERT_EQ(rep.learn.status, LearnStatus::kConverged) << rep.learn.message;
+    EXPECT_LE(rep.W_rel_err, 1e-8) << "seed " << seed;
+    EXPECT_TRUE(rep.task.success);
+    const auto& h = rep.learn.history;
+    EXPECT_LT(h.front().gamma, 0.5);  // 0.95² / 1.5565² = 0.37
+    EXPECT_EQ(h.back().gamma, s.gamma);
+    int stages = 1;
+    for (size_t i = 1; i < h.size(); ++i) {
+      EXPECT_GE(h[i].gamma, h[i - 1].gamma) << "no fall-back expected on the intact plant";
+      stages += h[i].gamma != h[i - 1].gamma;
+      EXPECT_GT(h[i].samples, 0);
+    }
+    EXPECT_GE(stages, 3);
+    EXPECT_LE(stages, 12);
+    EXPECT_LT(TotalSamples(rep.learn), 40000);
+    // Every learned H_k is the known Q-function of W_k at its own γ_k.
+    for (const IterationMetrics& m : rep.metrics) EXPECT_LT(m.H_eval_err, 1e-8);
+  }
+  // Algorithm 1 from the same W0 = 0 explodes in its first episode (SPEC §4).
+  Settings s = CartPole(1, Strategy::kPaper);
+  s.W0 = "zero";
+  ResolveSettings(s);
+  EXPECT_EQ(RunLearn(s).learn.status, LearnStatus::kDiverged);
+}
+
+TEST(Annealing, WithoutLesionPaperPlusRecoveryIsAlgorithmOne) {
+  Settings s = CartPole(3, Strategy::kPaper);
+  ResolveSettings(s);
+  const LearnReport a = RunLearn(s);
+  s.strategy.recover = true;
+  const LearnReport b = RunLearn(s);
+  ASSERT_EQ(a.learn.history.size(), b.learn.history.size());
+  EXPECT_TRUE(testing::CompareMatrices(a.learn.W, b.learn.W, 0));
+  EXPECT_EQ(b.learn.status, LearnStatus::kConverged);
+}
+
+TEST(Strategies, ConfigKeysRoundTripAndBadValues) {
+  const json j = json::parse(R"({"plant": "cartpole", "strategy": "anneal", "W0": "zero",
+                                 "rollout_length": 12, "gamma0": 0.3, "recover": false})");
+  Settings s = SettingsFromJson(j);
+  ResolveSettings(s);
+  EXPECT_EQ(s.strategy.kind, Strategy::kAnneal);
+  EXPECT_EQ(s.strategy.anneal.rollout_length, 12);
+  EXPECT_FALSE(s.strategy.recover_enabled());
+  Settings back = SettingsFromJson(json::parse(SettingsToJson(s).dump()));
+  ResolveSettings(back);
+  EXPECT_EQ(SettingsToJson(back), SettingsToJson(s));
+  Settings d;
+  ResolveSettings(d);
+  EXPECT_FALSE(SettingsToJson(d).contains("strategy"));  // the paper's config is unchanged
+  EXPECT_TRUE(Settings{}.strategy.recover_enabled() == false);
+  auto error = [](const char* text) {
+    try {
+      Settings x = SettingsFromJson(json::parse(text));
+      ResolveSettings(x);
+    } catch (const ConfigError& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  EXPECT_NE(error(R"({"strategy": "gradient"})").find("unknown strategy"), std::string::npos);
+  EXPECT_NE(error(R"({"recover": 1})").find("recover"), std::string::npos);
+  EXPECT_NE(error(R"({"rollout_length": 1})").find("rollout_length"), std::string::npos);
+  EXPECT_NE(error(R"({"gamma0": 1.5})").find("gamma0"), std::string::npos);
+  EXPECT_NE(error(R"({"strategy": "reuse", "recover": true})").find("recover"), std::string::npos);
+  EXPECT_NE(error(R"({"strategy": "reuse", "episode_length": 100})").find("unknowns"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace epinet
