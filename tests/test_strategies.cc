@@ -145,6 +145,109 @@ TEST(Annealing, WithoutLesionPaperPlusRecoveryIsAlgorithmOne) {
   EXPECT_EQ(b.learn.status, LearnStatus::kConverged);
 }
 
+// Issue 6: a 50 % lesion after convergence destabilises the cart-pole's policy in use (the LQR
+// gain margin downward is ~10 %, SPEC §5). Algorithm 1 explodes; with recovery the learner
+// detects it from data, anneals from the current W and converges to the lesioned optimum.
+TEST(Recovery, HalfLesionAfterConvergenceOnTheCartPole) {
+  Settings s = CartPole(1, Strategy::kPaper);
+  s.lesion = LesionSchedule{{1, 3, 5, 7, 9}, 0, true};
+  ResolveSettings(s);
+  const LearnReport plain = RunLearn(s);
+  ASSERT_GT(plain.learn.lesion_episode, 0);
+  EXPECT_EQ(plain.learn.status, LearnStatus::kDiverged);
+  EXPECT_FALSE(plain.task.success);
+
+  for (Strategy kind : {Strategy::kPaper, Strategy::kAnneal}) {
+    Settings r = s;
+    r.strategy.kind = kind;
+    r.strategy.recover = true;
+    const LearnReport rep = RunLearn(r);
+    SCOPED_TRACE(ToString(kind));
+    ASSERT_EQ(rep.learn.status, LearnStatus::kConverged) << rep.learn.message;
+    ASSERT_GT(rep.learn.lesion_episode, 0);
+    EXPECT_EQ(rep.final_lesion, s.lesion->units);
+    EXPECT_LE(rep.W_rel_err, 1e-8);  // against the lesioned plant's optimum
+    EXPECT_GT(RelFro(rep.W_star, rep.W_star_intact), 0.1);
+    EXPECT_TRUE(rep.task.success);
+    // The fall-back shows in the records: γ drops below the target after the lesion and
+    // climbs back to it.
+    double lowest = 1.0;
+    for (const IterationRecord& h : rep.learn.history)
+      if (h.k >= rep.learn.lesion_episode) lowest = std::min(lowest, h.gamma);
+    EXPECT_LT(lowest, 0.9);
+    EXPECT_EQ(rep.learn.history.back().gamma, s.gamma);
+  }
+  // Without recovery the annealing strategy stops as Algorithm 1 does, with a reason.
+  Settings off = s;
+  off.strategy.kind = Strategy::kAnneal;
+  off.strategy.recover = false;
+  const LearnReport rep = RunLearn(off);
+  EXPECT_EQ(rep.learn.status, LearnStatus::kDiverged);
+  EXPECT_FALSE(rep.learn.message.empty());
+}
+
+// A lesion that keeps the policy admissible needs no annealing: recovery changes nothing.
+TEST(Recovery, PointMassLesionNeedsNoFallBack) {
+  Settings s;
+  s.seed = 4;
+  s.lesion = LesionSchedule{{0, 1, 2, 3, 4, 5, 6, 7}, 5, false};
+  ResolveSettings(s);
+  const LearnReport a = RunLearn(s);
+  s.strategy.recover = true;
+  const LearnReport b = RunLearn(s);
+  EXPECT_EQ(b.learn.status, LearnStatus::kConverged);
+  EXPECT_TRUE(testing::CompareMatrices(a.learn.W, b.learn.W, 0));
+  for (const IterationRecord& h : b.learn.history) EXPECT_EQ(h.gamma, s.gamma);
+}
+
+// Issue 6: off-policy reuse reaches ‖W − W*‖/‖W*‖ ≤ 1e-8 with ≥ 5× fewer environment steps.
+TEST(Reuse, FewerSamplesToTheOptimumThanAlgorithmOne) {
+  for (const char* plant : {"pointmass", "cartpole"})
+    for (std::uint64_t seed : {1, 2}) {
+      Settings s;
+      s.plant = plant;
+      s.seed = seed;
+      ResolveSettings(s);
+      const LearnReport paper = RunLearn(s);
+      s.strategy.kind = Strategy::kReuse;
+      const LearnReport reuse = RunLearn(s);
+      SCOPED_TRACE(std::string(plant) + " seed " + std::to_string(seed));
+      ASSERT_EQ(reuse.learn.status, LearnStatus::kConverged) << reuse.learn.message;
+      EXPECT_LE(reuse.W_rel_err, 1e-8);
+      EXPECT_TRUE(reuse.task.success);
+      const long long n_paper = SamplesTo(paper, 1e-8), n_reuse = SamplesTo(reuse, 1e-8);
+      ASSERT_GT(n_paper, 0);
+      ASSERT_GT(n_reuse, 0);
+      EXPECT_GE(static_cast<double>(n_paper) / n_reuse, 5.0) << n_paper << " vs " << n_reuse;
+      EXPECT_EQ(TotalSamples(reuse.learn), reuse.learn.history.front().samples) << "one batch sufficed";
+      // Each H_k, learned off-policy from W0's episode, is the known Q-function of W_k.
+      for (const IterationMetrics& m : reuse.metrics) EXPECT_LT(m.H_eval_err, 1e-6);
+    }
+}
+
+// Rank deficiency (T < p in the batch) asks for more excitation instead of failing.
+TEST(Reuse, ShortBatchCollectsMoreEpisodes) {
+  Settings s;
+  s.plant = "cartpole";
+  s.seed = 3;
+  ResolveSettings(s);
+  PolicyIterationSettings ps;
+  ps.T = s.T;
+  Rng rng(s.seed);
+  const Problem pr = BuildProblem(s, rng);
+  auto plant = MakeLinearPlant(pr);
+  ReuseSettings rs;
+  rs.episode_length = 200;  // p = 300: two episodes are needed
+  const LearnResult r = RunSampleReuse(*plant, pr.cost, pr.D, pr.W0, ps, rs, rng);
+  ASSERT_EQ(r.status, LearnStatus::kConverged) << r.message;
+  ASSERT_GE(r.history.size(), 2u);
+  EXPECT_TRUE(r.history[0].H.size() == 0);  // rank deficient: no H, one more episode
+  EXPECT_EQ(r.history[1].samples, 200);
+  const AugmentedSystem sys = pr.PaperSystem();
+  const DareResult opt = DiscountedDare(sys.A, sys.B, pr.cost.Q, pr.cost.R, s.gamma);
+  EXPECT_LE(RelFro(r.W, opt.W), 1e-8);
+}
+
 TEST(Strategies, ConfigKeysRoundTripAndBadValues) {
   const json j = json::parse(R"({"plant": "cartpole", "strategy": "anneal", "W0": "zero",
                                  "rollout_length": 12, "gamma0": 0.3, "recover": false})");
