@@ -28,9 +28,11 @@ add_library(epinet_mujoco
   mujoco_linearize_job.cc
   mujoco_plant.cc
   mujoco_backend.cc
+  mujoco_gap.cc
 )
 target_link_libraries(epinet_mujoco PUBLIC epinet_core mujoco::mujoco)
-target_compile_definitions(epinet_mujoco PRIVATE EPINET_MODEL_DIR="${PROJECT_SOURCE_DIR}/models")
+target_compile_definitions(epinet_mujoco PRIVATE EPINET_MODEL_DIR="${PROJECT_SOURCE_DIR}/models"
+  EPINET_SCRIPT_DIR="${PROJECT_SOURCE_DIR}/scripts")
 
 # Experiments composed of learner runs (`epinet reproduce`): both backends.
 add_library(epinet_experiments reproduce.cc)

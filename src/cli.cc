@@ -21,6 +21,7 @@ int RunCli(int argc, char** argv) {
   std::vector<Subcommand> commands;
   commands.push_back(AddLearnCommand(app));
   commands.push_back(AddLinearizeCommand(app));
+  commands.push_back(AddGapCommand(app));
 #ifdef EPINET_WITH_RENDER
   commands.push_back(AddRenderCommand(app));
 #endif

@@ -22,5 +22,6 @@ Subcommand AddLinearizeCommand(CLI::App& app);  // cli_mujoco.cc
 #ifdef EPINET_WITH_RENDER
 Subcommand AddRenderCommand(CLI::App& app);  // cli_render.cc (EPINET_RENDER)
 #endif
+Subcommand AddGapCommand(CLI::App& app);        // cli_mujoco.cc
 
 }  // namespace epinet

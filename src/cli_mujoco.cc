@@ -2,6 +2,7 @@
 #include <filesystem>
 #include <iostream>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -9,6 +10,7 @@
 #include "config.h"
 #include "io.h"
 #include "learn_job.h"
+#include "mujoco_gap.h"
 #include "mujoco_linearize_job.h"
 #include "mujoco_model.h"
 
@@ -44,7 +46,65 @@ int DoLinearize(const LinearizeFlags& f) {
   return 0;
 }
 
+struct GapFlags {
+  std::string plant = "cartpole", config, out, model;
+  std::optional<long long> seed;
+  GapSettings gap;
+  bool no_plot = false, quiet = false;
+};
+
+int DoGap(const GapFlags& f) {
+  RouteMujocoWarningsToStderr();
+  Settings s;
+  if (!f.config.empty()) s = SettingsFromFile(f.config, s);
+  s.plant = f.plant;
+  s.backend = "mujoco";
+  if (!f.model.empty()) s.model = f.model;
+  if (f.seed) {
+    if (*f.seed < 0) throw ConfigError("--seed must be non-negative");
+    s.seed = static_cast<std::uint64_t>(*f.seed);
+  }
+  ResolveSettings(s);
+  for (double r : f.gap.train_theta0_max_deg)
+    if (!(r >= 0 && r < 180)) throw ConfigError("--train-theta0-max values must lie in [0, 180) degrees");
+  const std::string out = f.out.empty() ? "runs/gap-" + s.plant : f.out;
+  CheckWritableOutput(out);
+  const GapResult r = RunGapStudy(s, f.gap);
+  WriteGapOutputs(out, r);
+  std::string plot_note;
+  if (s.plant == "cartpole" && !f.no_plot) plot_note = PlotGap(out);
+  if (!f.quiet) std::cout << GapSummary(r) << "  output     " << out << "/\n";
+  if (!plot_note.empty()) std::cerr << "epinet gap: " << plot_note << "\n";
+  return 0;
+}
+
 }  // namespace
+
+Subcommand AddGapCommand(CLI::App& app) {
+  auto f = std::make_shared<GapFlags>();
+  CLI::App* c = app.add_subcommand(
+      "gap",
+      "Nonlinear-vs-linearised gap study: W* of the paper's Euler model, W* of MuJoCo's linearisation, W\n"
+      "learned on the linear model and W learned on MuJoCo (per training range) run noise-free from a grid\n"
+      "of initial angles on the linear model and on MuJoCo; writes gap.csv, gap_trajectories.csv,\n"
+      "openloop.csv, gap.json and gap.png.");
+  c->add_option("--plant", f->plant, "cartpole (the study) | pointmass (a sanity check: no gap expected)")
+      ->check(CLI::IsMember({"pointmass", "cartpole"}))
+      ->capture_default_str();
+  c->add_option("--config", f->config, "JSON config (as for learn; backend is ignored: both are used)");
+  c->add_option("--model", f->model, "MJCF file (default models/PLANT.xml)");
+  c->add_option("--seed", f->seed, "random seed (b, exploration noise, initial states)");
+  c->add_option("--theta0-max", f->gap.theta0_max_deg, "largest initial angle of the grid (deg)")->capture_default_str();
+  c->add_option("--theta0-step", f->gap.theta0_step_deg, "grid step (deg)")->capture_default_str();
+  c->add_option("--train-theta0-max", f->gap.train_theta0_max_deg,
+                "training ranges theta0_max (deg) of the controllers learned on MuJoCo, comma-separated")
+      ->delimiter(',')
+      ->capture_default_str();
+  c->add_option("--out", f->out, "output directory (default runs/gap-PLANT)");
+  c->add_flag("--no-plot", f->no_plot, "do not run scripts/plot_gap.py");
+  c->add_flag("--quiet", f->quiet, "print nothing on success");
+  return {c, [f] { return DoGap(*f); }};
+}
 
 Subcommand AddLinearizeCommand(CLI::App& app) {
   auto f = std::make_shared<LinearizeFlags>();
