@@ -54,7 +54,9 @@ Settings SettingsFromJson(const json& j, Settings s) {
   CheckKeys(j, "config",
             {"plant", "backend", "n", "dt", "gamma", "T", "sigma2", "seed", "tol", "max_iter", "W0",
              "lesion", "solver", "divergence_bound", "theta0_max", "physics", "target", "model", "joints",
-             "actuators", "fall_angle"});
+             "actuators", "fall_angle",
+             // learner strategy (strategy.h)
+             "strategy", "recover", "rollout_length", "gamma0", "batch", "episode_length"});
   if (j.contains("plant")) s.plant = GetString(j["plant"], "plant");
   if (j.contains("backend")) s.backend = GetString(j["backend"], "backend");
   if (j.contains("n")) {
@@ -151,6 +153,30 @@ Settings SettingsFromJson(const json& j, Settings s) {
     if (!t.is_array() || t.size() != 2) Fail("config key \"target\" must be an array of 2 numbers");
     s.target = {GetNumber(t[0], "target"), GetNumber(t[1], "target")};
   }
+  if (j.contains("strategy")) {
+    try {
+      s.strategy.kind = ParseStrategy(GetString(j["strategy"], "strategy"));
+    } catch (const ConfigError&) {
+      throw;
+    } catch (const std::invalid_argument& e) {
+      Fail(std::string("config key \"strategy\": ") + e.what());
+    }
+  }
+  if (j.contains("recover")) {
+    if (j["recover"].is_null()) s.strategy.recover.reset();
+    else if (j["recover"].is_boolean()) s.strategy.recover = j["recover"].get<bool>();
+    else Fail("config key \"recover\" must be true, false or null, got " + j["recover"].dump());
+  }
+  auto positive_int = [&](const char* key, int& dst, long long lo) {
+    if (!j.contains(key)) return;
+    const long long v = GetInteger(j[key], key);
+    if (v < lo || v > 10000000) Fail(std::string("config key \"") + key + "\" must be an integer ≥ " + std::to_string(lo) + ", got " + std::to_string(v));
+    dst = static_cast<int>(v);
+  };
+  positive_int("rollout_length", s.strategy.anneal.rollout_length, 2);
+  positive_int("batch", s.strategy.reuse.batch, 1);
+  positive_int("episode_length", s.strategy.reuse.episode_length, 0);
+  if (j.contains("gamma0")) s.strategy.anneal.gamma0 = GetNumber(j["gamma0"], "gamma0");
   if (j.contains("physics")) {
     const json& ph = j["physics"];
     CheckKeys(ph, "physics", {"lambda_v", "mass", "mp", "l", "I", "M", "bf", "g"});
@@ -214,6 +240,18 @@ void ResolveSettings(Settings& s) {
   if (s.W0 == "matrix" && (s.W0_matrix.rows() != s.n || s.W0_matrix.cols() != s.state_dim()))
     Fail("W0 has shape " + std::to_string(s.W0_matrix.rows()) + "×" + std::to_string(s.W0_matrix.cols()) +
          ", expected n × n' = " + std::to_string(s.n) + "×" + std::to_string(s.state_dim()));
+  if (!(s.strategy.anneal.gamma0 >= 0 && s.strategy.anneal.gamma0 <= s.gamma))
+    Fail("gamma0 must lie in (0, gamma] (0 = chosen from data), got " + std::to_string(s.strategy.anneal.gamma0));
+  if (s.strategy.kind == Strategy::kReuse && s.strategy.recover_enabled())
+    Fail("\"recover\" is offered with strategy \"anneal\" or \"paper\", not \"reuse\"");
+  if (s.strategy.kind == Strategy::kReuse) {
+    const int E = s.strategy.reuse.episode_length > 0 ? s.strategy.reuse.episode_length : s.T;
+    if (E * s.strategy.reuse.batch < p)
+      Fail("reuse: batch × episode_length = " + std::to_string(E * s.strategy.reuse.batch) +
+           " is below the number of unknowns p = " + std::to_string(p));
+    if (s.strategy.reuse.batch > s.strategy.reuse.max_episodes)
+      Fail("reuse: batch must not exceed " + std::to_string(s.strategy.reuse.max_episodes) + " episodes");
+  }
   if (s.lesion) {
     std::set<int> seen;
     for (int u : s.lesion->units) {
@@ -254,6 +292,17 @@ json SettingsToJson(const Settings& s) {
     j["theta0_max"] = s.theta0_max_deg;
     const auto& c = s.cartpole;
     j["physics"] = {{"mp", c.mp}, {"l", c.l}, {"I", c.I}, {"M", c.M}, {"bf", c.bf}, {"g", c.g}};
+  }
+  if (s.strategy.kind != Strategy::kPaper || s.strategy.recover) {  // "paper" alone: as before
+    j["strategy"] = ToString(s.strategy.kind);
+    j["recover"] = s.strategy.recover ? json(*s.strategy.recover) : json(nullptr);
+    if (s.strategy.kind != Strategy::kReuse) {
+      j["rollout_length"] = s.strategy.anneal.rollout_length;
+      j["gamma0"] = s.strategy.anneal.gamma0;
+    } else {
+      j["batch"] = s.strategy.reuse.batch;
+      j["episode_length"] = s.strategy.reuse.episode_length;
+    }
   }
   if (s.backend == "mujoco") {
     j["model"] = s.model;

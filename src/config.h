@@ -12,6 +12,7 @@
 
 #include "linear_model.h"
 #include "policy_iteration.h"
+#include "strategy.h"
 
 namespace epinet {
 
@@ -55,6 +56,9 @@ struct Settings {
   PointMassParams pointmass;
   Eigen::Vector2d target{1.0, 0.0};  // point-mass target p_T
   CartPoleParams cartpole;
+  // Learner strategy (strategy.h): "paper" = Algorithm 1 (default), "anneal", "reuse"; keys
+  // strategy, recover, rollout_length, gamma0, batch, episode_length.
+  StrategySettings strategy;
   // MuJoCo backend (SPEC §6). The paper model's physics are then read out of the MJCF.
   std::string model;                   // MJCF file; "" = models/<plant>.xml
   std::vector<std::string> joints;     // mapped joints in order; empty = all, in model order

@@ -12,6 +12,7 @@
 #include "quadratic_features.h"
 #include "io.h"
 #include "lqr.h"
+#include "strategy.h"
 
 namespace epinet {
 namespace {
@@ -85,9 +86,11 @@ std::vector<IterationMetrics> ComputeIterationMetrics(const Problem& pr, const L
       m.J_ratio = kNaN;
     }
     m.H_eval_err = kNaN;
-    if (rec.H.size() && IsAdmissible(rf.sys.A, rf.sys.B, rec.W, gamma)) {
-      const Eigen::MatrixXd P = PolicyValue(rf.sys.A, rf.sys.B, pr.cost.Q, pr.cost.R, rec.W, gamma);
-      const Eigen::MatrixXd HW = QFunction(rf.sys.A, rf.sys.B, pr.cost.Q, pr.cost.R, P, gamma);
+    // H_k is the Q-function at the iteration's own discount (< gamma while annealing).
+    const double g_k = rec.gamma > 0 ? rec.gamma : gamma;
+    if (rec.H.size() && IsAdmissible(rf.sys.A, rf.sys.B, rec.W, g_k)) {
+      const Eigen::MatrixXd P = PolicyValue(rf.sys.A, rf.sys.B, pr.cost.Q, pr.cost.R, rec.W, g_k);
+      const Eigen::MatrixXd HW = QFunction(rf.sys.A, rf.sys.B, pr.cost.Q, pr.cost.R, P, g_k);
       m.H_eval_err = RelErr(rec.H, HW);
     }
     out.push_back(m);
@@ -114,7 +117,7 @@ LearnReport RunLearn(const Settings& s, const PlantBackend& backend) {
   ps.solver = s.solver;
   ps.lesion = s.lesion;
   ps.fell = backend.FellPredicate(pr);
-  rep.learn = RunPolicyIteration(*plant, pr.cost, pr.D, pr.W0, ps, rng);
+  rep.learn = RunStrategy(*plant, pr.cost, pr.D, pr.W0, ps, s.strategy, rng);  // "paper": Algorithm 1
 
   const bool lesioned = s.lesion && rep.learn.lesion_episode >= 0;
   if (lesioned) rep.final_lesion = s.lesion->units;
