@@ -35,7 +35,7 @@ target_compile_definitions(epinet_mujoco PRIVATE EPINET_MODEL_DIR="${PROJECT_SOU
   EPINET_SCRIPT_DIR="${PROJECT_SOURCE_DIR}/scripts")
 
 # Experiments composed of learner runs (`epinet reproduce`): both backends.
-add_library(epinet_experiments reproduce.cc)
+add_library(epinet_experiments reproduce.cc beyond_paper.cc)
 target_link_libraries(epinet_experiments PUBLIC epinet_core epinet_mujoco Threads::Threads)
 target_compile_definitions(epinet_experiments PRIVATE EPINET_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 

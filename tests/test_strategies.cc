@@ -2,9 +2,11 @@
 // sample reuse. The known-model numerics (lqr.h) serve only as the oracle here.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <numeric>
 
+#include "beyond_paper.h"
 #include "config.h"
 #include "discount_annealing.h"
 #include "learn_job.h"
@@ -246,6 +248,39 @@ TEST(Reuse, ShortBatchCollectsMoreEpisodes) {
   const AugmentedSystem sys = pr.PaperSystem();
   const DareResult opt = DiscountedDare(sys.A, sys.B, pr.cost.Q, pr.cost.R, s.gamma);
   EXPECT_LE(RelFro(r.W, opt.W), 1e-8);
+}
+
+TEST(BeyondPaper, RecoveryTableCellAndCurves) {
+  RecoveryTableSpec spec;
+  spec.base.plant = "cartpole";
+  spec.fractions = {0.5};
+  spec.timings = {LesionTiming::kAfterConvergence};
+  spec.seeds = {2};
+  spec.subsets = 1;
+  const std::vector<RecoveryCell> cells = RecoveryTable(spec);
+  ASSERT_EQ(cells.size(), 1u);
+  EXPECT_EQ(cells[0].trials, 1);
+  EXPECT_EQ(cells[0].feasible, 1);
+  EXPECT_EQ(cells[0].without, 0);
+  EXPECT_EQ(cells[0].with_feasible, 1);
+  EXPECT_GT(cells[0].samples_with, cells[0].samples_without);
+  EXPECT_EQ(LesionSubset(10, 0.5, 2, 0), LesionSubset(10, 0.5, 2, 0));
+  EXPECT_EQ(LesionSubset(10, 0.8, 2, 0).size(), 8u);
+
+  Settings base;
+  base.plant = "cartpole";
+  const auto curves = SamplesToAccuracy(base, {Strategy::kPaper, Strategy::kReuse}, {1});
+  ASSERT_EQ(curves.size(), 2u);
+  EXPECT_GE(static_cast<double>(curves[0].samples_to_tol) / curves[1].samples_to_tol, 5.0);
+  EXPECT_TRUE(std::is_sorted(curves[0].samples.begin(), curves[0].samples.end()));
+
+  const auto zero = AnnealFromZero(base, {3});
+  ASSERT_EQ(zero.size(), 1u);
+  EXPECT_EQ(zero[0].status, LearnStatus::kConverged);
+  EXPECT_TRUE(zero[0].task_success);
+  EXPECT_LE(zero[0].W_rel_err, 1e-8);
+  EXPECT_EQ(zero[0].stage_gammas.back(), 0.99);
+  EXPECT_TRUE(std::is_sorted(zero[0].stage_gammas.begin(), zero[0].stage_gammas.end()));
 }
 
 TEST(Strategies, ConfigKeysRoundTripAndBadValues) {
