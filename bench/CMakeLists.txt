@@ -8,3 +8,5 @@ function(epinet_add_bench name)
 endfunction()
 
 epinet_add_bench(bench_learner bench_learner.cc)
+
+epinet_add_bench(bench_mujoco bench_mujoco.cc LIBS epinet_mujoco)
