@@ -63,7 +63,11 @@ Subcommand AddLearnCommand(CLI::App& app) {
                     "backend, n, dt, gamma, T, sigma2, seed, tol, max_iter, W0 (\"zero\" | \"nominal\" | "
                     "\"paper\" | matrix), lesion {units: [...], at: k | \"converged\"}, solver (qr | "
                     "colpiv_qr | normal), divergence_bound, theta0_max (deg), target, physics; MuJoCo backend: model, "
-                    "joints, actuators, fall_angle (deg, default 90)");
+                    "joints, actuators, fall_angle (deg, default 90); learner strategy: strategy (paper = "
+                    "Algorithm 1 | anneal = discount annealing, learns from W0 = \"zero\" | reuse = "
+                    "off-policy sample reuse), recover (fall back to annealing when the data show the "
+                    "policy became inadmissible; default on for anneal), rollout_length (anneal, default "
+                    "20), gamma0 (anneal, 0 = from data), batch, episode_length (reuse)");
   learn->add_option("--backend", flags->backend,
                     "linear (the paper's Euler model) | mujoco (MuJoCo physics, models/PLANT.xml or --model)")
       ->check(CLI::IsMember({"linear", "mujoco"}));
