@@ -192,6 +192,7 @@ LearnResult RunDiscountAnnealing(Plant& plant, const CostWeights& cost, const In
     rec.samples = pending + ro.steps;
     pending = 0;
     rec.W = W;
+    rec.dH_rel = kNaN;  // set below when the iteration yields a certified Q-function
     rec.episode_cost = ro.cost;
     rec.lesioned = lesion_applied && ps.lesion.has_value();
     auto finish = [&](IterationRecord& r) {
