@@ -20,6 +20,7 @@
 #include "io.h"
 #include "learn_job.h"
 #include "lqr.h"
+#include "mujoco_backend.h"
 #include "problem.h"
 
 #ifndef EPINET_SOURCE_DIR
@@ -47,6 +48,18 @@ Settings Base(const std::string& plant, const std::string& backend, std::uint64_
   s.seed = seed;
   ResolveSettings(s);
   return s;
+}
+
+// A learner run on the settings' backend, with the backend kept for further plants.
+struct BackendRun {
+  std::unique_ptr<PlantBackend> backend;
+  LearnReport rep;
+};
+BackendRun Learn(const Settings& s) {
+  BackendRun r;
+  r.backend = MakeBackend(s);
+  r.rep = RunLearn(s, *r.backend);
+  return r;
 }
 
 // Units to lesion: `count` distinct indices of [0, n), drawn from their own seed.
@@ -104,7 +117,8 @@ std::vector<std::pair<int, int>> NineElements(int m) {
 
 TableRows Convergence(const std::string& plant, const std::string& backend, std::uint64_t seed, bool detail) {
   const Settings s = Base(plant, backend, seed);
-  const LearnReport rep = RunLearn(s);
+  const BackendRun run = Learn(s);
+  const LearnReport& rep = run.rep;
   const Problem& pr = rep.problem;
   TableRows t;
   const std::string key = plant + "," + backend + "," + Int(static_cast<long long>(seed));
@@ -130,7 +144,7 @@ TableRows Convergence(const std::string& plant, const std::string& backend, std:
     for (int u = 0; u < pr.n; ++u)
       t["activity"].push_back(pb + "," + Int(static_cast<long long>(k)) + "," + Int(u) + "," +
                               Num(rep.task.trajectory[k](ns + u)));
-  auto plant_ptr = MakePlant(pr);
+  auto plant_ptr = run.backend->MakePlant(pr);
   const TaskOutcome opt = RunTaskCheck(pr, *plant_ptr, rep.W_star);
   TrajectoryRows(pr, rep.task, pb + ",learned", t["trajectories"]);
   TrajectoryRows(pr, opt, pb + ",optimal", t["trajectories"]);
@@ -142,7 +156,7 @@ TableRows EpisodeLength(const std::string& plant, const std::string& backend, do
   const int p = s.feature_count();
   s.T = std::max(1, static_cast<int>(std::lround(ratio * p)));
   s.max_iter = 30;
-  const LearnReport rep = RunLearn(s);
+  const LearnReport rep = Learn(s).rep;
   TableRows t;
   t["episode_length"].push_back(plant + "," + backend + "," + Int(s.n) + "," + Int(p) + "," + Int(s.T) + "," +
                                 Num(static_cast<double>(s.T) / p) + "," + Int(static_cast<long long>(seed)) + "," +
@@ -161,7 +175,7 @@ TableRows Threshold(const std::string& plant, int n, int offset) {
   const int p = s.feature_count();
   s.T = p + offset;
   s.max_iter = 40;
-  const LearnReport rep = RunLearn(s);
+  const LearnReport rep = Learn(s).rep;
   TableRows t;
   t["threshold"].push_back(plant + "," + Int(n) + "," + Int(p) + "," + Int(s.T) + "," + Int(offset) + "," +
                            ToString(rep.learn.status) + "," + Num(rep.W_rel_err));
@@ -171,13 +185,13 @@ TableRows Threshold(const std::string& plant, int n, int offset) {
 TableRows Discount(const std::string& plant, const std::string& backend, double gamma) {
   Settings s = Base(plant, backend, 1);
   s.gamma = gamma;
-  Rng rng(s.seed);
-  const Problem pr = BuildProblem(s, rng);
+  const BackendRun run = Learn(s);
+  const LearnReport& rep = run.rep;
+  const Problem& pr = rep.problem;
   const AugmentedSystem sys = pr.ReferenceSystem();
   const DareResult opt = DiscountedDare(sys.A, sys.B, pr.cost.Q, pr.cost.R, gamma);
-  auto plant_ptr = MakePlant(pr);
+  auto plant_ptr = run.backend->MakePlant(pr);
   const TaskOutcome task = RunTaskCheck(pr, *plant_ptr, opt.W);
-  const LearnReport rep = RunLearn(s);
   TableRows t;
   const std::string pb = plant + "," + backend + "," + Num(gamma);
   t["discount"].push_back(pb + "," + Bool(task.success) + "," + Num(task.final_error) + "," +
@@ -195,7 +209,7 @@ TableRows Discount(const std::string& plant, const std::string& backend, double 
 TableRows Exploration(const std::string& plant, const std::string& backend, double sigma2, std::uint64_t seed) {
   Settings s = Base(plant, backend, seed);
   s.sigma2 = sigma2;
-  const LearnReport rep = RunLearn(s);
+  const LearnReport rep = Learn(s).rep;
   TableRows t;
   const std::string key = plant + "," + backend + "," + Num(sigma2) + "," + Int(static_cast<long long>(seed));
   t["exploration"].push_back(key + "," + ToString(rep.learn.status) + "," + Num(rep.W_rel_err) + "," +
@@ -210,7 +224,8 @@ TableRows LesionTiming(const std::string& plant, const std::string& backend, int
   Settings s = Base(plant, backend, 1);
   const std::vector<int> units = RandomUnits(s.n, s.n / 2, 1);
   s.lesion = Timing(timing, units);
-  const LearnReport rep = RunLearn(s);
+  const BackendRun run = Learn(s);
+  const LearnReport& rep = run.rep;
   const Problem& pr = rep.problem;
   const AugmentedSystem les = pr.ReferenceSystem(units);
   const Eigen::MatrixXd W_les = DiscountedDare(les.A, les.B, pr.cost.Q, pr.cost.R, s.gamma).W;
@@ -222,7 +237,7 @@ TableRows LesionTiming(const std::string& plant, const std::string& backend, int
                                  Num((r.W_next - rep.W_star_intact).norm() / rep.W_star_intact.norm()) + "," +
                                  Num((r.W_next - W_les).norm() / W_les.norm()));
   }
-  auto plant_ptr = MakePlant(pr);
+  auto plant_ptr = run.backend->MakePlant(pr);
   const TaskOutcome intact = RunTaskCheck(pr, *plant_ptr, rep.W_star_intact);
   plant_ptr->SetLesion(units);
   const TaskOutcome before = RunTaskCheck(pr, *plant_ptr, rep.W_star_intact);
@@ -239,9 +254,10 @@ TableRows Robustness(const std::string& plant, const std::string& backend, int t
   const int count = static_cast<int>(std::lround(percent / 100.0 * s.n));
   const std::vector<int> units = RandomUnits(s.n, count, 1000 * seed + static_cast<std::uint64_t>(subset));
   s.lesion = Timing(timing, units);
-  const LearnReport rep = RunLearn(s);
+  const BackendRun run = Learn(s);
+  const LearnReport& rep = run.rep;
   const Problem& pr = rep.problem;
-  auto plant_ptr = MakePlant(pr);
+  auto plant_ptr = run.backend->MakePlant(pr);
   plant_ptr->SetLesion(units);
   const bool learned_ok = rep.learn.W.allFinite() && RunTaskCheck(pr, *plant_ptr, rep.learn.W).success;
   const AugmentedSystem les = pr.ReferenceSystem(units);
