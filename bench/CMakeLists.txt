@@ -9,4 +9,8 @@ endfunction()
 
 epinet_add_bench(bench_learner bench_learner.cc)
 
+if(TARGET epinet_render)
+  epinet_add_bench(bench_render bench_render.cc LIBS epinet_render)
+  target_compile_definitions(bench_render PRIVATE EPINET_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+endif()
 epinet_add_bench(bench_mujoco bench_mujoco.cc LIBS epinet_mujoco)

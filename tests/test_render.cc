@@ -96,9 +96,10 @@ struct PlantCase {
   PlantKind kind;
 };
 
-class RenderPlant : public ::testing::TestWithParam<PlantCase> {};
+// Suite names start with "render" so that `ctest -R render` selects them.
+class render_plants : public ::testing::TestWithParam<PlantCase> {};
 
-TEST_P(RenderPlant, PngFramesHaveSizeContentAndMotion) {
+TEST_P(render_plants, PngFramesHaveSizeContentAndMotion) {
   ModelPtr m = LoadFixture(GetParam().fixture);
   ASSERT_TRUE(m);
   const bool cart = GetParam().kind == PlantKind::kCartPole;
@@ -122,7 +123,7 @@ TEST_P(RenderPlant, PngFramesHaveSizeContentAndMotion) {
   EXPECT_GT(MeanAbsDifference(first, last), kMinMotion);
 }
 
-TEST_P(RenderPlant, SceneAloneChangesWhenTheBodyMoves) {
+TEST_P(render_plants, SceneAloneChangesWhenTheBodyMoves) {
   ModelPtr m = LoadFixture(GetParam().fixture);
   ASSERT_TRUE(m);
   const bool cart = GetParam().kind == PlantKind::kCartPole;
@@ -137,14 +138,14 @@ TEST_P(RenderPlant, SceneAloneChangesWhenTheBodyMoves) {
   EXPECT_EQ(MeanAbsDifference(a, a2), 0.0) << "rendering the same qpos twice must give the same image";
 }
 
-INSTANTIATE_TEST_SUITE_P(Plants, RenderPlant,
+INSTANTIATE_TEST_SUITE_P(Plants, render_plants,
                          ::testing::Values(PlantCase{"render_cartpole.xml", PlantKind::kCartPole},
                                            PlantCase{"render_pointmass.xml", PlantKind::kPointMass}),
                          [](const auto& info) {
                            return std::string(info.param.kind == PlantKind::kCartPole ? "CartPole" : "PointMass");
                          });
 
-TEST(Render, RowsAreTopDown) {
+TEST(render, RowsAreTopDown) {
   // A camera looking at the cart-pole from the side puts the floor (below the rail) in the
   // bottom rows and the background in the top rows; after the flip the floor's grey must be at
   // the bottom of the image.
@@ -164,7 +165,7 @@ TEST(Render, RowsAreTopDown) {
   EXPECT_LT(row_mean(0), row_mean(img.height - 1));
 }
 
-TEST(Render, NamedCameraAndFreeCameraWork) {
+TEST(render, NamedCameraAndFreeCameraWork) {
   ModelPtr m = LoadFixture("render_cartpole.xml");
   ASSERT_TRUE(m);
   for (const char* cam : {"side", "free", "auto"}) {
@@ -175,7 +176,7 @@ TEST(Render, NamedCameraAndFreeCameraWork) {
   }
 }
 
-TEST(Render, BadSettingsAreConfigErrors) {
+TEST(render, BadSettingsAreConfigErrors) {
   ModelPtr cart = LoadFixture("render_cartpole.xml");
   ModelPtr pm = LoadFixture("render_pointmass.xml");
   ASSERT_TRUE(cart && pm);
@@ -196,7 +197,7 @@ TEST(Render, BadSettingsAreConfigErrors) {
   EXPECT_THROW(EpisodeRenderer(pm.get(), PlantKind::kCartPole, Small()), ConfigError);
 }
 
-TEST(Render, CheckOutputsRejectsUnwritablePathsAndWritesNothing) {
+TEST(render, CheckOutputsRejectsUnwritablePathsAndWritesNothing) {
   TempDir tmp, other;
   const std::string file = other.path() + "/a_file";
   std::fclose(std::fopen(file.c_str(), "w"));
@@ -233,7 +234,7 @@ TEST(Render, CheckOutputsRejectsUnwritablePathsAndWritesNothing) {
   EXPECT_TRUE(fs::is_empty(tmp.path())) << "checks must not create anything";
 }
 
-TEST(Render, PngRoundTrip) {
+TEST(render, PngRoundTrip) {
   TempDir tmp;
   Image img(7, 5);
   for (size_t i = 0; i < img.rgb.size(); ++i) img.rgb[i] = static_cast<std::uint8_t>(i * 37);
@@ -260,7 +261,7 @@ std::string Capture(const std::string& cmd) {
   return out;
 }
 
-TEST(Render, Mp4HasTheExpectedFrameCountAndSize) {
+TEST(render, Mp4HasTheExpectedFrameCountAndSize) {
   if (FindExecutable("ffmpeg").empty() || FindExecutable("ffprobe").empty()) GTEST_SKIP() << "no ffmpeg/ffprobe";
   ModelPtr m = LoadFixture("render_pointmass.xml");
   ASSERT_TRUE(m);
@@ -294,7 +295,7 @@ TEST(Render, Mp4HasTheExpectedFrameCountAndSize) {
   EXPECT_EQ(files, 1);
 }
 
-TEST(Render, VideoWriterReportsAMissingFfmpegClearly) {
+TEST(render, VideoWriterReportsAMissingFfmpegClearly) {
   TempDir tmp;
   VideoOptions opt;
   opt.ffmpeg = "epinet-no-such-ffmpeg";

@@ -30,7 +30,8 @@ std::string Slurp(const fs::path& p) {
   return s.str();
 }
 
-class RenderCli : public ::testing::Test {
+// The suite name starts with "render" so that `ctest -R render` selects it.
+class render_cli : public ::testing::Test {
  protected:
   void SetUp() override {
     dir_ = fs::temp_directory_path() /
@@ -78,7 +79,7 @@ std::string Probe(const fs::path& mp4) {
   return out;
 }
 
-TEST_F(RenderCli, PolicyOfBothPlantsToMp4AndFrames) {
+TEST_F(render_cli, PolicyOfBothPlantsToMp4AndFrames) {
   const bool have_ffmpeg = !epinet::render::FindExecutable("ffmpeg").empty();
   for (const std::string plant : {"cartpole", "pointmass"}) {
     const std::string frames = plant + "_frames";
@@ -99,7 +100,7 @@ TEST_F(RenderCli, PolicyOfBothPlantsToMp4AndFrames) {
   }
 }
 
-TEST_F(RenderCli, LearningEpisodesBackToBackWithTitleCards) {
+TEST_F(render_cli, LearningEpisodesBackToBackWithTitleCards) {
   const CliRun r = Render(std::string("--plant pointmass --episodes learning --lesion 0,3 --lesion-at 2") + kSmall +
                           " --frames frames");
   ASSERT_EQ(r.status, 0) << r.err;
@@ -110,14 +111,14 @@ TEST_F(RenderCli, LearningEpisodesBackToBackWithTitleCards) {
   EXPECT_GE(frames / 23, 5);
 }
 
-TEST_F(RenderCli, DefaultOutputGoesToRenders) {
+TEST_F(render_cli, DefaultOutputGoesToRenders) {
   if (epinet::render::FindExecutable("ffmpeg").empty()) GTEST_SKIP() << "no ffmpeg";
   const CliRun r = Render(std::string("--plant cartpole --lesion 1") + kSmall);
   ASSERT_EQ(r.status, 0) << r.err;
   EXPECT_TRUE(fs::exists(dir_ / "work" / "renders" / "cartpole-lesion.mp4"));
 }
 
-TEST_F(RenderCli, BadArgumentsExit2WithOneLineAndWriteNothing) {
+TEST_F(render_cli, BadArgumentsExit2WithOneLineAndWriteNothing) {
   const fs::path blocker = logs_ / "a_file";
   std::ofstream(blocker) << "x";
   const std::string cases[] = {
@@ -145,7 +146,7 @@ TEST_F(RenderCli, BadArgumentsExit2WithOneLineAndWriteNothing) {
   }
 }
 
-TEST_F(RenderCli, MissingFfmpegIsAClearErrorButFramesStillWork) {
+TEST_F(render_cli, MissingFfmpegIsAClearErrorButFramesStillWork) {
   // PATH without ffmpeg (sh is found through its absolute path).
   const fs::path empty_bin = logs_ / "bin";
   fs::create_directories(empty_bin);
@@ -159,7 +160,7 @@ TEST_F(RenderCli, MissingFfmpegIsAClearErrorButFramesStillWork) {
   EXPECT_EQ(CountFrames(dir_ / "work" / "f"), 11);
 }
 
-TEST_F(RenderCli, RendersAPolicyFromALearnResult) {
+TEST_F(render_cli, RendersAPolicyFromALearnResult) {
   const fs::path run = logs_ / "run";
   const std::string learn = "cd '" + (dir_ / "work").string() + "' && " + std::string(EPINET_BINARY) +
                             " learn --plant cartpole --seed 4 --quiet --out '" + run.string() + "'";

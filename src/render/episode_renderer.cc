@@ -282,6 +282,8 @@ void EpisodeRenderer::DrawOverlays(const RecordedEpisode& ep, size_t i, double x
   } else {
     info.Add("to target", Format("%.3f", (BodyPosition(f.qpos) - target_world_).norm()));
     info.Add("position", "(" + Format("%+.3f", f.qpos(slide_adr_)) + ", " + Format("%+.3f", f.qpos(slide2_adr_)) + ")");
+    info.Add("target", "(" + Format("%+.3f", settings_.target(0)) + ", " + Format("%+.3f", settings_.target(1)) +
+                           ")  green, 5 % disc");
   }
   DrawInfo(con_, viewport_, info);
   std::string caption = ep.title;
