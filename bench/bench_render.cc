@@ -1,6 +1,7 @@
 // Offscreen rendering throughput at 640×480 (SPEC §7), frames per second side by side:
 //   Raw       mjr_render + mjr_readPixels of the scene (plus mj_forward/mjv_updateScene and the
 //             row flip, which every frame needs), fast settings: no MSAA, shadows, reflections;
+//   Overlays  the same + overlays, nothing written;
 //   Pipeline  the same + overlays (text, network bars, point-mass target/path) + H.264 encode
 //             through the ffmpeg pipe (libx264 preset as given);
 //   PipelinePng  render + overlays + a PNG file per frame (zlib level 1).
@@ -67,16 +68,17 @@ Fixture& Get(bool cart) {
   return f;
 }
 
-RenderSettings Vga() {
+RenderSettings Vga(const benchmark::State& state) {
   RenderSettings s;
   s.width = 640;
   s.height = 480;
+  s.skybox = state.range(1) != 0;
   return s;
 }
 
 void BM_Raw(benchmark::State& state) {
   Fixture& f = Get(state.range(0) == 1);
-  EpisodeRenderer r(f.m, f.kind, Vga());
+  EpisodeRenderer r(f.m, f.kind, Vga(state));
   r.FrameEpisodes({f.ep});
   size_t i = 0;
   for (auto _ : state) {
@@ -86,9 +88,23 @@ void BM_Raw(benchmark::State& state) {
   state.counters["fps"] = benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
 }
 
+// Render + overlays, no output: the overlays' share of the pipeline.
+void BM_Overlays(benchmark::State& state) {
+  Fixture& f = Get(state.range(0) == 1);
+  EpisodeRenderer r(f.m, f.kind, Vga(state));
+  r.FrameEpisodes({f.ep});
+  const double scale = EpisodeXScale(f.ep);
+  size_t i = 0;
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(r.RenderFrame(f.ep, i, scale).rgb.data());
+    i = (i + 1) % f.ep.frames.size();
+  }
+  state.counters["fps"] = benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
+}
+
 void BM_Pipeline(benchmark::State& state, const char* preset) {
   Fixture& f = Get(state.range(0) == 1);
-  EpisodeRenderer r(f.m, f.kind, Vga());
+  EpisodeRenderer r(f.m, f.kind, Vga(state));
   r.FrameEpisodes({f.ep});
   const double scale = EpisodeXScale(f.ep);
   const std::string out = "/tmp/epinet_bench_render_" + std::to_string(::getpid()) + ".mp4";
@@ -107,7 +123,7 @@ void BM_Pipeline(benchmark::State& state, const char* preset) {
 
 void BM_PipelinePng(benchmark::State& state) {
   Fixture& f = Get(state.range(0) == 1);
-  EpisodeRenderer r(f.m, f.kind, Vga());
+  EpisodeRenderer r(f.m, f.kind, Vga(state));
   r.FrameEpisodes({f.ep});
   const double scale = EpisodeXScale(f.ep);
   const std::string out = "/tmp/epinet_bench_render_" + std::to_string(::getpid()) + ".png";
@@ -120,13 +136,19 @@ void BM_PipelinePng(benchmark::State& state) {
   state.counters["fps"] = benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
 }
 
-// Arg 1 = cart-pole, 0 = point mass. Wall time: llvmpipe and ffmpeg run in other threads.
-BENCHMARK(BM_Raw)->ArgName("cartpole")->Arg(1)->Arg(0)->UseRealTime()->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(BM_Pipeline, veryfast, "veryfast")
-    ->ArgName("cartpole")->Arg(1)->Arg(0)->UseRealTime()->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(BM_Pipeline, ultrafast, "ultrafast")
-    ->ArgName("cartpole")->Arg(1)->Arg(0)->UseRealTime()->Unit(benchmark::kMillisecond);
-BENCHMARK(BM_PipelinePng)->ArgName("cartpole")->Arg(1)->Arg(0)->UseRealTime()->Unit(benchmark::kMillisecond);
+// Args: cartpole (1) or point mass (0); the model's skybox on (1) or off (0). Wall time:
+// llvmpipe and ffmpeg run in other threads.
+void Cases(benchmark::internal::Benchmark* b) {
+  b->ArgNames({"cartpole", "skybox"});
+  for (int cart : {1, 0})
+    for (int sky : {1, 0}) b->Args({cart, sky});
+  b->UseRealTime()->Unit(benchmark::kMillisecond);
+}
+BENCHMARK(BM_Raw)->Apply(Cases);
+BENCHMARK(BM_Overlays)->Apply(Cases);
+BENCHMARK_CAPTURE(BM_Pipeline, veryfast, "veryfast")->Apply(Cases);
+BENCHMARK_CAPTURE(BM_Pipeline, ultrafast, "ultrafast")->Apply(Cases);
+BENCHMARK(BM_PipelinePng)->Apply(Cases);
 
 }  // namespace
 

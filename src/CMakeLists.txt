@@ -18,7 +18,6 @@ add_library(epinet_core
 target_include_directories(epinet_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(epinet_core PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json)
 
-
 # MuJoCo plants: model loading, the plant, linearisations, physical-parameter read-out, the
 # backend that plugs them into `learn`, and the nonlinear-vs-linear gap study.
 add_library(epinet_mujoco

@@ -18,10 +18,10 @@ Subcommand AddLearnCommand(CLI::App& app);      // cli_learn.cc
 Subcommand AddReproduceCommand(CLI::App& app);  // cli_reproduce.cc
 Subcommand AddMergeCommand(CLI::App& app);      // cli_reproduce.cc
 Subcommand AddLinearizeCommand(CLI::App& app);  // cli_mujoco.cc
+Subcommand AddGapCommand(CLI::App& app);        // cli_mujoco.cc
 
 #ifdef EPINET_WITH_RENDER
 Subcommand AddRenderCommand(CLI::App& app);  // cli_render.cc (EPINET_RENDER)
 #endif
-Subcommand AddGapCommand(CLI::App& app);        // cli_mujoco.cc
 
 }  // namespace epinet

@@ -15,7 +15,7 @@ struct RenderFlags {
   render::RenderJobSettings job;
   std::string episodes = "policy", lesion, out, frames;
   std::optional<long long> seed;
-  bool no_overlays = false, quiet = false;
+  bool no_overlays = false, no_skybox = false, quiet = false;
 };
 
 int DoRender(RenderFlags& f) {
@@ -27,6 +27,7 @@ int DoRender(RenderFlags& f) {
   job.learning = f.episodes == "learning";
   if (!f.lesion.empty()) job.lesion = render::ParseUnitList(f.lesion);
   job.render.overlays = !f.no_overlays;
+  job.render.skybox = !f.no_skybox;
   job.out.frames_dir = f.frames;
   job.out.video_path = f.out;
   if (f.out.empty() && f.frames.empty()) {
@@ -93,6 +94,7 @@ Subcommand AddRenderCommand(CLI::App& app) {
   c->add_flag("--reflections", f->job.render.reflections, "render reflections (slower)");
   c->add_option("--multisamples", f->job.render.multisamples, "MSAA samples (0 = off, fastest)")
       ->capture_default_str();
+  c->add_flag("--no-skybox", f->no_skybox, "black background instead of the model's skybox (faster)");
   c->add_flag("--no-overlays", f->no_overlays, "the scene only: no text, bars, target or path");
   c->add_option("--preset", f->job.out.video.preset, "libx264 preset")->capture_default_str();
   c->add_option("--crf", f->job.out.video.crf, "libx264 quality (0 lossless ... 51)")

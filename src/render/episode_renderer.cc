@@ -11,7 +11,7 @@ namespace epinet::render {
 namespace {
 
 constexpr double kRadToDeg = 180.0 / M_PI;
-constexpr int kMaxPathSegments = 400;
+constexpr int kMaxPathSegments = 200;
 
 int FontScaleFor(int height) {
   if (height < 300) return mjFONTSCALE_50;
@@ -98,6 +98,7 @@ EpisodeRenderer::EpisodeRenderer(const mjModel* model, PlantKind kind, const Ren
   mjv_makeScene(m_, &scn_, m_->ngeom + kMaxPathSegments + 64);
   scn_.flags[mjRND_SHADOW] = s.shadows ? 1 : 0;
   scn_.flags[mjRND_REFLECTION] = s.reflections ? 1 : 0;
+  scn_.flags[mjRND_SKYBOX] = s.skybox ? 1 : 0;
 
   mjv_defaultCamera(&cam_);
   if (camid >= 0) {
@@ -245,30 +246,38 @@ void EpisodeRenderer::AddPointMassDecor(const RecordedEpisode& ep, size_t i) {
     g->category = mjCAT_DECOR;
   }
 
-  // Path so far (world positions cached per episode).
+  // Path so far: world positions of the episode's frames, computed once per episode and
+  // thinned to points at least half a body radius apart (a resting mass adds no segments).
   if (path_episode_ != &ep || path_frames_ != ep.frames.size()) {
     path_.clear();
-    for (const RecordedFrame& f : ep.frames)
-      path_.push_back(f.qpos.size() == m_->nq ? BodyPosition(f.qpos) : Eigen::Vector3d::Zero());
+    path_keep_.clear();
+    for (size_t j = 0; j < ep.frames.size(); ++j) {
+      path_.push_back(ep.frames[j].qpos.size() == m_->nq ? BodyPosition(ep.frames[j].qpos) : Eigen::Vector3d::Zero());
+      if (path_keep_.empty() || (path_[j] - path_[path_keep_.back()]).norm() >= 0.5 * body_radius_)
+        path_keep_.push_back(j);
+    }
     path_episode_ = &ep;
     path_frames_ = ep.frames.size();
     mju_copy(d_->qpos, ep.frames[i].qpos.data(), m_->nq);
     mj_kinematics(m_, d_);
   }
-  const size_t stride = std::max<size_t>(1, (i + kMaxPathSegments - 1) / kMaxPathSegments);
+  const size_t kept = static_cast<size_t>(
+      std::upper_bound(path_keep_.begin(), path_keep_.end(), i) - path_keep_.begin());  // kept points ≤ i
+  const size_t stride = std::max<size_t>(1, (kept + kMaxPathSegments - 1) / kMaxPathSegments);
   const float path_rgba[4] = {1.0f, 0.85f, 0.2f, 1.0f};
-  size_t prev = 0;
-  for (size_t j = stride; prev < i; j += stride) {
-    const size_t cur = std::min(j, i);
+  auto segment = [&](const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
     mjvGeom* g = add();
-    if (!g) break;
+    if (!g) return;
     mjv_initGeom(g, mjGEOM_NONE, nullptr, nullptr, nullptr, path_rgba);
-    const Eigen::Vector3d& a = path_[prev];
-    const Eigen::Vector3d& b = path_[cur];
     mjv_makeConnector(g, mjGEOM_LINE, 3.0, a(0), a(1), a(2) + dz, b(0), b(1), b(2) + dz);
     g->category = mjCAT_DECOR;
-    prev = cur;
+  };
+  size_t prev = 0;  // index into path_
+  for (size_t q = stride; q < kept; q += stride) {
+    segment(path_[prev], path_[path_keep_[q]]);
+    prev = path_keep_[q];
   }
+  if (prev != i) segment(path_[prev], path_[i]);
 }
 
 void EpisodeRenderer::DrawOverlays(const RecordedEpisode& ep, size_t i, double x_scale) {

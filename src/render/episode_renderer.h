@@ -32,6 +32,7 @@ struct RenderSettings {
   std::string camera = "auto";
   bool shadows = false;
   bool reflections = false;
+  bool skybox = true;  // the model's skybox, if any (off: black background, ~2x faster side views)
   int multisamples = 0;
   bool overlays = true;
   Eigen::Vector2d target{1.0, 0.0};  // point mass: target p_T in slide-joint coordinates
@@ -103,6 +104,7 @@ class EpisodeRenderer {
   const RecordedEpisode* path_episode_ = nullptr;
   size_t path_frames_ = 0;
   std::vector<Eigen::Vector3d> path_;
+  std::vector<size_t> path_keep_;  // indices of the thinned path
 };
 
 // max_t max_i |x_i(t)| over the episode, or 1 if the network never moves.

@@ -125,6 +125,9 @@ VideoWriter::VideoWriter(const std::string& path, int width, int height, double 
     throw std::runtime_error("cannot start " + exe + ": " + std::strerror(rc));
   }
   fd_ = fds[1];
+  // A pipe buffer of a whole frame or more (1 MiB is Linux's default limit for unprivileged
+  // processes) saves most context switches between us and ffmpeg; failure is harmless.
+  ::fcntl(fd_, F_SETPIPE_SZ, 1 << 20);
 }
 
 VideoWriter::~VideoWriter() {
