@@ -419,6 +419,67 @@ def main():
         out.append("")
         out.append(robustness_table(cells))
         out.append("")
+    rec = t.get("recovery", [])
+    smp = t.get("samples", [])
+    ann = t.get("anneal", [])
+    if rec or smp or ann:
+        out.append("## Beyond the paper")
+        out.append("")
+    if rec:
+        rc = robustness_counts(rec)
+        out.append("Cart-pole lesions with recovery (`\"recover\": true`: an inadmissible policy detected from data is "
+                   "learned through by discount annealing) against plain Algorithm 1 (the robustness table above):")
+        out.append("")
+        out.append("| backend | lesion at | percent | with recovery | Algorithm 1 | DARE optimum feasible |")
+        out.append("|---|---|---|---|---|---|")
+        for k in sorted(rc, key=lambda k: (k[1] != "linear", ["before", "k1", "converged"].index(k[2]), k[3])):
+            plain = cells.get(k, [0, 0, 0]) if rob else [0, 0, 0]
+            out.append(f"| {k[1]} | {k[2]} | {k[3]} % | {rc[k][0]}/{rc[k][1]} | {plain[0]}/{plain[1]} | {rc[k][2]}/{rc[k][1]} |")
+        out.append("")
+    if smp:
+        reach = defaultdict(list)
+        runs = defaultdict(list)
+        for r in smp:
+            runs[(r["plant"], r["backend"], r["strategy"], r["seed"])].append((int(r["samples"]), fnum(r["W_rel_err"])))
+        for key, pts in runs.items():
+            hit = [q[0] for q in sorted(pts) if q[1] <= 1e-8]
+            reach[key[:3]].append(hit[0] if hit else None)
+        out.append("Environment steps to reach ‖W−W*‖/‖W*‖ ≤ 1e-8 (per seed; – = not reached):")
+        out.append("")
+        out.append("| plant | backend | Algorithm 1 | sample reuse (LSPI) |")
+        out.append("|---|---|---|---|")
+        for (p_, b_) in sorted({k[:2] for k in reach}):
+            fmt = lambda v: ", ".join("–" if x is None else str(x) for x in v)
+            out.append(f"| {TITLE[p_]} | {b_} | {fmt(reach.get((p_, b_, 'paper'), []))} | {fmt(reach.get((p_, b_, 'reuse'), []))} |")
+        out.append("")
+        if HAVE_MPL:
+            fig, axes = plt.subplots(1, 2, figsize=(11, 4))
+            for (p_, b_, st, sd), pts in sorted(runs.items()):
+                ax = axes[PLANTS.index(p_)]
+                pts.sort()
+                ax.semilogy([q[0] for q in pts], [max(q[1], 1e-16) for q in pts], "-o" if st == "reuse" else "--",
+                            ms=3, label=f"{st} ({b_}) seed {sd}")
+            for i, p_ in enumerate(PLANTS):
+                axes[i].set_title(f"{TITLE[p_]}: samples to accuracy")
+                axes[i].set_xlabel("environment steps")
+                axes[i].set_ylabel("‖W − W*‖/‖W*‖")
+                axes[i].legend(fontsize=6)
+            save(fig, d, "fig_samples", figs)
+    if ann:
+        runs = defaultdict(list)
+        for r in ann:
+            runs[(r["backend"], r["seed"])].append(r)
+        out.append("Cart-pole from W0 = 0 by discount annealing (`\"W0\": \"zero\", \"strategy\": \"anneal\"`):")
+        out.append("")
+        out.append("| backend | seed | status | γ stages | environment steps | final ‖W−W*‖/‖W*‖ | task |")
+        out.append("|---|---|---|---|---|---|---|")
+        for (b_, sd), rows in sorted(runs.items()):
+            rows.sort(key=lambda r: int(r["k"]))
+            stages = len({r["gamma"] for r in rows})
+            last = rows[-1]
+            out.append(f"| {b_} | {sd} | {last['status']} | {stages} | {last['samples']} | {fnum(last['W_rel_err']):.1e} | "
+                       f"{'success' if last['task_success'] == '1' else 'failed'} |")
+        out.append("")
     captions = {
         "fig_convergence": "Convergence: relative error of W and of the cost against the episode, per seed.",
         "fig_heatmaps": "W* of the known model and the learned W.",
@@ -428,6 +489,7 @@ def main():
         "fig_discount": "Running cost of W*_γ for several discounts.",
         "fig_exploration": "Exploration σ²: final accuracy and the spread of learned policies over seeds.",
         "fig_lesions": "Lesions before learning, at k1 = 5 and after convergence (50 % of the units).",
+        "fig_samples": "Beyond the paper: environment steps against accuracy, Algorithm 1 and sample reuse.",
     }
     if figs:
         out.append("## Figures")

@@ -249,8 +249,9 @@ TableRows LesionTiming(const std::string& plant, const std::string& backend, int
 }
 
 TableRows Robustness(const std::string& plant, const std::string& backend, int timing, int percent,
-                     std::uint64_t seed, int subset) {
+                     std::uint64_t seed, int subset, bool recover = false) {
   Settings s = Base(plant, backend, seed);
+  if (recover) s.strategy.recover = true;
   const int count = static_cast<int>(std::lround(percent / 100.0 * s.n));
   const std::vector<int> units = RandomUnits(s.n, count, 1000 * seed + static_cast<std::uint64_t>(subset));
   s.lesion = Timing(timing, units);
@@ -264,10 +265,45 @@ TableRows Robustness(const std::string& plant, const std::string& backend, int t
   const Eigen::MatrixXd W_les = DiscountedDare(les.A, les.B, pr.cost.Q, pr.cost.R, s.gamma).W;
   const bool dare_ok = RunTaskCheck(pr, *plant_ptr, W_les).success;
   TableRows t;
-  t["robustness"].push_back(plant + "," + backend + "," + kTimingNames[timing] + "," + Int(percent) + "," +
+  t[recover ? "recovery" : "robustness"].push_back(plant + "," + backend + "," + kTimingNames[timing] + "," + Int(percent) + "," +
                             Int(static_cast<long long>(seed)) + "," + Int(subset) + "," + UnitsString(units) + "," +
                             ToString(rep.learn.status) + "," + Bool(learned_ok) + "," + Bool(dare_ok) + "," +
                             Num(rep.W_rel_err));
+  return t;
+}
+
+// Environment steps against accuracy for Algorithm 1 and for sample reuse (beyond the paper).
+TableRows Samples(const std::string& plant, const std::string& backend, const std::string& strategy,
+                  std::uint64_t seed) {
+  Settings s = Base(plant, backend, seed);
+  s.strategy.kind = strategy == "reuse" ? Strategy::kReuse : Strategy::kPaper;
+  const LearnReport rep = Learn(s).rep;
+  TableRows t;
+  long long samples = 0;
+  for (size_t i = 0; i < rep.learn.history.size(); ++i) {
+    samples += rep.learn.history[i].samples;
+    t["samples"].push_back(plant + "," + backend + "," + strategy + "," + Int(static_cast<long long>(seed)) + "," +
+                           Int(rep.learn.history[i].k) + "," + Int(samples) + "," + Num(rep.metrics[i].W_rel_err));
+  }
+  return t;
+}
+
+// The cart-pole from W0 = 0 by discount annealing (beyond the paper).
+TableRows AnnealFromZeroRun(const std::string& backend, std::uint64_t seed) {
+  Settings s = Base("cartpole", backend, seed);
+  s.W0 = "zero";
+  s.strategy.kind = Strategy::kAnneal;
+  s.max_iter = backend == "linear" ? 200 : 80;
+  const LearnReport rep = Learn(s).rep;
+  TableRows t;
+  long long samples = 0;
+  for (size_t i = 0; i < rep.learn.history.size(); ++i) {
+    const auto& r = rep.learn.history[i];
+    samples += r.samples;
+    t["anneal"].push_back(backend + "," + Int(static_cast<long long>(seed)) + "," + Int(r.k) + "," + Num(r.gamma) +
+                          "," + Int(samples) + "," + Num(rep.metrics[i].W_rel_err) + "," + ToString(rep.learn.status) +
+                          "," + Bool(rep.task.success));
+  }
   return t;
 }
 
@@ -284,7 +320,8 @@ std::string Eta(double s) {
 
 const std::vector<std::string>& ExperimentNames() {
   static const std::vector<std::string> names = {"convergence", "episode_length", "threshold", "discount",
-                                                 "exploration", "lesion_timing",  "robustness"};
+                                                 "exploration", "lesion_timing",  "robustness",
+                                                 "recovery",    "samples",        "anneal"};
   return names;
 }
 
@@ -305,6 +342,9 @@ const std::map<std::string, std::string>& TableHeaders() {
       {"lesion_timing", "plant,backend,timing,k,lesioned,rel_to_intact_opt,rel_to_lesioned_opt"},
       {"lesion_trajectories", "plant,backend,timing,condition,t,time,q1,q2"},
       {"robustness", "plant,backend,timing,percent,seed,subset,units,status,task_success,dare_task_success,W_rel_err"},
+      {"recovery", "plant,backend,timing,percent,seed,subset,units,status,task_success,dare_task_success,W_rel_err"},
+      {"samples", "plant,backend,strategy,seed,k,samples,W_rel_err"},
+      {"anneal", "backend,seed,k,gamma,samples,W_rel_err,status,task_success"},
   };
   return h;
 }
@@ -342,6 +382,19 @@ std::vector<ExperimentRun> PlanRuns(const ReproduceOptions& opt) {
             for (int sd = 1; sd <= seeds; ++sd)
               for (int sub = 0; sub < subsets; ++sub)
                 add("robustness", [=] { return Robustness(p, b, tm, pc, sd, sub); });
+      // Beyond the paper: the quick run keeps these to the linear model (annealing on MuJoCo is slow).
+      const bool beyond = !opt.quick || b == "linear";
+      if (selected("recovery") && p == "cartpole" && beyond)
+        for (int tm = 0; tm < 3; ++tm)
+          for (int pc : {20, 50, 80})
+            for (int sd = 1; sd <= seeds; ++sd)
+              for (int sub = 0; sub < subsets; ++sub)
+                add("recovery", [=] { return Robustness(p, b, tm, pc, sd, sub, true); });
+      if (selected("samples") && beyond)
+        for (const char* st : {"paper", "reuse"})
+          for (int sd = 1; sd <= seeds; ++sd) add("samples", [=] { return Samples(p, b, st, sd); });
+      if (selected("anneal") && p == "cartpole" && beyond)
+        for (int sd = 1; sd <= seeds; ++sd) add("anneal", [=] { return AnnealFromZeroRun(b, sd); });
     }
   if (selected("threshold"))
     for (const auto& p : {std::string("pointmass"), std::string("cartpole")})
