@@ -49,6 +49,8 @@ struct Source {
   Problem problem;
   Eigen::MatrixXd W;
   std::vector<IterationRecord> history;  // learning episodes (when learned here)
+  bool diverged = false;                 // learning ended in an episode that has no record
+  int lesion_episode = -1;               // first lesioned learning episode, or -1
   Eigen::MatrixXd W_star;
   std::string description;
 };
@@ -157,6 +159,9 @@ Source LearnPolicy(const Settings& s) {
   src.problem = rep.problem;
   src.W = rep.learn.W;
   src.history = rep.learn.history;
+  src.diverged = rep.learn.status == LearnStatus::kDiverged &&
+                 static_cast<size_t>(rep.learn.iterations) > rep.learn.history.size();
+  src.lesion_episode = rep.learn.lesion_episode;
   src.W_star = rep.W_star;
   std::ostringstream d;
   d << "learned on the linear model (" << rep.learn.iterations << " episodes, " << ToString(rep.learn.status)
@@ -255,6 +260,25 @@ RenderJobResult RunRenderJob(const RenderJobSettings& job) {
       if (!q.empty()) sub += (sub.empty() ? "" : ",  ") + q;
       if (!lesion.empty()) sub += ",  lesioned";
       cards.push_back({"episode " + std::to_string(rec.k), sub});
+    }
+    // A run that diverged ended in an episode of the last W with no record (no regression was
+    // solved): show it too, it is the episode in which the lesion or the policy failed.
+    if (src.diverged) {
+      const int k = src.history.empty() ? 0 : src.history.back().k + 1;
+      RecordedEpisode header;
+      header.k = k;
+      header.title = "learning: policy W_" + std::to_string(k) + " (diverged)";
+      std::vector<int> lesion;
+      if (job.lesion_at == "render" || (src.lesion_episode >= 0 && k >= src.lesion_episode)) lesion = job.lesion;
+      header.lesion = lesion;
+      plant.SetLesion(lesion);
+      bool fell = false;
+      episodes.push_back(RunEpisode(plant, src.W, Omega0, T, job.out.fps, header, cart, &fell));
+      std::string sub = "learning diverged";
+      const std::string q = quality(episodes.back(), fell);
+      if (!q.empty()) sub += ",  " + q;
+      if (!lesion.empty()) sub += ",  lesioned";
+      cards.push_back({"episode " + std::to_string(k), sub});
     }
   } else {
     RecordedEpisode header;
