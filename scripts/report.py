@@ -10,7 +10,10 @@ import math
 import os
 import statistics
 import sys
+import warnings
 from collections import defaultdict
+
+warnings.filterwarnings("ignore", message="No artists with labels")
 
 try:
     import matplotlib
@@ -260,6 +263,59 @@ def fig_lesions(d, rows, traj, figs):
     save(fig, d, "fig_lesions", figs)
 
 
+GAP_NAMES = {"W_star_paper": "W* of the paper's Euler model", "W_star_mujoco": "W* of MuJoCo's linearisation",
+             "learned_linear": "W learned on the linear model"}
+
+
+def gap_name(c):
+    if c.startswith("learned_mujoco_"):
+        return f"W learned on MuJoCo (θ0 ≤ {c[len('learned_mujoco_'):].replace('deg', '°')})"
+    return GAP_NAMES.get(c, c)
+
+
+def gap_basins(rows):
+    """Largest θ0 of the grid up to which every start balances, per (controller, plant)."""
+    by = defaultdict(list)
+    for r in rows:
+        by[(r["controller"], r["plant"])].append((fnum(r["theta0_deg"]), r["success"] == "1"))
+    basins = {}
+    for key, pts in by.items():
+        b = 0.0
+        for th, ok in sorted(pts):
+            if not ok:
+                break
+            b = th
+        basins[key] = b
+    return basins
+
+
+def fig_gap(d, rows, traj, figs):
+    fig, axes = plt.subplots(1, 3, figsize=(16, 4.2))
+    ctrls = sorted({r["controller"] for r in rows})
+    for ci, c in enumerate(ctrls):
+        for pl, style in [("mujoco", "-"), ("linear", ":")]:
+            pts = sorted((fnum(r["theta0_deg"]), fnum(r["max_abs_theta_deg"])) for r in rows
+                         if r["controller"] == c and r["plant"] == pl)
+            axes[0].plot([q[0] for q in pts], [min(q[1], 180) for q in pts], style, color=f"C{ci}",
+                         label=f"{gap_name(c)} on {pl}")
+    axes[0].set_xlabel("initial angle θ0 (deg)")
+    axes[0].set_ylabel("max |θ| (deg; an episode stops when the pole falls)")
+    axes[0].set_title("Cart-pole: linear theory vs MuJoCo physics")
+    axes[0].legend(fontsize=6)
+    for ax, pl in [(axes[1], "mujoco"), (axes[2], "linear")]:
+        for th in sorted({fnum(r["theta0_deg"]) for r in traj}):
+            pts = [(fnum(r["time"]), fnum(r["theta_deg"])) for r in traj
+                   if r["controller"] == "W_star_mujoco" and r["plant"] == pl and fnum(r["theta0_deg"]) == th]
+            if pts:
+                ax.plot([q[0] for q in pts], [q[1] for q in pts], label=f"θ0 = {th:g}°")
+        ax.set_ylim(-100, 100)
+        ax.set_xlabel("time (s)")
+        ax.set_ylabel("θ (deg)")
+        ax.set_title(f"θ(t) under W* of MuJoCo's linearisation, on {'MuJoCo' if pl == 'mujoco' else 'the linear model'}")
+        ax.legend(fontsize=7)
+    save(fig, d, "fig_gap", figs)
+
+
 def robustness_counts(rows):
     cells = defaultdict(lambda: [0, 0, 0])
     for r in rows:
@@ -313,6 +369,8 @@ def main():
             fig_exploration(d, t["exploration"], t.get("exploration_w", []), figs)
         if t.get("lesion_timing"):
             fig_lesions(d, t["lesion_timing"], t.get("lesion_trajectories", []), figs)
+        if t.get("gap"):
+            fig_gap(d, t["gap"], t.get("gap_trajectories", []), figs)
     else:
         print("report.py: matplotlib is not installed (apt-get install python3-matplotlib): "
               "writing report.md without figures", file=sys.stderr)
@@ -404,6 +462,20 @@ def main():
                                "not reproduced for lesions ≥ 20 %: the policy in use destabilises the lesioned plant "
                                "and Algorithm 1 cannot recover through an inadmissible policy" if s < 0.5 * n else "confirmed"))
 
+    gap = t.get("gap", [])
+    basins = gap_basins(gap) if gap else {}
+    gtrain = {r["controller"]: r for r in t.get("gap_training", [])}
+    if gap:
+        lin = [v for (c, pl), v in basins.items() if pl == "linear"]
+        muj = [v for (c, pl), v in basins.items() if pl == "mujoco"]
+        small = [r for c, r in gtrain.items() if r["backend"] == "mujoco" and r["status"] == "converged"]
+        small_txt = "; ".join(f"trained on MuJoCo with θ0 ≤ {fnum(r['theta0_max_deg']):g}°: converged, "
+                              f"‖W−W*_MuJoCo‖/‖W*_MuJoCo‖ = {fnum(r['W_rel_err']):.1e}" for r in small)
+        claims.append(("(linear plants only) the learned controller balances the cart-pole",
+                       f"basin of every controller: {min(lin):g}–{max(lin):g}° on the linear model, "
+                       f"{min(muj):g}–{max(muj):g}° on MuJoCo" + (f"; {small_txt}" if small_txt else ""),
+                       "finding: the linear theory holds on the real pendulum only for |θ0| ≲ 15°"))
+
     out.append("## Claims")
     out.append("")
     out.append("| paper says | we measured | verdict |")
@@ -419,6 +491,39 @@ def main():
         out.append("")
         out.append(robustness_table(cells))
         out.append("")
+    if gap:
+        out.append("## The nonlinear gap (MuJoCo cart-pole)")
+        out.append("")
+        out.append("Basin of attraction: the largest initial angle θ0 of the grid up to which every start balances "
+                   "(|θ_T| ≤ 0.5°, never past the fall angle), for each controller on the paper's linear model "
+                   "and on MuJoCo:")
+        out.append("")
+        out.append("| controller | linear model | MuJoCo |")
+        out.append("|---|---|---|")
+        for c in sorted({k[0] for k in basins}):
+            out.append(f"| {gap_name(c)} | {basins.get((c, 'linear'), float('nan')):g}° | {basins.get((c, 'mujoco'), float('nan')):g}° |")
+        out.append("")
+        ol = t.get("gap_openloop", [])
+        if ol:
+            out.append("Open loop at zero force, θ after 0.5 s (degrees): MuJoCo against its own exact linearisation "
+                       "and against the paper's Euler model:")
+            out.append("")
+            out.append("| θ0 | MuJoCo | exact linearisation (error) | paper's Euler model (error) |")
+            out.append("|---|---|---|---|")
+            for r in sorted(ol, key=lambda r: fnum(r["theta0_deg"])):
+                m_, l_, e_ = fnum(r["mujoco_deg"]), fnum(r["linearised_deg"]), fnum(r["euler_deg"])
+                out.append(f"| {fnum(r['theta0_deg']):g}° | {m_:.2f} | {l_:.2f} ({l_ - m_:+.2f}) | {e_:.2f} ({e_ - m_:+.2f}) |")
+            out.append("")
+        if gtrain:
+            out.append("Training runs of the study (the MuJoCo ones learn at θ0 ~ U(−θmax, θmax)):")
+            out.append("")
+            out.append("| controller | backend | θmax | status | episodes | ‖W−W*‖/‖W*‖ | vs paper's W* | task |")
+            out.append("|---|---|---|---|---|---|---|---|")
+            for c, r in sorted(gtrain.items()):
+                out.append(f"| {c} | {r['backend']} | {fnum(r['theta0_max_deg']):g}° | {r['status']} | {r['iterations']} | "
+                           f"{fnum(r['W_rel_err']):.1e} | {fnum(r['W_rel_err_paper']):.1e} | "
+                           f"{'success' if r['task_success'] == '1' else 'failed'} |")
+            out.append("")
     rec = t.get("recovery", [])
     smp = t.get("samples", [])
     ann = t.get("anneal", [])
@@ -489,8 +594,19 @@ def main():
         "fig_discount": "Running cost of W*_γ for several discounts.",
         "fig_exploration": "Exploration σ²: final accuracy and the spread of learned policies over seeds.",
         "fig_lesions": "Lesions before learning, at k1 = 5 and after convergence (50 % of the units).",
+        "fig_gap": "The nonlinear gap: max |θ| against θ0 for each controller on both plants, and θ(t) from several starts.",
         "fig_samples": "Beyond the paper: environment steps against accuracy, Algorithm 1 and sample reuse.",
     }
+    vdir = os.path.join(d, "videos")
+    videos = sorted(f for f in os.listdir(vdir) if f.endswith(".mp4")) if os.path.isdir(vdir) else []
+    if videos:
+        out.append("## Videos")
+        out.append("")
+        out.append("Rendered on MuJoCo (`--video`, as `epinet render`) with policies learned on the linear model:")
+        out.append("")
+        for v in videos:
+            out.append(f"* [videos/{v}](videos/{v})")
+        out.append("")
     if figs:
         out.append("## Figures")
         out.append("")

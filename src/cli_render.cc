@@ -6,6 +6,7 @@
 
 #include "cli_commands.h"
 #include "config.h"
+#include "mujoco_model.h"
 #include "render_job.h"
 
 namespace epinet {
@@ -19,6 +20,7 @@ struct RenderFlags {
 };
 
 int DoRender(RenderFlags& f) {
+  RouteMujocoWarningsToStderr();
   render::RenderJobSettings& job = f.job;
   if (f.seed) {
     if (*f.seed < 0) throw ConfigError("--seed must be non-negative");

@@ -1,8 +1,11 @@
 #include "mujoco_model.h"
 
+#include <atomic>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
+#include <mutex>
 #include <set>
 #include <stdexcept>
 
@@ -26,7 +29,13 @@ MjModelPtr LoadMujocoModel(const std::string& path) {
   if (!std::filesystem::is_regular_file(path, ec))
     throw ConfigError("model file " + path + " does not exist or is not a regular file");
   char err[1024] = "";
-  mjModel* m = mj_loadXML(path.c_str(), nullptr, err, sizeof err);
+  mjModel* m = nullptr;
+  {
+    // The MJCF parser keeps global state; epinet reproduce loads models from several threads.
+    static std::mutex load_mutex;
+    std::lock_guard<std::mutex> lock(load_mutex);
+    m = mj_loadXML(path.c_str(), nullptr, err, sizeof err);
+  }
   if (!m) {
     std::string msg = err;
     for (char& c : msg)
@@ -47,14 +56,38 @@ std::string DefaultModelPath(const std::string& plant) {
   return std::string(EPINET_MODEL_DIR) + "/" + plant + ".xml";
 }
 
-void RouteMujocoWarningsToStderr() {
-  mju_user_warning = [](const char* msg) {
-    std::string line = msg;
-    for (char& c : line)
-      if (c == '\n') c = ' ';
-    std::fprintf(stderr, "epinet: MuJoCo warning: %s\n", line.c_str());
+namespace {
+
+std::atomic<long> g_warning_count{0};
+
+void PrintLine(const char* prefix, const char* msg) {
+  std::string line = msg;
+  for (char& c : line)
+    if (c == '\n') c = ' ';
+  std::fprintf(stderr, "epinet: %s: %s\n", prefix, line.c_str());
+}
+
+void RouteMujocoErrors() {
+  mju_user_error = [](const char* msg) {
+    PrintLine("MuJoCo error", msg);
+    std::fflush(stderr);
+    std::_Exit(1);  // mju_error must not return; nothing half-written is renamed into place
   };
 }
+
+}  // namespace
+
+void RouteMujocoWarningsToStderr() {
+  RouteMujocoErrors();
+  mju_user_warning = [](const char* msg) { PrintLine("MuJoCo warning", msg); };
+}
+
+void CountMujocoWarnings() {
+  RouteMujocoErrors();
+  mju_user_warning = [](const char*) { g_warning_count.fetch_add(1, std::memory_order_relaxed); };
+}
+
+long MujocoWarningCount() { return g_warning_count.load(); }
 
 std::string MujocoName(const mjModel* m, int type, int id) {
   const char* name = mj_id2name(m, type, id);

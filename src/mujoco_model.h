@@ -56,7 +56,15 @@ int SubstepCount(const mjModel* m, double dt);
 // Routes MuJoCo's warnings to stderr as one line "epinet: MuJoCo warning: …" instead of its
 // default (stdout plus a MUJOCO_LOG.TXT in the working directory). Process-wide: the command
 // line calls it once; tests install their own handlers.
+// MuJoCo's fatal errors (mju_error: an internal inconsistency, out of memory) become one line
+// "epinet: MuJoCo error: …" on stderr and exit status 1, instead of MuJoCo's default (a log file
+// and exit without a message on stderr).
 void RouteMujocoWarningsToStderr();
+
+// For batch work (epinet reproduce) where diverging policies are expected and detected from the
+// state: MuJoCo's warnings are counted, not printed (fatal errors as above).
+void CountMujocoWarnings();
+long MujocoWarningCount();
 
 // "name" of object `id` of type `type`, or "#id" if it has none.
 std::string MujocoName(const mjModel* m, int type, int id);

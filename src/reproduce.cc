@@ -21,6 +21,8 @@
 #include "learn_job.h"
 #include "lqr.h"
 #include "mujoco_backend.h"
+#include "mujoco_gap.h"
+#include "mujoco_model.h"
 #include "problem.h"
 
 #ifndef EPINET_SOURCE_DIR
@@ -307,6 +309,36 @@ TableRows AnnealFromZeroRun(const std::string& backend, std::uint64_t seed) {
   return t;
 }
 
+// The nonlinear-vs-linearised gap study on the MuJoCo cart-pole (epinet gap): basins of
+// attraction of four kinds of controllers on both plants, and the open-loop divergence table.
+TableRows Gap(bool quick) {
+  const Settings s = Base("cartpole", "mujoco", 1);
+  GapSettings g;
+  if (quick) {
+    g.theta0_step_deg = 1.0;
+    g.train_theta0_max_deg = {2.0};
+  }
+  const GapResult r = RunGapStudy(s, g);
+  TableRows t;
+  for (const GapRow& row : r.rows)
+    t["gap"].push_back(row.controller + "," + row.plant + "," + Num(row.theta0_deg) + "," + Bool(row.success) + "," +
+                       Num(row.max_abs_theta_deg) + "," + Num(row.cost));
+  for (const OpenLoopRow& o : r.openloop)
+    t["gap_openloop"].push_back(Num(o.theta0_deg) + "," + Num(o.mujoco_deg) + "," + Num(o.linearised_deg) + "," +
+                                Num(o.euler_deg));
+  for (const auto& [name, tr] : r.summary.at("training").items())
+    t["gap_training"].push_back(name + "," + tr.value("backend", "") + "," + Num(tr.value("theta0_max", NAN)) + "," +
+                                tr.value("status", "") + "," + Int(tr.value("iterations", 0)) + "," +
+                                Num(tr.value("W_rel_err", NAN)) + "," + Num(tr.value("W_rel_err_paper", NAN)) + "," +
+                                Bool(tr.value("task_success", false)));
+  const double dt = s.dt;
+  for (const GapTrajectory& tr : r.trajectories)
+    for (size_t k = 0; k < tr.theta_deg.size(); ++k)
+      t["gap_trajectories"].push_back(tr.controller + "," + tr.plant + "," + Num(tr.theta0_deg) + "," +
+                                      Num(static_cast<double>(k) * dt) + "," + Num(tr.theta_deg[k]));
+  return t;
+}
+
 std::string Eta(double s) {
   char b[32];
   if (s < 90)
@@ -321,7 +353,8 @@ std::string Eta(double s) {
 const std::vector<std::string>& ExperimentNames() {
   static const std::vector<std::string> names = {"convergence", "episode_length", "threshold", "discount",
                                                  "exploration", "lesion_timing",  "robustness",
-                                                 "recovery",    "samples",        "anneal"};
+                                                 "gap",         "recovery",       "samples",
+                                                 "anneal"};
   return names;
 }
 
@@ -345,6 +378,10 @@ const std::map<std::string, std::string>& TableHeaders() {
       {"recovery", "plant,backend,timing,percent,seed,subset,units,status,task_success,dare_task_success,W_rel_err"},
       {"samples", "plant,backend,strategy,seed,k,samples,W_rel_err"},
       {"anneal", "backend,seed,k,gamma,samples,W_rel_err,status,task_success"},
+      {"gap", "controller,plant,theta0_deg,success,max_abs_theta_deg,cost"},
+      {"gap_training", "controller,backend,theta0_max_deg,status,iterations,W_rel_err,W_rel_err_paper,task_success"},
+      {"gap_openloop", "theta0_deg,mujoco_deg,linearised_deg,euler_deg"},
+      {"gap_trajectories", "controller,plant,theta0_deg,time,theta_deg"},
   };
   return h;
 }
@@ -361,6 +398,9 @@ std::vector<ExperimentRun> PlanRuns(const ReproduceOptions& opt) {
   const std::vector<std::string> plants = {"pointmass", "cartpole"};
   std::vector<ExperimentRun> runs;
   auto add = [&](const std::string& e, std::function<TableRows()> f) { runs.push_back({e, std::move(f)}); };
+  // The gap study first: it is the longest single run, so the pool starts it early.
+  if (selected("gap") && std::find(opt.backends.begin(), opt.backends.end(), "mujoco") != opt.backends.end())
+    add("gap", [q = opt.quick] { return Gap(q); });
   for (const auto& b : opt.backends)
     for (const auto& p : plants) {
       if (selected("convergence"))
@@ -405,6 +445,10 @@ std::vector<ExperimentRun> PlanRuns(const ReproduceOptions& opt) {
 
 int RunReproduce(const ReproduceOptions& opt) {
   const std::vector<ExperimentRun> runs = PlanRuns(opt);
+  // Diverging policies (a lesion, a large start) make MuJoCo warn about unstable simulations;
+  // the runs detect divergence from the state, so the warnings are counted, not printed.
+  CountMujocoWarnings();
+  const long warnings_before = MujocoWarningCount();
   std::vector<size_t> mine;
   for (size_t i = 0; i < runs.size(); ++i)
     if (static_cast<int>(i % opt.shard_count) == opt.shard_index) mine.push_back(i);
@@ -468,6 +512,7 @@ int RunReproduce(const ReproduceOptions& opt) {
     written.push_back(table);
   }
   manifest["tables"] = written;
+  manifest["mujoco_warnings"] = MujocoWarningCount() - warnings_before;
   manifest["wall_s"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   WriteFileAtomic(opt.out + "/manifest.json", manifest.dump(2) + "\n");
   return static_cast<int>(mine.size());

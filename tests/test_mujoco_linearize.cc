@@ -132,7 +132,9 @@ TEST_F(MujocoParity, DiscreteMapConvergesToZohAtFirstOrder) {
       const double richardson = 2.0 * d.norm() / z.norm();
       EXPECT_LE(err, 1.1 * richardson) << "N = " << N;
       EXPECT_GE(err, 0.9 * richardson) << "N = " << N;
-      if (kappa_prev > 0) EXPECT_NEAR(N * err, kappa_prev, 0.02 * kappa_prev) << "not first order";
+      if (kappa_prev > 0) {
+        EXPECT_NEAR(N * err, kappa_prev, 0.02 * kappa_prev) << "not first order";
+      }
       kappa_prev = N * err;
       if (std::string(file) == "cartpole.xml") {
         // SPEC §6 golden values: 5.9e-3 at N = 10, 1.2e-3 at N = 50 (relative Frobenius of [A B]).

@@ -1,4 +1,5 @@
 // `epinet reproduce` on a tiny grid: table columns, a few known facts, and jobs-independence.
+#include <algorithm>
 #include <gtest/gtest.h>
 #include <unistd.h>
 
@@ -65,8 +66,12 @@ TEST_F(Reproduce, ThresholdAndLesionFacts) {
   const auto thr = ReadCsv(dir_ / "a/threshold.csv");
   ASSERT_FALSE(thr.empty());
   for (const auto& r : thr) {
-    if (r.at("T_minus_p") == "-1") EXPECT_EQ(r.at("status"), "rank_deficient") << r.at("n");
-    if (r.at("T_minus_p") == "0") EXPECT_EQ(r.at("status"), "converged") << r.at("n");
+    if (r.at("T_minus_p") == "-1") {
+      EXPECT_EQ(r.at("status"), "rank_deficient") << r.at("n");
+    }
+    if (r.at("T_minus_p") == "0") {
+      EXPECT_EQ(r.at("status"), "converged") << r.at("n");
+    }
   }
   const auto rob = ReadCsv(dir_ / "a/robustness.csv");
   int pm80 = 0, pm80_ok = 0;
@@ -94,6 +99,42 @@ TEST_F(Reproduce, ResultsDoNotDependOnJobsOrSharding) {
   RunReproduce(s2);
   MergeShards({s1.out, s2.out}, (dir_ / "merged").string());
   EXPECT_EQ(Slurp(dir_ / "j1/threshold.csv"), Slurp(dir_ / "merged/threshold.csv"));
+}
+
+// On MuJoCo: the point mass (linear dynamics) still converges to its W*; the gap study's
+// basins show the linear theory holding to 60° on the linear model but only ~15° on the
+// real pendulum (SPEC §6); and the CSVs do not depend on --jobs with MuJoCo in the threads.
+TEST_F(Reproduce, MujocoFactsAndJobsIndependence) {
+  ReproduceOptions a = Options("m2", {"convergence", "gap"}, 2), b = Options("m1", {"convergence", "gap"}, 1);
+  a.backends = b.backends = {"mujoco"};
+  RunReproduce(a);
+  RunReproduce(b);
+  for (const char* table : {"convergence.csv", "gap.csv", "gap_openloop.csv", "gap_training.csv"})
+    EXPECT_EQ(Slurp(dir_ / "m1" / table), Slurp(dir_ / "m2" / table)) << table;
+
+  std::map<std::string, double> final_err;  // seed → last W_rel_err of the point mass
+  for (const auto& r : ReadCsv(dir_ / "m2/convergence.csv"))
+    if (r.at("plant") == "pointmass") final_err[r.at("seed")] = std::stod(r.at("W_rel_err"));
+  ASSERT_EQ(final_err.size(), 2u);
+  for (const auto& [seed, err] : final_err) EXPECT_LE(err, 1e-8) << "seed " << seed;
+
+  // Basin of W* of MuJoCo's linearisation: largest θ0 up to which every start balances.
+  std::map<std::string, std::vector<std::pair<double, bool>>> pts;
+  for (const auto& r : ReadCsv(dir_ / "m2/gap.csv"))
+    if (r.at("controller") == "W_star_mujoco")
+      pts[r.at("plant")].push_back({std::stod(r.at("theta0_deg")), r.at("success") == "1"});
+  auto basin = [](std::vector<std::pair<double, bool>> v) {
+    std::sort(v.begin(), v.end());
+    double b = 0;
+    for (const auto& [th, ok] : v) {
+      if (!ok) break;
+      b = th;
+    }
+    return b;
+  };
+  EXPECT_EQ(basin(pts["linear"]), 60.0);
+  EXPECT_GE(basin(pts["mujoco"]), 10.0);
+  EXPECT_LE(basin(pts["mujoco"]), 20.0);
 }
 
 TEST_F(Reproduce, UnknownExperimentIsRejected) {
