@@ -71,7 +71,10 @@ Settings SettingsFromJson(const json& j, Settings s) {
     if (T < 1 || T > 10000000) Fail("config key \"T\" must be a positive episode length, got " + std::to_string(T));
     s.T = static_cast<int>(T);
   }
-  if (j.contains("sigma2")) s.sigma2 = GetNumber(j["sigma2"], "sigma2");
+  if (j.contains("sigma2")) {
+    s.sigma2 = GetNumber(j["sigma2"], "sigma2");
+    s.sigma2_given = true;
+  }
   if (j.contains("seed")) {
     const long long seed = GetInteger(j["seed"], "seed");
     if (seed < 0) Fail("config key \"seed\" must be non-negative");
@@ -137,7 +140,10 @@ Settings SettingsFromJson(const json& j, Settings s) {
     }
   }
   if (j.contains("divergence_bound")) s.divergence_bound = GetNumber(j["divergence_bound"], "divergence_bound");
-  if (j.contains("theta0_max")) s.theta0_max_deg = GetNumber(j["theta0_max"], "theta0_max");
+  if (j.contains("theta0_max")) {
+    s.theta0_max_deg = GetNumber(j["theta0_max"], "theta0_max");
+    s.theta0_max_given = true;
+  }
   if (j.contains("model")) s.model = GetString(j["model"], "model");
   auto names = [&](const char* key, std::vector<std::string>& dst) {
     if (!j.contains(key)) return;
@@ -234,6 +240,10 @@ void ResolveSettings(Settings& s) {
     Fail("T = " + std::to_string(s.T) + " is below the number of unknowns p = " + std::to_string(p) +
          " (n = " + std::to_string(s.n) + "): the regression would be under-determined");
   if (s.backend == "mujoco" && s.plant == "cartpole" && !s.tol_given) s.tol = kMujocoTol;
+  if (s.backend == "mujoco" && s.plant == "cartpole" && s.strategy.recover_enabled()) {
+    if (!s.theta0_max_given) s.theta0_max_deg = kMujocoSmallSignalTheta0Deg;
+    if (!s.sigma2_given) s.sigma2 = kMujocoSmallSignalSigma2;
+  }
   if (!(s.fall_angle_deg > 0)) Fail("fall_angle must be positive (degrees)");
   if (s.W0 == "default") s.W0 = (s.plant == "pointmass") ? "zero" : (s.backend == "mujoco" ? "paper" : "nominal");
   if (s.W0 == "nominal" && s.plant != "cartpole") Fail("W0 \"nominal\" is defined for the cart-pole only");

@@ -30,6 +30,11 @@ class ConfigError : public std::invalid_argument {
 // remainder (cart-pole trained at θ0 ≤ 2°: ‖ΔH‖/‖H‖ ≈ 2e-4…2e-3 once converged, measured),
 // and a tolerance below that floor only runs to max_iter.
 constexpr double kMujocoTol = 1e-3;
+// Discount annealing and lesion recovery on the MuJoCo cart-pole run through unstable closed
+// loops; their data must stay in the pendulum's linear regime (at the paper's θ0 ≤ 10° a 5-step
+// rollout of W = 0 reaches ~40° and the regression is meaningless). Their defaults there:
+constexpr double kMujocoSmallSignalTheta0Deg = 0.01;
+constexpr double kMujocoSmallSignalSigma2 = 1e-6;
 
 struct Settings {
   std::string plant = "pointmass";  // "pointmass" | "cartpole"
@@ -38,7 +43,8 @@ struct Settings {
   double dt = 0.1;
   double gamma = 0.99;
   int T = 0;  // 0 = the plant's paper value (500 point mass, 400 cart-pole)
-  double sigma2 = 0.01;
+  double sigma2 = 0.01;  // MuJoCo cart-pole with annealing/recovery: kMujocoSmallSignalSigma2 unless given
+  bool sigma2_given = false;
   std::uint64_t seed = 1;
   double tol = 1e-6;  // stop rule; MuJoCo cart-pole: kMujocoTol unless the config sets it
   bool tol_given = false;  // the config set "tol"
@@ -52,7 +58,8 @@ struct Settings {
   std::optional<LesionSchedule> lesion;
   LstsqSolver solver = LstsqSolver::kQR;
   double divergence_bound = 1e8;
-  double theta0_max_deg = 10.0;  // cart-pole D: θ0 ~ U(−θmax, θmax)
+  double theta0_max_deg = 10.0;  // cart-pole D: θ0 ~ U(−θmax, θmax) (see kMujocoSmallSignalTheta0Deg)
+  bool theta0_max_given = false;
   PointMassParams pointmass;
   Eigen::Vector2d target{1.0, 0.0};  // point-mass target p_T
   CartPoleParams cartpole;

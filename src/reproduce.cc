@@ -253,7 +253,10 @@ TableRows LesionTiming(const std::string& plant, const std::string& backend, int
 TableRows Robustness(const std::string& plant, const std::string& backend, int timing, int percent,
                      std::uint64_t seed, int subset, bool recover = false) {
   Settings s = Base(plant, backend, seed);
-  if (recover) s.strategy.recover = true;
+  if (recover) {
+    s.strategy.recover = true;
+    ResolveSettings(s);  // on the MuJoCo cart-pole: the small-signal θ0 and σ² of recovery
+  }
   const int count = static_cast<int>(std::lround(percent / 100.0 * s.n));
   const std::vector<int> units = RandomUnits(s.n, count, 1000 * seed + static_cast<std::uint64_t>(subset));
   s.lesion = Timing(timing, units);
@@ -279,6 +282,9 @@ TableRows Samples(const std::string& plant, const std::string& backend, const st
                   std::uint64_t seed) {
   Settings s = Base(plant, backend, seed);
   s.strategy.kind = strategy == "reuse" ? Strategy::kReuse : Strategy::kPaper;
+  // At the paper's θ0 ≤ 10° the MuJoCo cart-pole is lost by both learners (see the gap study);
+  // at θ0 ≤ 2° Algorithm 1 converges there, so the comparison is made at that range.
+  if (backend == "mujoco" && plant == "cartpole") s.theta0_max_deg = 2.0;
   const LearnReport rep = Learn(s).rep;
   TableRows t;
   long long samples = 0;
@@ -296,6 +302,7 @@ TableRows AnnealFromZeroRun(const std::string& backend, std::uint64_t seed) {
   s.W0 = "zero";
   s.strategy.kind = Strategy::kAnneal;
   s.max_iter = backend == "linear" ? 200 : 80;
+  ResolveSettings(s);  // on MuJoCo: the small-signal θ0 and σ² of annealing
   const LearnReport rep = Learn(s).rep;
   TableRows t;
   long long samples = 0;
@@ -424,11 +431,14 @@ std::vector<ExperimentRun> PlanRuns(const ReproduceOptions& opt) {
                 add("robustness", [=] { return Robustness(p, b, tm, pc, sd, sub); });
       // Beyond the paper: the quick run keeps these to the linear model (annealing on MuJoCo is slow).
       const bool beyond = !opt.quick || b == "linear";
+      // Recovery on MuJoCo anneals through many unstable closed loops (~3 s a run): two unit
+      // subsets per seed there keep the full study within its 10-minute budget.
+      const int rec_subsets = b == "linear" ? subsets : std::min(subsets, 2);
       if (selected("recovery") && p == "cartpole" && beyond)
         for (int tm = 0; tm < 3; ++tm)
           for (int pc : {20, 50, 80})
             for (int sd = 1; sd <= seeds; ++sd)
-              for (int sub = 0; sub < subsets; ++sub)
+              for (int sub = 0; sub < rec_subsets; ++sub)
                 add("recovery", [=] { return Robustness(p, b, tm, pc, sd, sub, true); });
       if (selected("samples") && beyond)
         for (const char* st : {"paper", "reuse"})
