@@ -58,6 +58,22 @@ TEST_F(MujocoLearn, CartPoleTrainedOnTwoDegreesBalances) {
   EXPECT_TRUE(r.task.success) << "max |theta| " << r.task.max_abs_theta_deg;
 }
 
+// Beyond the paper on MuJoCo: the cart-pole from W0 = 0 by discount annealing, with the
+// small-signal defaults that keep the rollouts of unstable policies in the linear regime.
+TEST_F(MujocoLearn, CartPoleFromZeroByAnnealing) {
+  const Settings s = MujocoSettings("cartpole", {{"W0", "zero"}, {"strategy", "anneal"}, {"seed", 2}});
+  EXPECT_EQ(s.theta0_max_deg, kMujocoSmallSignalTheta0Deg);
+  EXPECT_EQ(s.sigma2, kMujocoSmallSignalSigma2);
+  const LearnReport r = RunLearnOnBackend(s);
+  EXPECT_EQ(r.learn.status, LearnStatus::kConverged) << r.learn.message;
+  EXPECT_LE(r.W_rel_err, 1e-6);  // against MuJoCo's own W*; measured 3.3e-8 (seeds 1-6: 1e-8 ... 8e-8)
+  EXPECT_TRUE(r.task.success) << "max |theta| " << r.task.max_abs_theta_deg;
+  // A config that names theta0_max or sigma2 keeps them.
+  const Settings g = MujocoSettings("cartpole", {{"strategy", "anneal"}, {"theta0_max", 3}, {"sigma2", 0.02}});
+  EXPECT_EQ(g.theta0_max_deg, 3.0);
+  EXPECT_EQ(g.sigma2, 0.02);
+}
+
 TEST_F(MujocoLearn, SpecFactsOfTheSampledNonlinearPlant) {
   // SPEC §6: MuJoCo's discrete linearisation has unstable eigenvalue ≈ 1.7446; its optimum is
   // ~13 % from the paper's W*; the Euler-designed nominal W0 does not stabilise it, the
