@@ -10,21 +10,6 @@
 namespace epinet {
 namespace {
 
-long long SamplesTo(const LearnReport& rep, double tol) {
-  long long n = 0;
-  for (size_t i = 0; i < rep.learn.history.size(); ++i) {
-    n += rep.learn.history[i].samples;
-    if (rep.metrics[i].W_rel_err <= tol) return n;
-  }
-  return -1;
-}
-
-long long TotalSamples(const LearnResult& r) {
-  long long n = 0;
-  for (const IterationRecord& h : r.history) n += h.samples;
-  return n;
-}
-
 bool Success(const LearnReport& rep) { return rep.learn.status == LearnStatus::kConverged && rep.task.success; }
 
 // Does the lesioned plant's DARE optimum do the task (on the backend's plant)?
@@ -44,6 +29,21 @@ bool Feasible(const Settings& s, const std::vector<int>& units, const PlantBacke
 }
 
 }  // namespace
+
+long long SamplesTo(const LearnReport& rep, double tol) {
+  long long n = 0;
+  for (size_t i = 0; i < rep.learn.history.size(); ++i) {
+    n += rep.learn.history[i].samples;
+    if (rep.metrics[i].W_rel_err <= tol) return n;
+  }
+  return -1;
+}
+
+long long TotalSamples(const LearnResult& r) {
+  long long n = 0;
+  for (const IterationRecord& h : r.history) n += h.samples;
+  return n;
+}
 
 std::vector<ZeroStartRun> AnnealFromZero(const Settings& base, const std::vector<std::uint64_t>& seeds, double tol,
                                          const PlantBackend& backend) {

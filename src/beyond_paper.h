@@ -14,6 +14,11 @@
 
 namespace epinet {
 
+// Environment steps until the learned W_{k+1} first reaches ‖W − W*‖/‖W*‖ ≤ tol (−1 if never).
+long long SamplesTo(const LearnReport& rep, double tol);
+// Environment steps of the whole run.
+long long TotalSamples(const LearnResult& r);
+
 // ---- Cart-pole (or any plant) from W0 = 0 with strategy "anneal" --------------------------
 struct ZeroStartRun {
   std::uint64_t seed = 0;

@@ -30,21 +30,6 @@ Settings CartPole(std::uint64_t seed, Strategy kind) {
   return s;
 }
 
-long long TotalSamples(const LearnResult& r) {
-  long long n = 0;
-  for (const IterationRecord& rec : r.history) n += rec.samples;
-  return n;
-}
-
-// Environment steps until the learned W_{k+1} first reaches `tol` (−1 if never).
-long long SamplesTo(const LearnReport& rep, double tol) {
-  long long n = 0;
-  for (size_t i = 0; i < rep.learn.history.size(); ++i) {
-    n += rep.learn.history[i].samples;
-    if (rep.metrics[i].W_rel_err <= tol) return n;
-  }
-  return -1;
-}
 
 // The growth rate of noise-free rollouts is the closed loop's spectral radius: open-loop
 // cart-pole ρ(A) = 1.5565 (SPEC §4).
