@@ -236,12 +236,16 @@ def fig_exploration(d, rows, wrows, figs):
 def fig_lesions(d, rows, traj, figs):
     fig, axes = plt.subplots(2, 3, figsize=(15, 8))
     for pi, p in enumerate(PLANTS):
-        for tm in ["before", "k1", "converged"]:
-            pts = sorted((int(r["k"]), fnum(r["rel_to_intact_opt"]), fnum(r["rel_to_lesioned_opt"])) for r in rows
-                         if r["plant"] == p and r["backend"] == "linear" and r["timing"] == tm)
-            if pts:
-                axes[pi][0].semilogy([q[0] for q in pts], [max(q[1], 1e-16) for q in pts], "o-", ms=3, label=f"lesion {tm}")
-                axes[pi][1].semilogy([q[0] for q in pts], [max(q[2], 1e-16) for q in pts], "o-", ms=3, label=f"lesion {tm}")
+        for ti, tm in enumerate(["before", "k1", "converged"]):
+            for b in backends_of(rows):
+                pts = sorted((int(r["k"]), fnum(r["rel_to_intact_opt"]), fnum(r["rel_to_lesioned_opt"])) for r in rows
+                             if r["plant"] == p and r["backend"] == b and r["timing"] == tm)
+                if not pts:
+                    continue
+                style = "o-" if b == "linear" else "x--"
+                for col, idx in ((0, 1), (1, 2)):
+                    axes[pi][col].semilogy([q[0] for q in pts], [max(q[idx], 1e-16) for q in pts], style, ms=3,
+                                           color=f"C{ti}", label=f"lesion {tm} ({b})")
         axes[pi][0].set_title(f"{TITLE[p]}: |W_les - W*_full| / |W*_full| (50 % lesion)")
         axes[pi][1].set_title(f"{TITLE[p]}: distance to the lesioned optimum")
         for ax in axes[pi][:2]:
