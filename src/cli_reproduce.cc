@@ -94,12 +94,11 @@ int DoReproduce(const ReproduceFlags& f) {
     if (o.shard_count < 1 || o.shard_index < 0 || o.shard_index >= o.shard_count)
       throw ConfigError("--shard must be K/N with 1 <= K <= N, got \"" + f.shard + "\"");
   }
-#ifndef EPINET_WITH_RENDER
-  if (f.video) throw ConfigError("--video needs the rendering library: rebuild with -DEPINET_RENDER=ON");
-#endif
 #ifdef EPINET_WITH_RENDER
   if (f.video && render::FindExecutable("ffmpeg").empty())
     throw ConfigError("--video needs ffmpeg on PATH (apt-get install ffmpeg, or ./setup.sh)");
+#else
+  if (f.video) throw ConfigError("--video needs the rendering library: rebuild with -DEPINET_RENDER=ON");
 #endif
   PlanRuns(o);  // validates --only before any work
   CheckWritableOutput(o.out);

@@ -9,6 +9,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <iostream>
 #include <mutex>
 #include <numeric>
@@ -16,6 +17,7 @@
 #include <sstream>
 #include <thread>
 
+#include "beyond_paper.h"
 #include "config.h"
 #include "io.h"
 #include "learn_job.h"
@@ -43,11 +45,15 @@ std::string Num(double v) { return CsvNumber(v); }
 std::string Int(long long v) { return std::to_string(v); }
 std::string Bool(bool b) { return b ? "1" : "0"; }
 
-Settings Base(const std::string& plant, const std::string& backend, std::uint64_t seed) {
+// Resolved settings of a run; `adjust` sets keys that the resolution depends on (strategy,
+// W0: the MuJoCo cart-pole's small-signal defaults of annealing and recovery).
+Settings Base(const std::string& plant, const std::string& backend, std::uint64_t seed,
+              const std::function<void(Settings&)>& adjust = {}) {
   Settings s;
   s.plant = plant;
   s.backend = backend;
   s.seed = seed;
+  if (adjust) adjust(s);
   ResolveSettings(s);
   return s;
 }
@@ -222,7 +228,7 @@ TableRows Exploration(const std::string& plant, const std::string& backend, doub
   return t;
 }
 
-TableRows LesionTiming(const std::string& plant, const std::string& backend, int timing) {
+TableRows LesionTimingRun(const std::string& plant, const std::string& backend, int timing) {
   Settings s = Base(plant, backend, 1);
   const std::vector<int> units = RandomUnits(s.n, s.n / 2, 1);
   s.lesion = Timing(timing, units);
@@ -252,11 +258,9 @@ TableRows LesionTiming(const std::string& plant, const std::string& backend, int
 
 TableRows Robustness(const std::string& plant, const std::string& backend, int timing, int percent,
                      std::uint64_t seed, int subset, bool recover = false) {
-  Settings s = Base(plant, backend, seed);
-  if (recover) {
-    s.strategy.recover = true;
-    ResolveSettings(s);  // on the MuJoCo cart-pole: the small-signal θ0 and σ² of recovery
-  }
+  Settings s = Base(plant, backend, seed, [recover](Settings& x) {
+    if (recover) x.strategy.recover = true;
+  });
   const int count = static_cast<int>(std::lround(percent / 100.0 * s.n));
   const std::vector<int> units = RandomUnits(s.n, count, 1000 * seed + static_cast<std::uint64_t>(subset));
   s.lesion = Timing(timing, units);
@@ -280,29 +284,27 @@ TableRows Robustness(const std::string& plant, const std::string& backend, int t
 // Environment steps against accuracy for Algorithm 1 and for sample reuse (beyond the paper).
 TableRows Samples(const std::string& plant, const std::string& backend, const std::string& strategy,
                   std::uint64_t seed) {
-  Settings s = Base(plant, backend, seed);
-  s.strategy.kind = strategy == "reuse" ? Strategy::kReuse : Strategy::kPaper;
   // At the paper's θ0 ≤ 10° the MuJoCo cart-pole is lost by both learners (see the gap study);
   // at θ0 ≤ 2° Algorithm 1 converges there, so the comparison is made at that range.
-  if (backend == "mujoco" && plant == "cartpole") s.theta0_max_deg = 2.0;
-  const LearnReport rep = Learn(s).rep;
+  const Settings s = Base(plant, backend, seed, [&](Settings& x) {
+    if (backend == "mujoco" && plant == "cartpole") x.theta0_max_deg = 2.0;
+  });
+  const auto kind = strategy == "reuse" ? Strategy::kReuse : Strategy::kPaper;
+  const AccuracyCurve c = SamplesToAccuracy(s, {kind}, {seed}, 1e-8, *MakeBackend(s)).front();
   TableRows t;
-  long long samples = 0;
-  for (size_t i = 0; i < rep.learn.history.size(); ++i) {
-    samples += rep.learn.history[i].samples;
+  for (size_t i = 0; i < c.samples.size(); ++i)
     t["samples"].push_back(plant + "," + backend + "," + strategy + "," + Int(static_cast<long long>(seed)) + "," +
-                           Int(rep.learn.history[i].k) + "," + Int(samples) + "," + Num(rep.metrics[i].W_rel_err));
-  }
+                           Int(static_cast<long long>(i)) + "," + Int(c.samples[i]) + "," + Num(c.W_rel_err[i]));
   return t;
 }
 
 // The cart-pole from W0 = 0 by discount annealing (beyond the paper).
 TableRows AnnealFromZeroRun(const std::string& backend, std::uint64_t seed) {
-  Settings s = Base("cartpole", backend, seed);
-  s.W0 = "zero";
-  s.strategy.kind = Strategy::kAnneal;
-  s.max_iter = backend == "linear" ? 200 : 80;
-  ResolveSettings(s);  // on MuJoCo: the small-signal θ0 and σ² of annealing
+  const Settings s = Base("cartpole", backend, seed, [&backend](Settings& x) {
+    x.W0 = "zero";
+    x.strategy.kind = Strategy::kAnneal;
+    x.max_iter = backend == "linear" ? 200 : 80;
+  });
   const LearnReport rep = Learn(s).rep;
   TableRows t;
   long long samples = 0;
@@ -422,7 +424,7 @@ std::vector<ExperimentRun> PlanRuns(const ReproduceOptions& opt) {
         for (double s2 : {1e-8, 1e-6, 1e-4, 1e-2, 1.0})
           for (int sd = 1; sd <= seeds; ++sd) add("exploration", [=] { return Exploration(p, b, s2, sd); });
       if (selected("lesion_timing"))
-        for (int tm = 0; tm < 3; ++tm) add("lesion_timing", [=] { return LesionTiming(p, b, tm); });
+        for (int tm = 0; tm < 3; ++tm) add("lesion_timing", [=] { return LesionTimingRun(p, b, tm); });
       if (selected("robustness"))
         for (int tm = 0; tm < 3; ++tm)
           for (int pc = 10; pc <= 90; pc += 10)
