@@ -152,7 +152,9 @@ TEST(Greedy, HewerIterationConvergesQuadratically) {
   EXPECT_LT(err.back(), 1e-12);
   // Quadratic phase: once below 1e-2 the error at least squares (up to a constant).
   for (size_t k = 1; k < err.size(); ++k)
-    if (err[k - 1] < 1e-2 && err[k - 1] > 1e-7) EXPECT_LT(err[k], 10 * err[k - 1] * err[k - 1]);
+    if (err[k - 1] < 1e-2 && err[k - 1] > 1e-7) {
+      EXPECT_LT(err[k], 10 * err[k - 1] * err[k - 1]);
+    }
 }
 
 TEST(ExpectedCost, TraceIdentity) {
