@@ -1,5 +1,7 @@
 cmake_minimum_required(VERSION 3.25)
-project(epinet VERSION 0.1.0 LANGUAGES CXX)
+project(epinet VERSION 0.2.0 LANGUAGES CXX
+        DESCRIPTION "Episodically adapted network-based controllers on MuJoCo"
+        HOMEPAGE_URL "https://arxiv.org/abs/2504.07871")
 
 set(CMAKE_CXX_STANDARD 17)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -9,6 +11,7 @@ set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
 if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
 endif()
+include(GNUInstallDirs)
 
 option(EPINET_NATIVE "Optimise for the build machine's CPU (-march=native)" ON)
 option(EPINET_SANITIZE "Build with AddressSanitizer + UndefinedBehaviorSanitizer" OFF)
@@ -34,9 +37,31 @@ if(EPINET_SANITIZE)
 endif()
 
 add_subdirectory(src)
-if(EPINET_RENDER)
-  add_subdirectory(src/render)
-endif()
+
+# The build tree mirrors the install: <build>/share/epinet holds links to models/ and scripts/,
+# found relative to the binaries (DataDir in src/epinet/core/paths.h).
+file(MAKE_DIRECTORY ${CMAKE_BINARY_DIR}/share/epinet)
+foreach(dir models scripts)
+  file(CREATE_LINK ${PROJECT_SOURCE_DIR}/${dir} ${CMAKE_BINARY_DIR}/share/epinet/${dir} SYMBOLIC)
+endforeach()
+
+# Install: bin/epinet, the layer libraries and headers, share/epinet/{models,scripts}, and a
+# CMake package (find_package(epinet) → epinet::epinet).
+get_property(epinet_layers GLOBAL PROPERTY EPINET_LAYERS)
+install(TARGETS epinet RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(TARGETS ${epinet_layers} epinet_all EXPORT epinetTargets
+        ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR} LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
+install(DIRECTORY src/epinet DESTINATION ${CMAKE_INSTALL_INCLUDEDIR} FILES_MATCHING PATTERN "*.h")
+install(DIRECTORY ${PROJECT_BINARY_DIR}/generated/epinet DESTINATION ${CMAKE_INSTALL_INCLUDEDIR} FILES_MATCHING PATTERN "*.h")
+install(DIRECTORY models scripts DESTINATION ${CMAKE_INSTALL_DATADIR}/epinet PATTERN "__pycache__" EXCLUDE)
+install(FILES LICENSE README.md CITATION.cff DESTINATION ${CMAKE_INSTALL_DOCDIR} OPTIONAL)
+include(CMakePackageConfigHelpers)
+install(EXPORT epinetTargets NAMESPACE epinet:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/epinet)
+configure_package_config_file(cmake/epinetConfig.cmake.in ${PROJECT_BINARY_DIR}/epinetConfig.cmake
+                              INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/epinet)
+write_basic_package_version_file(${PROJECT_BINARY_DIR}/epinetConfigVersion.cmake COMPATIBILITY SameMinorVersion)
+install(FILES ${PROJECT_BINARY_DIR}/epinetConfig.cmake ${PROJECT_BINARY_DIR}/epinetConfigVersion.cmake
+        DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/epinet)
 
 if(EPINET_BUILD_TESTS)
   enable_testing()

@@ -4,12 +4,13 @@
 // H_{W} against the known-model one, so speed is compared at equal accuracy.
 #include <benchmark/benchmark.h>
 
-#include "config.h"
-#include "learn_job.h"
-#include "lqr.h"
-#include "policy_iteration.h"
-#include "problem.h"
-#include "quadratic_features.h"
+#include "epinet/learning/greedy_policy.h"
+#include "epinet/setup/settings.h"
+#include "epinet/jobs/learn_job.h"
+#include "epinet/known_model/lqr.h"
+#include "epinet/learning/policy_iteration.h"
+#include "epinet/setup/problem.h"
+#include "epinet/learning/quadratic_features.h"
 
 namespace epinet {
 namespace {
@@ -19,10 +20,10 @@ int PaperT(int n) { return n == 10 ? 500 : 2 * FeatureCount(2 * 2 + n + n); }
 void BM_PolicyIteration(benchmark::State& state) {
   const int n = static_cast<int>(state.range(0));
   const auto solver = static_cast<LstsqSolver>(state.range(1));
-  Settings s;
-  s.n = n;
-  s.T = PaperT(n);
-  ResolveSettings(s);
+  Config c;
+  c.n = n;
+  c.T = PaperT(n);
+  const Settings s = Resolve(c);
   Rng rng(s.seed);
   const Problem pr = BuildProblem(s, rng);
   auto plant = MakeLinearPlant(pr);
@@ -57,19 +58,18 @@ BENCHMARK(BM_PolicyIteration)
 BENCHMARK(BM_PolicyIteration)->Args({40, static_cast<long>(LstsqSolver::kQR)})->Unit(benchmark::kMillisecond)->Iterations(2);
 
 void BM_Learn(benchmark::State& state) {
-  Settings s;
-  s.plant = state.range(0) == 0 ? "pointmass" : "cartpole";
-  ResolveSettings(s);
+  Config s;
+  s.plant = state.range(0) == 0 ? PlantKind::kPointMass : PlantKind::kCartPole;
   double err = 0.0;
   int episodes = 0;
   for (auto _ : state) {
-    const LearnReport rep = RunLearn(s);
+    const LearnReport rep = RunLearn(Resolve(s));
     err = rep.W_rel_err;
     episodes = rep.learn.iterations;
   }
   state.counters["W_rel_err"] = err;
   state.counters["episodes"] = episodes;
-  state.SetLabel(s.plant);
+  state.SetLabel(ToString(s.plant));
 }
 BENCHMARK(BM_Learn)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
 

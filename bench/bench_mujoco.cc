@@ -8,15 +8,16 @@
 
 #include <chrono>
 
-#include "config.h"
-#include "mujoco_backend.h"
-#include "mujoco_plant.h"
+#include "epinet/setup/settings.h"
+#include "epinet/backends/mujoco_backend.h"
+#include "epinet/jobs/learn_job.h"
+#include "epinet/mujoco/plant.h"
 
 namespace epinet {
 namespace {
 
 void BM_ControlStepVsRawSubsteps(benchmark::State& state) {
-  const MjModelPtr model = LoadMujocoModel(DefaultModelPath("cartpole"));
+  const MjModelPtr model = LoadMujocoModel(DefaultModelPath(PlantKind::kCartPole));
   const JointMapping map = ResolveMapping(model.get(), {}, {}, 2, 1);
   const int n = 10;
   const Eigen::MatrixXd b = Eigen::MatrixXd::Constant(1, n, 0.05);
@@ -56,15 +57,15 @@ void BM_ControlStepVsRawSubsteps(benchmark::State& state) {
 BENCHMARK(BM_ControlStepVsRawSubsteps)->Unit(benchmark::kMicrosecond);
 
 void BM_LearnCartPoleMujoco(benchmark::State& state) {
-  Settings s;
-  s.plant = "cartpole";
-  s.backend = "mujoco";
+  Config s;
+  s.plant = PlantKind::kCartPole;
+  s.backend = BackendKind::kMujoco;
   s.theta0_max_deg = static_cast<double>(state.range(0));
-  ResolveSettings(s);
-  const MujocoBackend backend(s);  // model loading and linearisation outside the timed learn
+  const Settings resolved = Resolve(s);
+  const MujocoBackend backend(resolved);  // model loading and linearisation outside the timed learn
   LearnReport r;
   for (auto _ : state) {
-    r = RunLearn(s, backend);
+    r = RunLearn(resolved, backend);
     benchmark::DoNotOptimize(r.learn.W.data());
   }
   state.counters["episodes"] = r.learn.iterations;

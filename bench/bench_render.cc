@@ -10,14 +10,16 @@
 #include <mujoco/mujoco.h>
 #include <unistd.h>
 
+#include "epinet/core/paths.h"
+
 #include <cmath>
 #include <cstdio>
 #include <memory>
 #include <string>
 
-#include "episode_renderer.h"
-#include "png_io.h"
-#include "video_writer.h"
+#include "epinet/render/episode_renderer.h"
+#include "epinet/render/png_io.h"
+#include "epinet/render/video_writer.h"
 
 namespace {
 
@@ -36,7 +38,7 @@ Fixture& Get(bool cart) {
   static Fixture fx[2];
   Fixture& f = fx[cart ? 1 : 0];
   if (f.m) return f;
-  const std::string path = std::string(EPINET_SOURCE_DIR) + "/models/" + (cart ? "cartpole" : "pointmass") + ".xml";
+  const std::string path = epinet::ModelFile(std::string(cart ? "cartpole" : "pointmass") + ".xml");
   char err[1000] = "";
   f.m = mj_loadXML(path.c_str(), nullptr, err, sizeof err);
   if (!f.m) {

@@ -1,42 +1,37 @@
-# Core library: models, known-model solvers, the learner, configs and writers.
-add_library(epinet_core
-  config.cc
-  quadratic_features.cc
-  io.cc
-  learn_job.cc
-  linear_model.cc
-  linear_plant.cc
-  lqr.cc
-  policy_iteration.cc
-  problem.cc
-  # learner strategies beyond Algorithm 1
-  strategy.cc
-  transitions.cc
-  discount_annealing.cc
-  sample_reuse.cc
-)
-target_include_directories(epinet_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(epinet_core PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json)
+# One library per layer, each linking only the layers below it:
+#   core → models → known_model;  core → learning;  core, models → mujoco;
+#   setup (settings, problem) → backends → jobs → studies → cli;  core → render (optional).
+# Includes are rooted at src/: #include "epinet/<layer>/<file>.h".
 
-# MuJoCo plants: model loading, the plant, linearisations, physical-parameter read-out, the
-# backend that plugs them into `learn`, and the nonlinear-vs-linear gap study.
-add_library(epinet_mujoco
-  mujoco_model.cc
-  mujoco_physics.cc
-  mujoco_linearize.cc
-  mujoco_linearize_job.cc
-  mujoco_plant.cc
-  mujoco_backend.cc
-  mujoco_gap.cc
-)
-target_link_libraries(epinet_mujoco PUBLIC epinet_core mujoco::mujoco)
-target_compile_definitions(epinet_mujoco PRIVATE EPINET_MODEL_DIR="${PROJECT_SOURCE_DIR}/models"
-  EPINET_SCRIPT_DIR="${PROJECT_SOURCE_DIR}/scripts")
+# epinet_add_layer(NAME SOURCES... DEPS targets...): a static library of one layer.
+function(epinet_add_layer name)
+  cmake_parse_arguments(ARG "" "" "SOURCES;DEPS" ${ARGN})
+  add_library(epinet_${name} ${ARG_SOURCES})
+  add_library(epinet::${name} ALIAS epinet_${name})
+  target_include_directories(epinet_${name} PUBLIC
+    $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/src> $<BUILD_INTERFACE:${PROJECT_BINARY_DIR}/generated>
+    $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+  target_link_libraries(epinet_${name} PUBLIC ${ARG_DEPS})
+  set_target_properties(epinet_${name} PROPERTIES EXPORT_NAME ${name} POSITION_INDEPENDENT_CODE ON)
+  set_property(GLOBAL APPEND PROPERTY EPINET_LAYERS epinet_${name})
+endfunction()
 
-# Experiments composed of learner runs (`epinet reproduce`): both backends.
-add_library(epinet_experiments reproduce.cc beyond_paper.cc)
-target_link_libraries(epinet_experiments PUBLIC epinet_core epinet_mujoco Threads::Threads)
-target_compile_definitions(epinet_experiments PRIVATE EPINET_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+add_subdirectory(epinet/core)
+add_subdirectory(epinet/models)
+add_subdirectory(epinet/known_model)
+add_subdirectory(epinet/learning)
+add_subdirectory(epinet/mujoco)
+add_subdirectory(epinet/setup)
+add_subdirectory(epinet/backends)
+if(EPINET_RENDER)
+  add_subdirectory(epinet/render)
+endif()
+add_subdirectory(epinet/jobs)
+add_subdirectory(epinet/studies)
+add_subdirectory(epinet/cli)
 
-add_executable(epinet main.cc cli.cc cli_learn.cc cli_mujoco.cc cli_reproduce.cc)
-target_link_libraries(epinet PRIVATE epinet_core epinet_mujoco epinet_experiments CLI11::CLI11)
+# The whole library for consumers: epinet::epinet (find_package(epinet)).
+add_library(epinet_all INTERFACE)
+add_library(epinet::epinet ALIAS epinet_all)
+target_link_libraries(epinet_all INTERFACE epinet_studies)
+set_target_properties(epinet_all PROPERTIES EXPORT_NAME epinet)

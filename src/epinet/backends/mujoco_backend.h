@@ -1,0 +1,46 @@
+// The MuJoCo backend of `epinet learn` (SPEC §6, issue item 5): the learner drives a
+// MujocoPlant, W* is the optimum of MuJoCo's own discrete linearisation of one control period
+// (with the network appended as in SPEC §1), and the paper's Euler model is evaluated from the
+// physical parameters read out of the MJCF.
+#pragma once
+
+#include <memory>
+
+#include "epinet/backends/backend.h"
+#include "epinet/mujoco/linearize.h"
+#include "epinet/mujoco/model.h"
+#include "epinet/mujoco/plant.h"
+
+namespace epinet {
+
+class MujocoBackend final : public PlantBackend {
+ public:
+  // Loads settings.model (default models/<plant>.xml), maps settings.joints/actuators (m = 2
+  // joints; 1 actuator for the cart-pole, 2 for the point mass) and linearises the model.
+  // @throws ConfigError for a missing/rejected model, a bad mapping, or a timestep that does
+  //         not divide dt — before any learning starts.
+  explicit MujocoBackend(const Settings& resolved);
+
+  // reference = MuJoCo's discrete map ("mujoco_discrete"); paper = Euler of the paper's
+  // equations with the read-out physics (also written into settings.physics), or of the
+  // config's physics when the model does not have the plant's structure; W0 rebuilt.
+  void Prepare(Problem& problem) const override;
+  std::unique_ptr<Plant> MakePlant(const Problem& problem) const override;
+  // Cart-pole: |θ| > fall_angle. Point mass: none.
+  std::function<bool(const Eigen::VectorXd&)> FellPredicate(const Problem& problem) const override;
+
+  std::unique_ptr<MujocoPlant> MakeMujocoPlant(const Problem& problem) const;
+  const MjModelPtr& model() const { return model_; }
+  const JointMapping& mapping() const { return map_; }
+  const MujocoLinearization& linearization() const { return lin_; }
+  const std::string& model_path() const { return path_; }
+
+ private:
+  std::string path_;
+  PlantKind plant_;
+  MjModelPtr model_;
+  JointMapping map_;
+  MujocoLinearization lin_;
+};
+
+}  // namespace epinet

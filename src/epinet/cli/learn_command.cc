@@ -1,0 +1,87 @@
+// `epinet learn`.
+#include <iostream>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "epinet/cli/commands.h"
+#include "epinet/setup/settings.h"
+#include "epinet/backends/factory.h"
+#include "epinet/jobs/learn_job.h"
+#include "epinet/backends/mujoco_backend.h"
+
+namespace epinet {
+namespace {
+
+struct LearnFlags {
+  std::string plant, config, out, backend, model;
+  std::vector<std::string> joints, actuators;
+  std::optional<long long> seed;
+  bool quiet = false;
+};
+
+Settings ResolveLearnSettings(const LearnFlags& f) {
+  Config s;
+  if (!f.config.empty()) s = ConfigFromFile(f.config, s);
+  if (!f.plant.empty()) s.plant = ParsePlantKind(f.plant);
+  if (!f.backend.empty()) s.backend = ParseBackendKind(f.backend);
+  if (!f.model.empty()) s.model = f.model;
+  if (!f.joints.empty()) s.joints = f.joints;
+  if (!f.actuators.empty()) s.actuators = f.actuators;
+  if (s.backend != BackendKind::kMujoco && (!s.model.empty() || !s.joints.empty() || !s.actuators.empty()))
+    throw ConfigError("--model, --joints and --actuators need --backend mujoco");
+  if (f.seed) {
+    if (*f.seed < 0) throw ConfigError("--seed must be non-negative");
+    s.seed = static_cast<std::uint64_t>(*f.seed);
+  }
+  return Resolve(s);
+}
+
+int DoLearn(const LearnFlags& f) {
+  const Settings s = ResolveLearnSettings(f);
+  const std::string out = f.out.empty() ? std::string("runs/learn-") + ToString(s.plant) + "-" + ToString(s.backend) : f.out;
+  CheckWritableOutput(out);
+  if (s.backend == BackendKind::kMujoco) RouteMujocoWarningsToStderr();
+  const std::unique_ptr<PlantBackend> backend = MakeBackend(s);  // loads and checks a MuJoCo model
+  const LearnReport rep = RunLearn(s, *backend);
+  WriteLearnOutputs(out, rep);
+  if (!f.quiet) std::cout << LearnSummary(rep) << "  output     " << out << "/\n";
+  return 0;
+}
+
+}  // namespace
+
+Subcommand AddLearnCommand(CLI::App& app) {
+  auto flags = std::make_shared<LearnFlags>();
+  CLI::App* learn = app.add_subcommand(
+      "learn", "Learn W with Algorithm 1 and compare it with the known-model optimum W*.");
+  learn->add_option("--plant", flags->plant, "pointmass | cartpole (overrides the config)")
+      ->check(CLI::IsMember({"pointmass", "cartpole"}));
+  learn->add_option("--config", flags->config,
+                    "JSON config; every key optional, defaults = the paper's values. Keys: plant, "
+                    "backend, n, dt, gamma, T, sigma2, seed, tol, max_iter, W0 (\"zero\" | \"nominal\" | "
+                    "\"paper\" | matrix), lesion {units: [...], at: k | \"converged\"}, solver (qr | "
+                    "colpiv_qr | normal), divergence_bound, theta0_max (deg), target, physics; MuJoCo backend: model, "
+                    "joints, actuators, fall_angle (deg, default 90); learner strategy: strategy (paper = "
+                    "Algorithm 1 | anneal = discount annealing, learns from W0 = \"zero\" | reuse = "
+                    "off-policy sample reuse), recover (fall back to annealing when the data show the "
+                    "policy became inadmissible; default on for anneal), rollout_length (anneal, default "
+                    "20), gamma0 (anneal, 0 = from data), batch, episode_length (reuse)");
+  learn->add_option("--backend", flags->backend,
+                    "linear (the paper's Euler model) | mujoco (MuJoCo physics, models/PLANT.xml or --model)")
+      ->check(CLI::IsMember({"linear", "mujoco"}));
+  learn->add_option("--model", flags->model, "MJCF file for --backend mujoco (default models/PLANT.xml)");
+  learn->add_option("--joints", flags->joints,
+                    "MuJoCo joints carrying [p, theta] / [x, y], comma-separated (default: all, in model order)")
+      ->delimiter(',');
+  learn->add_option("--actuators", flags->actuators,
+                    "MuJoCo actuators receiving F = b x, comma-separated (default: all, in model order)")
+      ->delimiter(',');
+  learn->add_option("--seed", flags->seed, "random seed (b, exploration noise, initial states)");
+  learn->add_option("--out", flags->out, "output directory (default runs/learn-PLANT-BACKEND)");
+  learn->add_flag("--quiet", flags->quiet, "print nothing on success");
+  return {learn, [flags] { return DoLearn(*flags); }};
+}
+
+}  // namespace epinet

@@ -1,0 +1,131 @@
+// `epinet linearize` and `epinet gap`: the MuJoCo side of the study.
+#include <filesystem>
+#include <iostream>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "epinet/cli/commands.h"
+#include "epinet/setup/settings.h"
+#include "epinet/core/io.h"
+#include "epinet/jobs/learn_job.h"
+#include "epinet/jobs/gap_job.h"
+#include "epinet/jobs/linearize_job.h"
+#include "epinet/mujoco/model.h"
+
+namespace epinet {
+namespace {
+
+struct LinearizeFlags {
+  std::string model, plant = "cartpole", out;
+  std::vector<std::string> joints, actuators;
+  double dt = 0.1, eps = kLinearizeEps;
+  bool quiet = false;
+};
+
+// @throws ConfigError if `path`'s directory cannot be created or written.
+void CheckWritableFile(const std::string& path) {
+  namespace fs = std::filesystem;
+  fs::path p = fs::absolute(path);
+  std::error_code ec;
+  if (fs::is_directory(p, ec)) throw ConfigError("output " + path + " is a directory, expected a file name");
+  CheckWritableOutput(p.parent_path().string());
+}
+
+int DoLinearize(const LinearizeFlags& f) {
+  RouteMujocoWarningsToStderr();
+  const std::string model = f.model.empty() ? DefaultModelPath(ParsePlantKind(f.plant)) : f.model;
+  const std::string stem = std::filesystem::path(model).stem().string();
+  const std::string out = f.out.empty() ? "runs/linearize-" + stem + ".json" : f.out;
+  CheckWritableFile(out);
+  const LinearizeReport r = RunLinearize(model, f.joints, f.actuators, f.dt, f.eps);
+  EnsureDirectory(std::filesystem::absolute(out).parent_path().string());
+  WriteFileAtomic(out, LinearizeReportJson(r).dump(2) + "\n");
+  if (!f.quiet) std::cout << LinearizeReportTable(r) << "  output " << out << "\n";
+  return 0;
+}
+
+struct GapFlags {
+  std::string plant = "cartpole", config, out, model;
+  std::optional<long long> seed;
+  GapSettings gap;
+  bool no_plot = false, quiet = false;
+};
+
+int DoGap(const GapFlags& f) {
+  RouteMujocoWarningsToStderr();
+  Config s;
+  if (!f.config.empty()) s = ConfigFromFile(f.config, s);
+  s.plant = ParsePlantKind(f.plant);
+  s.backend = BackendKind::kMujoco;
+  if (!f.model.empty()) s.model = f.model;
+  if (f.seed) {
+    if (*f.seed < 0) throw ConfigError("--seed must be non-negative");
+    s.seed = static_cast<std::uint64_t>(*f.seed);
+  }
+  const Settings resolved = Resolve(s);  // checks the config before any work
+  for (double r : f.gap.train_theta0_max_deg)
+    if (!(r >= 0 && r < 180)) throw ConfigError("--train-theta0-max values must lie in [0, 180) degrees");
+  const std::string out = f.out.empty() ? std::string("runs/gap-") + ToString(s.plant) : f.out;
+  CheckWritableOutput(out);
+  const GapResult r = RunGapStudy(s, f.gap);
+  WriteGapOutputs(out, r);
+  std::string plot_note;
+  if (s.plant == PlantKind::kCartPole && !f.no_plot) plot_note = PlotGap(out);
+  if (!f.quiet) std::cout << GapSummary(r) << "  output     " << out << "/\n";
+  if (!plot_note.empty()) std::cerr << "epinet gap: " << plot_note << "\n";
+  return 0;
+}
+
+}  // namespace
+
+Subcommand AddGapCommand(CLI::App& app) {
+  auto f = std::make_shared<GapFlags>();
+  CLI::App* c = app.add_subcommand(
+      "gap",
+      "Nonlinear-vs-linearised gap study: W* of the paper's Euler model, W* of MuJoCo's linearisation, W\n"
+      "learned on the linear model and W learned on MuJoCo (per training range) run noise-free from a grid\n"
+      "of initial angles on the linear model and on MuJoCo; writes gap.csv, gap_trajectories.csv,\n"
+      "openloop.csv, gap.json and gap.png.");
+  c->add_option("--plant", f->plant, "cartpole (the study) | pointmass (a sanity check: no gap expected)")
+      ->check(CLI::IsMember({"pointmass", "cartpole"}))
+      ->capture_default_str();
+  c->add_option("--config", f->config, "JSON config (as for learn; backend is ignored: both are used)");
+  c->add_option("--model", f->model, "MJCF file (default models/PLANT.xml)");
+  c->add_option("--seed", f->seed, "random seed (b, exploration noise, initial states)");
+  c->add_option("--theta0-max", f->gap.theta0_max_deg, "largest initial angle of the grid (deg)")->capture_default_str();
+  c->add_option("--theta0-step", f->gap.theta0_step_deg, "grid step (deg)")->capture_default_str();
+  c->add_option("--train-theta0-max", f->gap.train_theta0_max_deg,
+                "training ranges theta0_max (deg) of the controllers learned on MuJoCo, comma-separated")
+      ->delimiter(',')
+      ->capture_default_str();
+  c->add_option("--out", f->out, "output directory (default runs/gap-PLANT)");
+  c->add_flag("--no-plot", f->no_plot, "do not run scripts/plot_gap.py");
+  c->add_flag("--quiet", f->quiet, "print nothing on success");
+  return {c, [f] { return DoGap(*f); }};
+}
+
+Subcommand AddLinearizeCommand(CLI::App& app) {
+  auto f = std::make_shared<LinearizeFlags>();
+  CLI::App* c = app.add_subcommand(
+      "linearize",
+      "MuJoCo's linearisation of a model about qpos0 (zero velocity, zero control): continuous A_c, B_c by\n"
+      "central differences of mj_forward, the discrete map of one control period as MuJoCo steps it, the\n"
+      "ZOH of (A_c, B_c) and forward Euler, compared with the paper's equations evaluated from the\n"
+      "physical parameters read out of the model.");
+  c->add_option("--model", f->model, "MJCF file (default models/PLANT.xml)");
+  c->add_option("--plant", f->plant, "shipped model to use when --model is not given")
+      ->check(CLI::IsMember({"pointmass", "cartpole"}));
+  c->add_option("--joints", f->joints, "joints carrying the state, in order (default: all, in model order)")
+      ->delimiter(',');
+  c->add_option("--actuators", f->actuators, "actuators receiving the input (default: all, in model order)")
+      ->delimiter(',');
+  c->add_option("--dt", f->dt, "control period in seconds (a whole number of timesteps)")->capture_default_str();
+  c->add_option("--eps", f->eps, "central-difference step")->capture_default_str();
+  c->add_option("--out", f->out, "JSON output (default runs/linearize-MODEL.json)");
+  c->add_flag("--quiet", f->quiet, "print nothing on success");
+  return {c, [f] { return DoLinearize(*f); }};
+}
+
+}  // namespace epinet

@@ -1,0 +1,70 @@
+#include "epinet/core/subprocess.h"
+
+#include <fcntl.h>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstring>
+
+extern char** environ;
+
+namespace epinet {
+
+ProcessResult RunProcess(const std::vector<std::string>& args, bool capture) {
+  ProcessResult r;
+  if (args.empty()) {
+    r.error = "no program given";
+    return r;
+  }
+  std::vector<char*> argv;
+  for (const std::string& a : args) argv.push_back(const_cast<char*>(a.c_str()));
+  argv.push_back(nullptr);
+  int fds[2] = {-1, -1};
+  posix_spawn_file_actions_t fa;
+  posix_spawn_file_actions_init(&fa);
+  if (capture) {
+    if (::pipe2(fds, O_CLOEXEC) != 0) {
+      r.error = std::string("pipe: ") + std::strerror(errno);
+      posix_spawn_file_actions_destroy(&fa);
+      return r;
+    }
+    posix_spawn_file_actions_adddup2(&fa, fds[1], STDOUT_FILENO);
+    posix_spawn_file_actions_adddup2(&fa, fds[1], STDERR_FILENO);
+  }
+  pid_t pid = -1;
+  const int rc = ::posix_spawnp(&pid, argv[0], &fa, nullptr, argv.data(), environ);
+  posix_spawn_file_actions_destroy(&fa);
+  if (capture) ::close(fds[1]);
+  if (rc != 0) {
+    if (capture) ::close(fds[0]);
+    r.error = "cannot run " + args[0] + ": " + std::strerror(rc);
+    return r;
+  }
+  r.started = true;
+  if (capture) {
+    char buf[4096];
+    for (;;) {
+      const ssize_t k = ::read(fds[0], buf, sizeof buf);
+      if (k > 0) r.output.append(buf, static_cast<size_t>(k));
+      else if (k == 0 || errno != EINTR) break;
+    }
+    ::close(fds[0]);
+  }
+  int status = 0;
+  while (::waitpid(pid, &status, 0) < 0 && errno == EINTR) {
+  }
+  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + (WIFSIGNALED(status) ? WTERMSIG(status) : 0);
+  if (r.exit_code == 127 && r.output.empty()) r.error = "cannot run " + args[0];
+  return r;
+}
+
+std::string LastLine(const std::string& output) {
+  size_t end = output.size();
+  while (end > 0 && (output[end - 1] == '\n' || output[end - 1] == '\r' || output[end - 1] == ' ')) --end;
+  const size_t nl = output.rfind('\n', end ? end - 1 : 0);
+  return output.substr(nl == std::string::npos || end == 0 ? 0 : nl + 1, end - (nl == std::string::npos || end == 0 ? 0 : nl + 1));
+}
+
+}  // namespace epinet

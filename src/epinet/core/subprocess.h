@@ -1,0 +1,24 @@
+// Running a helper program (the plotting scripts) with an argument vector: no shell ever sees
+// the arguments, so paths with quotes, spaces or `;` are passed through as they are.
+#pragma once
+
+#include <string>
+#include <vector>
+
+namespace epinet {
+
+struct ProcessResult {
+  bool started = false;  // false: the program could not be run (error says why)
+  int exit_code = -1;    // the exit status, or 128 + signal
+  std::string output;    // stdout and stderr together (when captured)
+  std::string error;
+};
+
+// Runs argv[0] (looked up on PATH unless it contains '/') with argv and waits for it.
+// capture = true collects stdout + stderr into `output`; false lets them through to ours.
+ProcessResult RunProcess(const std::vector<std::string>& argv, bool capture);
+
+// The last non-empty line of a program's output (for a one-line error message).
+std::string LastLine(const std::string& output);
+
+}  // namespace epinet

@@ -1,0 +1,253 @@
+#include "epinet/jobs/learn_job.h"
+
+#include <unistd.h>
+
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <limits>
+#include <map>
+#include <sstream>
+
+#include "epinet/learning/quadratic_features.h"
+#include "epinet/backends/factory.h"
+#include "epinet/core/io.h"
+#include "epinet/core/math.h"
+#include "epinet/known_model/lqr.h"
+#include "epinet/learning/strategy.h"
+
+namespace epinet {
+namespace {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+// J(W) = E Ω0' P_W Ω0, inf if W is not admissible.
+double PolicyCost(const AugmentedSystem& sys, const Problem& pr, const Eigen::MatrixXd& W) {
+  if (!W.allFinite() || !IsAdmissible(sys.A, sys.B, W, pr.settings.gamma)) return kInf;
+  const Eigen::MatrixXd P = PolicyValue(sys.A, sys.B, pr.cost.Q, pr.cost.R, W, pr.settings.gamma);
+  return ExpectedCost(P, pr.D.SecondMoment());
+}
+
+}  // namespace
+
+LearnReport RunLearn(const Settings& s) { return RunLearn(s, *MakeBackend(s)); }
+
+std::vector<IterationMetrics> ComputeIterationMetrics(const Problem& pr, const LearnResult& r) {
+  const double gamma = pr.settings.gamma;
+  const std::vector<int> units = pr.settings.lesion ? pr.settings.lesion->units : std::vector<int>{};
+  struct Ref {
+    AugmentedSystem sys;
+    DareResult opt;
+    double J_star;
+  };
+  std::map<bool, Ref> refs;
+  auto ref = [&](bool lesioned) -> const Ref& {
+    auto it = refs.find(lesioned);
+    if (it != refs.end()) return it->second;
+    Ref rf;
+    rf.sys = pr.ReferenceSystem(lesioned ? units : std::vector<int>{});
+    rf.opt = DiscountedDare(rf.sys.A, rf.sys.B, pr.cost.Q, pr.cost.R, gamma);
+    rf.J_star = ExpectedCost(rf.opt.P, pr.D.SecondMoment());
+    return refs.emplace(lesioned, rf).first->second;
+  };
+  std::vector<IterationMetrics> out;
+  for (const IterationRecord& rec : r.history) {
+    const Ref& rf = ref(rec.lesioned);
+    IterationMetrics m;
+    if (rec.W_next.size()) {
+      m.W_rel_err = RelErr(rec.W_next, rf.opt.W);
+      m.J_ratio = PolicyCost(rf.sys, pr, rec.W_next) / rf.J_star;
+    } else {
+      m.W_rel_err = kNaN;
+      m.J_ratio = kNaN;
+    }
+    m.H_eval_err = kNaN;
+    // H_k is the Q-function at the iteration's own discount (< gamma while annealing).
+    const double g_k = rec.gamma > 0 ? rec.gamma : gamma;
+    if (rec.H.size() && IsAdmissible(rf.sys.A, rf.sys.B, rec.W, g_k)) {
+      const Eigen::MatrixXd P = PolicyValue(rf.sys.A, rf.sys.B, pr.cost.Q, pr.cost.R, rec.W, g_k);
+      const Eigen::MatrixXd HW = QFunction(rf.sys.A, rf.sys.B, pr.cost.Q, pr.cost.R, P, g_k);
+      m.H_eval_err = RelErr(rec.H, HW);
+    }
+    out.push_back(m);
+  }
+  return out;
+}
+
+LearnReport RunLearn(const Settings& s, const PlantBackend& backend) {
+  const auto t0 = std::chrono::steady_clock::now();
+  LearnReport rep;
+  Rng rng(s.seed);
+  rep.problem = BuildProblem(s, rng);
+  backend.Prepare(rep.problem);
+  const Problem& pr = rep.problem;
+  std::unique_ptr<Plant> plant = backend.MakePlant(pr);
+
+  PolicyIterationSettings ps;
+  ps.gamma = s.gamma;
+  ps.sigma2 = s.sigma2;
+  ps.T = s.T;
+  ps.tol = s.tol;
+  ps.max_iter = s.max_iter;
+  ps.divergence_bound = s.divergence_bound;
+  ps.solver = s.solver;
+  ps.lesion = s.lesion;
+  ps.fell = backend.FellPredicate(pr);
+  rep.learn = RunStrategy(*plant, pr.cost, pr.D, pr.W0, ps, s.strategy, rng);  // "paper": Algorithm 1
+
+  const bool lesioned = s.lesion && rep.learn.lesion_episode >= 0;
+  if (lesioned) rep.final_lesion = s.lesion->units;
+  rep.metrics = ComputeIterationMetrics(pr, rep.learn);
+
+  const AugmentedSystem ref = pr.ReferenceSystem(rep.final_lesion);
+  const DareResult opt = DiscountedDare(ref.A, ref.B, pr.cost.Q, pr.cost.R, s.gamma);
+  rep.W_star = opt.W;
+  const AugmentedSystem ref_intact = pr.ReferenceSystem();
+  rep.W_star_intact = DiscountedDare(ref_intact.A, ref_intact.B, pr.cost.Q, pr.cost.R, s.gamma).W;
+  const AugmentedSystem paper = pr.PaperSystem(rep.final_lesion);
+  rep.W_star_paper = DiscountedDare(paper.A, paper.B, pr.cost.Q, pr.cost.R, s.gamma).W;
+
+  const Eigen::MatrixXd& W = rep.learn.W;
+  rep.W_rel_err = W.allFinite() ? RelErr(W, rep.W_star) : kInf;
+  rep.W_rel_err_paper = W.allFinite() ? RelErr(W, rep.W_star_paper) : kInf;
+  rep.J_star = ExpectedCost(opt.P, pr.D.SecondMoment());
+  rep.J = PolicyCost(ref, pr, W);
+  rep.J_ratio = rep.J / rep.J_star;
+  rep.rho_closed_loop = W.allFinite() ? SpectralRadius(ref.A + ref.B * W) : kInf;
+
+  plant->SetLesion(rep.final_lesion);
+  rep.task = RunTaskCheck(pr, *plant, W);
+  rep.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return rep;
+}
+
+void CheckWritableOutput(const std::string& dir) {
+  namespace fs = std::filesystem;
+  if (dir.empty()) throw ConfigError("the output directory must not be empty");
+  std::error_code ec;
+  fs::path p = fs::absolute(dir, ec);
+  if (fs::exists(p, ec)) {
+    if (!fs::is_directory(p, ec)) throw ConfigError("output path " + dir + " exists and is not a directory");
+    if (::access(p.c_str(), W_OK) != 0) throw ConfigError("output directory " + dir + " is not writable");
+    return;
+  }
+  fs::path parent = p.parent_path();
+  while (!parent.empty() && !fs::exists(parent, ec)) parent = parent.parent_path();
+  if (parent.empty() || !fs::is_directory(parent, ec) || ::access(parent.c_str(), W_OK) != 0)
+    throw ConfigError("cannot create output directory " + dir + " (" + parent.string() + " is not a writable directory)");
+}
+
+void WriteLearnOutputs(const std::string& dir, const LearnReport& rep) {
+  const Problem& pr = rep.problem;
+  const Settings& s = pr.settings;
+  EnsureDirectory(dir);
+  const std::string d = dir + "/";
+  WriteFileAtomic(d + "config.json", SettingsToJson(s).dump(2) + "\n");
+
+  const AugmentedSystem sys = pr.PaperSystem();
+  json prob;
+  prob["plant"] = s.plant;
+  prob["backend"] = s.backend;
+  prob["n"] = s.n;
+  prob["m"] = pr.m;
+  prob["dt"] = s.dt;
+  prob["gamma"] = s.gamma;
+  prob["T"] = s.T;
+  prob["sigma2"] = s.sigma2;
+  prob["seed"] = s.seed;
+  prob["p"] = s.feature_count();
+  prob["A"] = MatrixToJson(sys.A);
+  prob["B"] = MatrixToJson(sys.B);
+  prob["Q"] = MatrixToJson(pr.cost.Q);
+  prob["R"] = MatrixToJson(pr.cost.R);
+  prob["W0"] = MatrixToJson(pr.W0);
+  prob["b"] = MatrixToJson(pr.b);
+  prob["reference"] = pr.reference_name;
+  if (pr.reference_name != "paper_euler") {
+    const AugmentedSystem r = pr.ReferenceSystem();
+    prob["A_reference"] = MatrixToJson(r.A);
+    prob["B_reference"] = MatrixToJson(r.B);
+  }
+  if (!pr.backend_info.is_null()) prob["mujoco"] = pr.backend_info;
+  prob["Omega0_mean"] = std::vector<double>(pr.D.mean.data(), pr.D.mean.data() + pr.D.mean.size());
+  prob["Omega0_half_width"] =
+      std::vector<double>(pr.D.half_width.data(), pr.D.half_width.data() + pr.D.half_width.size());
+  WriteFileAtomic(d + "problem.json", prob.dump(2) + "\n");
+
+  std::ostringstream csv;
+  csv << "k,gamma,samples,W_rel_err,dH_rel,H_eval_err,J_ratio,episode_cost,lesioned,rank,cond_estimate,seconds\n";
+  for (size_t i = 0; i < rep.learn.history.size(); ++i) {
+    const IterationRecord& r = rep.learn.history[i];
+    const IterationMetrics& m = rep.metrics[i];
+    csv << r.k << ',' << CsvNumber(r.gamma) << ',' << r.samples << ',' << CsvNumber(m.W_rel_err) << ','
+        << CsvNumber(r.dH_rel) << ',' << CsvNumber(m.H_eval_err) << ',' << CsvNumber(m.J_ratio) << ','
+        << CsvNumber(r.episode_cost) << ',' << (r.lesioned ? 1 : 0) << ',' << r.rank << ','
+        << CsvNumber(r.cond_estimate) << ',' << CsvNumber(r.seconds) << '\n';
+  }
+  WriteFileAtomic(d + "iterations.csv", csv.str());
+
+  json res;
+  res["status"] = ToString(rep.learn.status);
+  res["message"] = rep.learn.message;
+  res["iterations"] = rep.learn.iterations;
+  res["W"] = MatrixToJson(rep.learn.W);
+  res["W_star"] = MatrixToJson(rep.W_star);
+  res["W_star_paper"] = MatrixToJson(rep.W_star_paper);
+  res["W_rel_err"] = rep.W_rel_err;
+  res["W_rel_err_paper"] = rep.W_rel_err_paper;
+  res["J"] = rep.J;
+  res["J_star"] = rep.J_star;
+  res["J_ratio"] = rep.J_ratio;
+  res["rho_closed_loop"] = rep.rho_closed_loop;
+  res["task_success"] = rep.task.success;
+  json task;
+  if (s.plant == PlantKind::kPointMass) {
+    task["final_distance"] = rep.task.final_error;
+    task["tolerance"] = 0.05 * s.target.norm();
+  } else {
+    task["theta0_deg"] = 5.0;
+    task["final_abs_theta_deg"] = rep.task.final_error;
+    task["max_abs_theta_deg"] = rep.task.max_abs_theta_deg;
+  }
+  task["cost"] = rep.task.cost;
+  task["diverged"] = rep.task.diverged;
+  res["task"] = task;
+  if (s.lesion) {
+    res["lesion_units"] = s.lesion->units;
+    res["lesion_episode"] = rep.learn.lesion_episode;
+    res["W_star_intact"] = MatrixToJson(rep.W_star_intact);
+  }
+  res["wall_s"] = rep.wall_s;
+  res["learn_s"] = rep.learn.wall_s;
+  WriteFileAtomic(d + "result.json", res.dump(2) + "\n");
+}
+
+std::string LearnSummary(const LearnReport& rep) {
+  const Settings& s = rep.problem.settings;
+  std::ostringstream o;
+  o.setf(std::ios::fmtflags(0), std::ios::floatfield);
+  o << "epinet learn: " << ToString(s.plant) << " (" << ToString(s.backend) << "), n = " << s.n << ", T = " << s.T
+    << ", gamma = " << s.gamma << ", sigma2 = " << s.sigma2 << ", seed = " << s.seed << ", W0 = " << ToString(s.W0) << "\n";
+  o << "  status     " << ToString(rep.learn.status) << " after " << rep.learn.iterations << " episodes ("
+    << rep.learn.message << ")\n";
+  char buf[256];
+  std::snprintf(buf, sizeof buf, "  W_rel_err  %.3e   (|W - W*|_F / |W*|_F, W* of the %s model)\n", rep.W_rel_err,
+                rep.problem.reference_name.c_str());
+  o << buf;
+  std::snprintf(buf, sizeof buf, "  J_ratio    %.12g   (J(W) / J*), closed-loop rho = %.6f\n", rep.J_ratio,
+                rep.rho_closed_loop);
+  o << buf;
+  if (s.plant == PlantKind::kPointMass)
+    std::snprintf(buf, sizeof buf, "  task       %s (final distance to target %.3g, tolerance %.3g)\n",
+                  rep.task.success ? "success" : "FAILED", rep.task.final_error, 0.05 * s.target.norm());
+  else
+    std::snprintf(buf, sizeof buf, "  task       %s (from 5 deg: max |theta| %.3g deg, final |theta| %.3g deg)\n",
+                  rep.task.success ? "success" : "FAILED", rep.task.max_abs_theta_deg, rep.task.final_error);
+  o << buf;
+  std::snprintf(buf, sizeof buf, "  time       %.4f s learning, %.4f s in all\n", rep.learn.wall_s, rep.wall_s);
+  o << buf;
+  return o.str();
+}
+
+}  // namespace epinet

@@ -1,0 +1,57 @@
+// `epinet learn`: build the problem, run the learner on the chosen backend, compare with the
+// known-model optimum, and write config.json, problem.json, iterations.csv, result.json.
+#pragma once
+
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "epinet/backends/backend.h"
+#include "epinet/learning/learn_result.h"
+#include "epinet/setup/problem.h"
+
+namespace epinet {
+
+// Known-model view of one iteration (against the reference map of the plant as it was then).
+struct IterationMetrics {
+  double W_rel_err = 0.0;   // ‖W_{k+1} − W*‖_F / ‖W*‖_F
+  double H_eval_err = 0.0;  // ‖H_k − H_{W_k}‖_F / ‖H_{W_k}‖_F (NaN if W_k is not admissible)
+  double J_ratio = 0.0;     // J(W_{k+1}) / J* (inf if W_{k+1} is not admissible)
+};
+
+struct LearnReport {
+  Problem problem;
+  LearnResult learn;
+  std::vector<IterationMetrics> metrics;
+  std::vector<int> final_lesion;  // units lesioned at the end of the run
+  Eigen::MatrixXd W_star;         // optimum of the reference map, lesioned as at the end
+  Eigen::MatrixXd W_star_intact;  // optimum of the intact reference map
+  Eigen::MatrixXd W_star_paper;   // optimum of the paper's Euler model (lesioned as at the end)
+  double W_rel_err = 0.0;
+  double W_rel_err_paper = 0.0;
+  double J = 0.0, J_star = 0.0, J_ratio = 0.0;
+  double rho_closed_loop = 0.0;   // ρ(A + B W) on the reference map
+  TaskOutcome task;
+  double wall_s = 0.0;
+};
+
+// Runs the learner on `backend` (already loaded, e.g. shared by several runs of one model).
+// @throws ConfigError on bad settings.
+LearnReport RunLearn(const Settings& resolved, const PlantBackend& backend);
+// RunLearn on the settings' own backend (MakeBackend).  @throws ConfigError as MakeBackend does.
+LearnReport RunLearn(const Settings& resolved);
+
+// Known-model metrics of a learner run on `problem` (W* per lesion state, H_W, J ratios).
+std::vector<IterationMetrics> ComputeIterationMetrics(const Problem& problem, const LearnResult& r);
+
+// Writes the four output files into `dir` (created if needed), each atomically.
+void WriteLearnOutputs(const std::string& dir, const LearnReport& report);
+
+// A few human-readable lines for stdout.
+std::string LearnSummary(const LearnReport& report);
+
+// @throws ConfigError if `dir` cannot be created or written (checked before any work is done).
+void CheckWritableOutput(const std::string& dir);
+
+}  // namespace epinet

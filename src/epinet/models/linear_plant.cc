@@ -1,0 +1,30 @@
+#include "epinet/models/linear_plant.h"
+
+#include <stdexcept>
+#include <string>
+
+namespace epinet {
+
+LinearPlant::LinearPlant(DiscretePlant plant, MatrixXd b, double dt)
+    : plant_(std::move(plant)), b_(std::move(b)), dt_(dt), sys_(Augment(plant_, b_, dt_)) {
+  Omega_ = VectorXd::Zero(sys_.A.rows());
+  next_ = Omega_;
+}
+
+void LinearPlant::Reset(const VectorXd& Omega0) {
+  if (Omega0.size() != sys_.A.rows())
+    throw std::invalid_argument("Reset: state has size " + std::to_string(Omega0.size()) +
+                                ", expected " + std::to_string(sys_.A.rows()));
+  Omega_ = Omega0;
+}
+
+const VectorXd& LinearPlant::Step(const VectorXd& u) {
+  next_.noalias() = sys_.A * Omega_;
+  next_.noalias() += sys_.B * u;
+  Omega_.swap(next_);
+  return Omega_;
+}
+
+void LinearPlant::SetLesion(const std::vector<int>& units) { sys_ = Augment(plant_, b_, dt_, units); }
+
+}  // namespace epinet

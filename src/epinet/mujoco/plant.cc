@@ -1,0 +1,162 @@
+#include "epinet/mujoco/plant.h"
+
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+
+#include "epinet/models/linear_model.h"
+
+namespace epinet {
+namespace {
+
+// MuJoCo's count of non-finite or huge values it met (and silently repaired by resetting).
+int BadStateWarnings(const mjData* d) {
+  return d->warning[mjWARN_BADQPOS].number + d->warning[mjWARN_BADQVEL].number +
+         d->warning[mjWARN_BADQACC].number + d->warning[mjWARN_BADCTRL].number;
+}
+
+}  // namespace
+
+MujocoPlant::MujocoPlant(MjModelPtr model, JointMapping mapping, Eigen::MatrixXd b, double dt,
+                         Eigen::VectorXd origin)
+    : model_(std::move(model)),
+      mapping_(std::move(mapping)),
+      b_(std::move(b)),
+      dt_(dt),
+      substeps_(SubstepCount(model_.get(), dt)),
+      m_(mapping_.m()),
+      n_(static_cast<int>(b_.cols())) {
+  const mjModel* m = model_.get();
+  if (b_.rows() != mapping_.a())
+    throw std::invalid_argument("readout b has " + std::to_string(b_.rows()) + " rows, the mapping has " +
+                                std::to_string(mapping_.a()) + " actuators");
+  if (n_ < 1) throw std::invalid_argument("readout b has no columns (n = 0)");
+  if (origin.size() == 0) {
+    origin.resize(m_);
+    for (int i = 0; i < m_; ++i) origin(i) = m->qpos0[mapping_.qpos_adr[i]];
+  }
+  if (origin.size() != m_)
+    throw std::invalid_argument("origin has size " + std::to_string(origin.size()) + ", expected " +
+                                std::to_string(m_));
+  origin_ = std::move(origin);
+  data_ = MakeMujocoData(m);
+  b_eff_ = b_;
+  x_ = Eigen::VectorXd::Zero(n_);
+  ctrl_ = Eigen::VectorXd::Zero(mapping_.a());
+  Omega_ = Eigen::VectorXd::Zero(state_dim());
+  Reset(Omega_);
+}
+
+void MujocoPlant::Reset(const Eigen::VectorXd& Omega0) {
+  if (Omega0.size() != state_dim())
+    throw std::invalid_argument("Reset: state has size " + std::to_string(Omega0.size()) + ", expected " +
+                                std::to_string(state_dim()));
+  const mjModel* m = model_.get();
+  mjData* d = data_.get();
+  mj_resetData(m, d);
+  for (int i = 0; i < m_; ++i) {
+    d->qpos[mapping_.qpos_adr[i]] = origin_(i) + Omega0(i);
+    d->qvel[mapping_.dof_adr[i]] = Omega0(m_ + i);
+  }
+  x_ = Omega0.tail(n_);
+  mj_forward(m, d);  // derived quantities consistent with qpos for observers and renderers
+  ReadState();
+}
+
+void MujocoPlant::ReadState() {
+  const mjData* d = data_.get();
+  for (int i = 0; i < m_; ++i) {
+    Omega_(i) = d->qpos[mapping_.qpos_adr[i]] - origin_(i);
+    Omega_(m_ + i) = d->qvel[mapping_.dof_adr[i]];
+  }
+  Omega_.tail(n_) = x_;
+}
+
+const Eigen::VectorXd& MujocoPlant::Step(const Eigen::VectorXd& u) {
+  if (u.size() != n_)
+    throw std::invalid_argument("Step: input has size " + std::to_string(u.size()) + ", expected " +
+                                std::to_string(n_));
+  const mjModel* m = model_.get();
+  mjData* d = data_.get();
+  ctrl_.noalias() = b_eff_ * x_;  // F = b x_t, held over the period
+  for (int j = 0; j < mapping_.a(); ++j) {
+    const int id = mapping_.actuators[j];
+    double c = ctrl_(j);
+    if (m->actuator_ctrllimited[id])
+      c = std::clamp(c, m->actuator_ctrlrange[2 * id], m->actuator_ctrlrange[2 * id + 1]);
+    d->ctrl[id] = c;
+  }
+  const int bad_before = BadStateWarnings(d);
+  if (observer_) {
+    for (int k = 0; k < substeps_; ++k) {
+      mj_step(m, d);
+      observer_(m, d, x_);
+    }
+  } else {
+    for (int k = 0; k < substeps_; ++k) mj_step(m, d);
+  }
+  x_.noalias() += dt_ * u;
+  ReadState();
+  if (BadStateWarnings(d) != bad_before) Omega_.head(2 * m_).setConstant(std::numeric_limits<double>::quiet_NaN());
+  return Omega_;
+}
+
+void MujocoPlant::SetLesion(const std::vector<int>& units) {
+  b_eff_ = LesionReadout(b_, units);
+  lesion_ = units;
+}
+
+EpisodeRecorder::EpisodeRecorder(double fps, RecordedEpisode header) : episode_(std::move(header)) {
+  if (!(fps > 0) || !std::isfinite(fps)) throw std::invalid_argument("fps must be positive");
+  period_ = 1.0 / fps;
+}
+
+void EpisodeRecorder::Add(const mjModel* m, const mjData* d, const Eigen::VectorXd& x) {
+  RecordedFrame f;
+  f.time = d->time;
+  f.qpos = Eigen::Map<const Eigen::VectorXd>(d->qpos, m->nq);
+  f.x = x;
+  episode_.frames.push_back(std::move(f));
+}
+
+void EpisodeRecorder::Start(const MujocoPlant& plant) {
+  episode_.frames.clear();
+  episode_.lesion = plant.lesion();
+  next_ = 0;
+  Add(plant.model(), plant.data(), plant.x());
+  next_ = 1;
+}
+
+MujocoPlant::SubstepObserver EpisodeRecorder::Observer() {
+  return [this](const mjModel* m, const mjData* d, const Eigen::VectorXd& x) {
+    // Half a timestep of slack: substep times are sums of floating-point timesteps.
+    if (d->time + 0.5 * m->opt.timestep >= static_cast<double>(next_) * period_) {
+      Add(m, d, x);
+      while (static_cast<double>(next_) * period_ <= d->time + 0.5 * m->opt.timestep) ++next_;
+    }
+  };
+}
+
+RecordedEpisode RecordPolicyEpisode(MujocoPlant& plant, const Eigen::MatrixXd& W, const Eigen::VectorXd& Omega0,
+                                    int T, double fps, const std::string& title, int k) {
+  if (!(fps > 0) || fps > 1.0 / plant.model()->opt.timestep + 1e-9)
+    throw std::invalid_argument("fps must lie in (0, 1/timestep]");
+  RecordedEpisode header;
+  header.title = title;
+  header.k = k;
+  EpisodeRecorder rec(fps, header);
+  MujocoPlant::SubstepObserver previous = plant.substep_observer();
+  plant.Reset(Omega0);
+  rec.Start(plant);
+  plant.SetSubstepObserver(rec.Observer());
+  Eigen::VectorXd Omega = Omega0, u;
+  for (int t = 0; t < T; ++t) {
+    u.noalias() = W * Omega;
+    Omega = plant.Step(u);
+    if (!Omega.allFinite()) break;
+  }
+  plant.SetSubstepObserver(std::move(previous));
+  return rec.Take();
+}
+
+}  // namespace epinet

@@ -1,0 +1,98 @@
+// The paper's plant+network system with MuJoCo physics (SPEC §6): the network's units stay in
+// C++ and drive MuJoCo's actuators through the readout b.
+//
+//   Ψ = qpos[joints] − origin,  ν = qvel[joints],  Ω = [Ψ; ν; x]
+//   each control period Δt:  ctrl = clamp(b x_t) (to ctrlrange where the model limits it),
+//                            N = Δt / timestep substeps of mj_step with ctrl held,
+//                            x_{t+1} = x_t + Δt u_t                     (SPEC §1)
+#pragma once
+
+#include <Eigen/Dense>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "epinet/mujoco/model.h"
+#include "epinet/core/plant.h"
+#include "epinet/core/recording.h"
+
+namespace epinet {
+
+class MujocoPlant final : public Plant {
+ public:
+  // Called after every substep with the model, the data and the network activity x that
+  // drives ctrl during that substep.
+  using SubstepObserver = std::function<void(const mjModel*, const mjData*, const Eigen::VectorXd& x)>;
+
+  // b: a × n readout (a = mapping.a()); origin: the m values of qpos where Ψ = 0 (empty = the
+  // model's qpos0 of the mapped joints; the point mass passes its target p_T).
+  // @throws ConfigError if the timestep does not divide dt; std::invalid_argument on shapes.
+  MujocoPlant(MjModelPtr model, JointMapping mapping, Eigen::MatrixXd b, double dt,
+              Eigen::VectorXd origin = {});
+
+  int state_dim() const override { return 2 * m_ + n_; }
+  int input_dim() const override { return n_; }
+  // mj_resetData (all other joints at qpos0, at rest), then qpos/qvel of the mapped joints and
+  // x from Ω0; time restarts at 0.
+  void Reset(const Eigen::VectorXd& Omega0) override;
+  // One control period. If MuJoCo flags the state as unstable (bad qpos/qvel/qacc/ctrl: it
+  // would silently reset the data or zero ctrl) the returned Ψ, ν are NaN, which the learner reports as diverged.
+  const Eigen::VectorXd& Step(const Eigen::VectorXd& u) override;
+  const Eigen::VectorXd& state() const override { return Omega_; }
+  void SetLesion(const std::vector<int>& units) override;
+
+  void SetSubstepObserver(SubstepObserver observer) { observer_ = std::move(observer); }
+  const SubstepObserver& substep_observer() const { return observer_; }
+
+  const mjModel* model() const { return model_.get(); }
+  const MjModelPtr& model_ptr() const { return model_; }
+  const mjData* data() const { return data_.get(); }
+  const JointMapping& mapping() const { return mapping_; }
+  int substeps() const { return substeps_; }
+  double dt() const { return dt_; }
+  const Eigen::VectorXd& x() const { return x_; }
+  const Eigen::VectorXd& origin() const { return origin_; }
+  const std::vector<int>& lesion() const { return lesion_; }
+
+ private:
+  void ReadState();
+
+  MjModelPtr model_;
+  MjDataPtr data_;
+  JointMapping mapping_;
+  Eigen::MatrixXd b_, b_eff_;  // a × n, b_eff_ with lesioned columns zeroed
+  double dt_;
+  int substeps_, m_, n_;
+  Eigen::VectorXd origin_, x_, ctrl_, Omega_;
+  std::vector<int> lesion_;
+  SubstepObserver observer_;
+};
+
+// Records a noise-free episode u = W Ω from Ω0 for T control steps: one frame at t = 0 and
+// then one each time simulated time reaches the next multiple of 1/fps (frames come from the
+// substeps, SPEC §7). The plant's own observer is restored afterwards.
+// @throws std::invalid_argument if fps ≤ 0 or fps exceeds the substep rate.
+RecordedEpisode RecordPolicyEpisode(MujocoPlant& plant, const Eigen::MatrixXd& W,
+                                    const Eigen::VectorXd& Omega0, int T, double fps,
+                                    const std::string& title = "policy", int k = -1);
+
+// Collects frames at `fps` of simulated time from any episode run on the plant (e.g. a noisy
+// learning episode): attach with plant.SetSubstepObserver(recorder.Observer()) after Reset.
+class EpisodeRecorder {
+ public:
+  // @throws std::invalid_argument if fps ≤ 0.
+  EpisodeRecorder(double fps, RecordedEpisode header = {});
+  // Adds the frame at the plant's current time (call after Reset, before the first Step).
+  void Start(const MujocoPlant& plant);
+  MujocoPlant::SubstepObserver Observer();
+  const RecordedEpisode& episode() const { return episode_; }
+  RecordedEpisode Take() { return std::move(episode_); }
+
+ private:
+  void Add(const mjModel* m, const mjData* d, const Eigen::VectorXd& x);
+  double period_;
+  long long next_ = 0;  // index of the next frame
+  RecordedEpisode episode_;
+};
+
+}  // namespace epinet

@@ -1,0 +1,67 @@
+// A control problem: plant model, readout b, cost, discount, initial-state distribution D and
+// the task check (SPEC §3, §4). Built from resolved Settings.
+#pragma once
+
+#include <memory>
+#include <vector>
+
+#include "epinet/setup/settings.h"
+#include "epinet/core/initial_state.h"
+#include "epinet/models/linear_model.h"
+#include "epinet/core/plant.h"
+
+namespace epinet {
+
+struct Problem {
+  Settings settings;  // resolved
+  int m = 2;
+  int n = 0;
+  Eigen::MatrixXd b;           // a × n readout, entries U(0, 1) from the run's seed
+  ContinuousPlant continuous;  // the paper's linearised plant
+  DiscretePlant paper;         // its forward-Euler map (the paper's model)
+  DiscretePlant reference;     // the map W* is computed for (= paper on the linear backend)
+  std::string reference_name = "paper_euler";
+  CostWeights cost;
+  InitialStateDistribution D;
+  Eigen::MatrixXd W0;  // n × n'
+  nlohmann::json backend_info;  // what the backend used (MuJoCo: model, mapping, substeps…); null on linear
+
+  // Augmented (A, B) of the paper's Euler model / of the reference map, lesioned as given.
+  AugmentedSystem PaperSystem(const std::vector<int>& lesion = {}) const;
+  AugmentedSystem ReferenceSystem(const std::vector<int>& lesion = {}) const;
+};
+
+// Draws b from `rng` (U(0, 1), row by row) and assembles the problem; the learner continues
+// with the same generator.  @throws ConfigError if W0 cannot be built (e.g. a DARE failure).
+Problem BuildProblem(const Settings& resolved, Rng& rng);
+
+// (Re)builds problem.W0 from settings.W0 for the problem's paper map and b ("zero", "nominal",
+// "paper" or the given matrix); BuildProblem calls it, and a backend that changes the paper
+// model calls it again.  @throws ConfigError (e.g. a DARE failure).
+void BuildInitialPolicy(Problem& problem);
+
+// The cart-pole's default start (SPEC §4): the discounted-LQR gain of the nominal model
+// NominalCartPole(params) with the true readout b.
+Eigen::MatrixXd NominalCartPoleW0(const Settings& s, const Eigen::MatrixXd& b);
+
+struct TaskOutcome {
+  bool success = false;
+  double final_error = 0.0;        // point mass: |p_T − p_T|; cart-pole: |θ_T| in degrees
+  double max_abs_theta_deg = 0.0;  // cart-pole only
+  double cost = 0.0;               // Σ c_t of the noise-free episode
+  bool diverged = false;
+  std::vector<Eigen::VectorXd> trajectory;  // Ω_0 … Ω_T
+};
+
+// The task's start state: point mass Ω0 = [−p_T, 0, 0]; cart-pole θ0 = 5°, the rest 0.
+Eigen::VectorXd TaskInitialState(const Problem& problem, double theta0_deg = 5.0);
+
+// Noise-free episode of T steps with u = W Ω from the task start, judged by SPEC's check:
+// point mass |p_T − p_T| ≤ 5 % |p_T|; cart-pole |θ| ≤ 10° throughout and |θ_T| ≤ 0.5°.
+TaskOutcome RunTaskCheck(const Problem& problem, Plant& plant, const Eigen::MatrixXd& W,
+                         double theta0_deg = 5.0);
+
+// The linear plant of the problem's paper model.
+std::unique_ptr<Plant> MakeLinearPlant(const Problem& problem);
+
+}  // namespace epinet

@@ -1,0 +1,560 @@
+#include "epinet/studies/reproduce.h"
+
+#include <unistd.h>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <functional>
+#include <iostream>
+#include <mutex>
+#include <numeric>
+#include <set>
+#include <sstream>
+#include <thread>
+
+#include "epinet/learning/quadratic_features.h"
+#include "epinet/backends/factory.h"
+#include "epinet/studies/beyond_paper.h"
+#include "epinet/setup/settings.h"
+#include "epinet/core/io.h"
+#include "epinet/core/paths.h"
+#include "epinet/core/subprocess.h"
+#include "epinet/core/math.h"
+#include "epinet/jobs/learn_job.h"
+#include "epinet/known_model/lqr.h"
+#include "epinet/backends/mujoco_backend.h"
+#include "epinet/jobs/gap_job.h"
+#include "epinet/mujoco/model.h"
+#include "epinet/setup/problem.h"
+
+namespace epinet {
+namespace {
+
+
+std::string Join(const std::vector<std::string>& v, char sep = ',') {
+  std::string s;
+  for (size_t i = 0; i < v.size(); ++i) s += (i ? std::string(1, sep) : "") + v[i];
+  return s;
+}
+std::string Num(double v) { return CsvNumber(v); }
+std::string Int(long long v) { return std::to_string(v); }
+std::string Bool(bool b) { return b ? "1" : "0"; }
+
+// The paper's settings for a plant on a backend; experiments change keys of this Config and
+// resolve it once.
+Config Base(PlantKind plant, BackendKind backend, std::uint64_t seed) {
+  Config c;
+  c.plant = plant;
+  c.backend = backend;
+  c.seed = seed;
+  return c;
+}
+
+// A learner run on the settings' backend, with the backend kept for further plants.
+struct BackendRun {
+  std::unique_ptr<PlantBackend> backend;
+  LearnReport rep;
+};
+BackendRun Learn(const Settings& s) {
+  BackendRun r;
+  r.backend = MakeBackend(s);
+  r.rep = RunLearn(s, *r.backend);
+  return r;
+}
+
+// "plant,backend" of a CSV row.
+std::string Key(PlantKind plant, BackendKind backend) {
+  return std::string(ToString(plant)) + "," + ToString(backend);
+}
+
+std::string UnitsString(const std::vector<int>& u) {
+  std::vector<std::string> s;
+  for (int x : u) s.push_back(Int(x));
+  return Join(s, ';');
+}
+
+// Plant coordinates of a trajectory point: point mass (p1, p2); cart-pole (p, θ in degrees).
+std::pair<double, double> Coordinates(const Problem& pr, const Eigen::VectorXd& Om) {
+  if (pr.settings.plant == PlantKind::kPointMass) return {Om(0) + pr.settings.target(0), Om(1) + pr.settings.target(1)};
+  return {Om(0), Om(1) / kDeg};
+}
+
+void TrajectoryRows(const Problem& pr, const TaskOutcome& task, const std::string& prefix,
+                    std::vector<std::string>& rows, size_t max_steps = 1000000) {
+  for (size_t t = 0; t < task.trajectory.size() && t < max_steps; ++t) {
+    const auto [a, b] = Coordinates(pr, task.trajectory[t]);
+    rows.push_back(prefix + "," + Int(static_cast<long long>(t)) + "," + Num(t * pr.settings.dt) + "," + Num(a) +
+                   "," + Num(b));
+  }
+}
+
+// The nine elements of W shown in the paper's element plots: rows 0–2 × columns {0, 2, 2m}.
+std::vector<std::pair<int, int>> NineElements(int m) {
+  std::vector<std::pair<int, int>> e;
+  for (int i = 0; i < 3; ++i)
+    for (int j : {0, 2, 2 * m}) e.push_back({i, j});
+  return e;
+}
+
+// ---- experiments -------------------------------------------------------------------------
+
+TableRows Convergence(PlantKind plant, BackendKind backend, std::uint64_t seed, bool detail) {
+  const Settings s = Resolve(Base(plant, backend, seed));
+  const BackendRun run = Learn(s);
+  const LearnReport& rep = run.rep;
+  const Problem& pr = rep.problem;
+  TableRows t;
+  const std::string key = Key(plant, backend) + "," + Int(static_cast<long long>(seed));
+  for (size_t i = 0; i < rep.learn.history.size(); ++i) {
+    const auto& r = rep.learn.history[i];
+    const auto& m = rep.metrics[i];
+    t["convergence"].push_back(key + "," + Int(r.k) + "," + Num(m.W_rel_err) + "," + Num(m.J_ratio - 1.0) + "," +
+                               Num(m.H_eval_err) + "," + Num(r.dH_rel) + "," + ToString(rep.learn.status));
+  }
+  if (!detail) return t;
+  const std::string pb = Key(plant, backend);
+  for (const auto& [name, M] : {std::pair<std::string, Eigen::MatrixXd>{"W_star", rep.W_star}, {"W_learned", rep.learn.W}})
+    for (int i = 0; i < M.rows(); ++i)
+      for (int j = 0; j < M.cols(); ++j)
+        t["heatmap"].push_back(pb + "," + name + "," + Int(i) + "," + Int(j) + "," + Num(M(i, j)));
+  const auto elems = NineElements(pr.m);
+  for (const auto& r : rep.learn.history)
+    for (const auto& [i, j] : elems)
+      t["w_elements"].push_back(pb + "," + Int(r.k) + "," + "W" + Int(i) + "_" + Int(j) + "," + Num(r.W(i, j)) + "," +
+                                Num(rep.W_star(i, j)));
+  const int ns = 2 * pr.m;
+  for (size_t k = 0; k < rep.task.trajectory.size() && k < 100; ++k)
+    for (int u = 0; u < pr.n; ++u)
+      t["activity"].push_back(pb + "," + Int(static_cast<long long>(k)) + "," + Int(u) + "," +
+                              Num(rep.task.trajectory[k](ns + u)));
+  auto plant_ptr = run.backend->MakePlant(pr);
+  const TaskOutcome opt = RunTaskCheck(pr, *plant_ptr, rep.W_star);
+  TrajectoryRows(pr, rep.task, pb + ",learned", t["trajectories"]);
+  TrajectoryRows(pr, opt, pb + ",optimal", t["trajectories"]);
+  return t;
+}
+
+TableRows EpisodeLength(PlantKind plant, BackendKind backend, double ratio, std::uint64_t seed) {
+  Config c = Base(plant, backend, seed);
+  const int p = Resolve(c).feature_count();
+  c.T = std::max(1, static_cast<int>(std::lround(ratio * p)));
+  c.max_iter = 30;
+  const Settings s = Resolve(c, {/*allow_underdetermined=*/true});
+  const LearnReport rep = Learn(s).rep;
+  TableRows t;
+  t["episode_length"].push_back(Key(plant, backend) + "," + Int(s.n) + "," + Int(p) + "," + Int(s.T) + "," +
+                                Num(static_cast<double>(s.T) / p) + "," + Int(static_cast<long long>(seed)) + "," +
+                                ToString(rep.learn.status) + "," + Num(rep.W_rel_err) + "," +
+                                Int(rep.learn.iterations));
+  return t;
+}
+
+TableRows Threshold(PlantKind plant, int n, int offset) {
+  Config c = Base(plant, BackendKind::kLinear, 1);
+  c.n = n;
+  const int p = FeatureCount(2 * 2 + 2 * n);  // n' + n = 2m + 2n, m = 2
+  c.T = p + offset;
+  c.max_iter = 40;
+  const Settings s = Resolve(c, {/*allow_underdetermined=*/true});
+  const LearnReport rep = Learn(s).rep;
+  TableRows t;
+  t["threshold"].push_back(std::string(ToString(plant)) + "," + Int(n) + "," + Int(p) + "," + Int(s.T) + "," + Int(offset) + "," +
+                           ToString(rep.learn.status) + "," + Num(rep.W_rel_err));
+  return t;
+}
+
+TableRows Discount(PlantKind plant, BackendKind backend, double gamma) {
+  Config c = Base(plant, backend, 1);
+  c.gamma = gamma;
+  const Settings s = Resolve(c);
+  const BackendRun run = Learn(s);
+  const LearnReport& rep = run.rep;
+  const Problem& pr = rep.problem;
+  const AugmentedSystem sys = pr.ReferenceSystem();
+  const DareResult opt = DiscountedDare(sys.A, sys.B, pr.cost.Q, pr.cost.R, gamma);
+  auto plant_ptr = run.backend->MakePlant(pr);
+  const TaskOutcome task = RunTaskCheck(pr, *plant_ptr, opt.W);
+  TableRows t;
+  const std::string pb = Key(plant, backend) + "," + Num(gamma);
+  t["discount"].push_back(pb + "," + Bool(task.success) + "," + Num(task.final_error) + "," +
+                          Num(SpectralRadius(sys.A + sys.B * opt.W)) + "," + ToString(rep.learn.status) + "," +
+                          Num(rep.W_rel_err) + "," + Bool(rep.task.success));
+  for (size_t k = 0; k < task.trajectory.size(); ++k) {
+    const Eigen::VectorXd& Om = task.trajectory[k];
+    const Eigen::VectorXd u = opt.W * Om;
+    t["discount_cost"].push_back(pb + "," + Int(static_cast<long long>(k)) + "," +
+                                 Num(Om.dot(pr.cost.Q * Om) + u.dot(pr.cost.R * u)));
+  }
+  return t;
+}
+
+TableRows Exploration(PlantKind plant, BackendKind backend, double sigma2, std::uint64_t seed) {
+  Config c = Base(plant, backend, seed);
+  c.sigma2 = sigma2;
+  const Settings s = Resolve(c);
+  const LearnReport rep = Learn(s).rep;
+  TableRows t;
+  const std::string key = Key(plant, backend) + "," + Num(sigma2) + "," + Int(static_cast<long long>(seed));
+  t["exploration"].push_back(key + "," + ToString(rep.learn.status) + "," + Num(rep.W_rel_err) + "," +
+                             Int(rep.learn.iterations) + "," + Bool(rep.task.success));
+  for (const auto& [i, j] : NineElements(2))
+    t["exploration_w"].push_back(key + ",W" + Int(i) + "_" + Int(j) + "," + Num(rep.learn.W(i, j)) + "," +
+                                 Num(rep.W_star(i, j)));
+  return t;
+}
+
+TableRows LesionTimingRun(PlantKind plant, BackendKind backend, LesionTiming timing) {
+  Config c = Base(plant, backend, 1);
+  const std::vector<int> units = RandomUnits(c.n, c.n / 2, 1);
+  c.lesion = LesionAt(timing, units);
+  const Settings s = Resolve(c);
+  const BackendRun run = Learn(s);
+  const LearnReport& rep = run.rep;
+  const Problem& pr = rep.problem;
+  const AugmentedSystem les = pr.ReferenceSystem(units);
+  const Eigen::MatrixXd W_les = DiscountedDare(les.A, les.B, pr.cost.Q, pr.cost.R, s.gamma).W;
+  TableRows t;
+  const std::string key = Key(plant, backend) + "," + ToString(timing);
+  for (const auto& r : rep.learn.history) {
+    if (!r.W_next.size()) continue;
+    t["lesion_timing"].push_back(key + "," + Int(r.k) + "," + Bool(r.lesioned) + "," +
+                                 Num((r.W_next - rep.W_star_intact).norm() / rep.W_star_intact.norm()) + "," +
+                                 Num((r.W_next - W_les).norm() / W_les.norm()));
+  }
+  auto plant_ptr = run.backend->MakePlant(pr);
+  const TaskOutcome intact = RunTaskCheck(pr, *plant_ptr, rep.W_star_intact);
+  plant_ptr->SetLesion(units);
+  const TaskOutcome before = RunTaskCheck(pr, *plant_ptr, rep.W_star_intact);
+  const TaskOutcome after = RunTaskCheck(pr, *plant_ptr, rep.learn.W);
+  TrajectoryRows(pr, intact, key + ",intact", t["lesion_trajectories"]);
+  TrajectoryRows(pr, before, key + ",lesioned_not_relearned", t["lesion_trajectories"]);
+  TrajectoryRows(pr, after, key + ",lesioned_relearned", t["lesion_trajectories"]);
+  return t;
+}
+
+TableRows Robustness(PlantKind plant, BackendKind backend, LesionTiming timing, int percent, std::uint64_t seed,
+                     int subset, bool recover = false) {
+  const Config c = Base(plant, backend, seed);
+  const std::vector<int> units = LesionSubset(c.n, percent / 100.0, seed, subset);
+  const LesionTrial trial = RunLesionTrial(c, units, timing, recover);
+  TableRows t;
+  t[recover ? "recovery" : "robustness"].push_back(Key(plant, backend) + "," + ToString(timing) + "," + Int(percent) +
+                                                   "," + Int(static_cast<long long>(seed)) + "," + Int(subset) + "," +
+                                                   UnitsString(units) + "," + ToString(trial.status) + "," +
+                                                   Bool(trial.task_success) + "," + Bool(trial.dare_task_success) +
+                                                   "," + Num(trial.W_rel_err));
+  return t;
+}
+
+// Environment steps against accuracy for Algorithm 1 and for sample reuse (beyond the paper).
+TableRows Samples(PlantKind plant, BackendKind backend, Strategy strategy, std::uint64_t seed) {
+  // At the paper's θ0 ≤ 10° the MuJoCo cart-pole is lost by both learners (see the gap study);
+  // at θ0 ≤ 2° Algorithm 1 converges there, so the comparison is made at that range.
+  Config base = Base(plant, backend, seed);
+  if (backend == BackendKind::kMujoco && plant == PlantKind::kCartPole) base.theta0_max_deg = 2.0;
+  const AccuracyCurve c = SamplesToAccuracy(base, {strategy}, {seed}, 1e-8).front();
+  TableRows t;
+  for (size_t i = 0; i < c.samples.size(); ++i)
+    t["samples"].push_back(Key(plant, backend) + "," + ToString(strategy) + "," + Int(static_cast<long long>(seed)) + "," +
+                           Int(static_cast<long long>(i)) + "," + Int(c.samples[i]) + "," + Num(c.W_rel_err[i]));
+  return t;
+}
+
+// The cart-pole from W0 = 0 by discount annealing (beyond the paper).
+TableRows AnnealFromZeroRun(BackendKind backend, std::uint64_t seed) {
+  Config c = Base(PlantKind::kCartPole, backend, seed);
+  c.max_iter = backend == BackendKind::kLinear ? 200 : 80;
+  const ZeroStartRun run = AnnealFromZero(c, {seed}).front();
+  TableRows t;
+  for (size_t k = 0; k < run.gamma.size(); ++k)
+    t["anneal"].push_back(std::string(ToString(backend)) + "," + Int(static_cast<long long>(seed)) + "," +
+                          Int(static_cast<long long>(k)) + "," + Num(run.gamma[k]) + "," +
+                          Int(run.cumulative_samples[k]) + "," + Num(run.W_rel_err_k[k]) + "," +
+                          ToString(run.status) + "," + Bool(run.task_success));
+  return t;
+}
+
+// The nonlinear-vs-linearised gap study on the MuJoCo cart-pole (epinet gap): basins of
+// attraction of four kinds of controllers on both plants, and the open-loop divergence table.
+TableRows Gap(bool quick) {
+  const Config c = Base(PlantKind::kCartPole, BackendKind::kMujoco, 1);
+  const double dt = c.dt;
+  GapSettings g;
+  if (quick) {
+    g.theta0_step_deg = 1.0;
+    g.train_theta0_max_deg = {2.0};
+  }
+  const GapResult r = RunGapStudy(c, g);
+  TableRows t;
+  for (const GapRow& row : r.rows)
+    t["gap"].push_back(row.controller + "," + row.plant + "," + Num(row.theta0_deg) + "," + Bool(row.success) + "," +
+                       Num(row.max_abs_theta_deg) + "," + Num(row.cost));
+  for (const OpenLoopRow& o : r.openloop)
+    t["gap_openloop"].push_back(Num(o.theta0_deg) + "," + Num(o.mujoco_deg) + "," + Num(o.linearised_deg) + "," +
+                                Num(o.euler_deg));
+  for (const auto& [name, tr] : r.summary.at("training").items())
+    t["gap_training"].push_back(name + "," + tr.value("backend", "") + "," + Num(tr.value("theta0_max", NAN)) + "," +
+                                tr.value("status", "") + "," + Int(tr.value("iterations", 0)) + "," +
+                                Num(tr.value("W_rel_err", NAN)) + "," + Num(tr.value("W_rel_err_paper", NAN)) + "," +
+                                Bool(tr.value("task_success", false)));
+  for (const GapTrajectory& tr : r.trajectories)
+    for (size_t k = 0; k < tr.theta_deg.size(); ++k)
+      t["gap_trajectories"].push_back(tr.controller + "," + tr.plant + "," + Num(tr.theta0_deg) + "," +
+                                      Num(static_cast<double>(k) * dt) + "," + Num(tr.theta_deg[k]));
+  return t;
+}
+
+std::string Eta(double s) {
+  char b[32];
+  if (s < 90)
+    std::snprintf(b, sizeof b, "%.0f s", s);
+  else
+    std::snprintf(b, sizeof b, "%.1f min", s / 60);
+  return b;
+}
+
+}  // namespace
+
+const std::vector<std::string>& ExperimentNames() {
+  static const std::vector<std::string> names = {"convergence", "episode_length", "threshold", "discount",
+                                                 "exploration", "lesion_timing",  "robustness",
+                                                 "gap",         "recovery",       "samples",
+                                                 "anneal"};
+  return names;
+}
+
+const std::map<std::string, std::string>& TableHeaders() {
+  static const std::map<std::string, std::string> h = {
+      {"convergence", "plant,backend,seed,k,W_rel_err,J_ratio_minus_1,H_eval_err,dH_rel,status"},
+      {"heatmap", "plant,backend,matrix,i,j,value"},
+      {"w_elements", "plant,backend,k,element,value,optimum"},
+      {"activity", "plant,backend,t,unit,x"},
+      {"trajectories", "plant,backend,controller,t,time,q1,q2"},
+      {"episode_length", "plant,backend,n,p,T,T_over_p,seed,status,W_rel_err,iterations"},
+      {"threshold", "plant,n,p,T,T_minus_p,status,W_rel_err"},
+      {"discount", "plant,backend,gamma,W_star_task_success,W_star_final_error,W_star_rho,learned_status,"
+                   "learned_W_rel_err,learned_task_success"},
+      {"discount_cost", "plant,backend,gamma,t,cost"},
+      {"exploration", "plant,backend,sigma2,seed,status,W_rel_err,iterations,task_success"},
+      {"exploration_w", "plant,backend,sigma2,seed,element,value,optimum"},
+      {"lesion_timing", "plant,backend,timing,k,lesioned,rel_to_intact_opt,rel_to_lesioned_opt"},
+      {"lesion_trajectories", "plant,backend,timing,condition,t,time,q1,q2"},
+      {"robustness", "plant,backend,timing,percent,seed,subset,units,status,task_success,dare_task_success,W_rel_err"},
+      {"recovery", "plant,backend,timing,percent,seed,subset,units,status,task_success,dare_task_success,W_rel_err"},
+      {"samples", "plant,backend,strategy,seed,k,samples,W_rel_err"},
+      {"anneal", "backend,seed,k,gamma,samples,W_rel_err,status,task_success"},
+      {"gap", "controller,plant,theta0_deg,success,max_abs_theta_deg,cost"},
+      {"gap_training", "controller,backend,theta0_max_deg,status,iterations,W_rel_err,W_rel_err_paper,task_success"},
+      {"gap_openloop", "theta0_deg,mujoco_deg,linearised_deg,euler_deg"},
+      {"gap_trajectories", "controller,plant,theta0_deg,time,theta_deg"},
+  };
+  return h;
+}
+
+std::vector<ExperimentRun> PlanRuns(const ReproduceOptions& opt) {
+  for (const auto& name : opt.only)
+    if (std::find(ExperimentNames().begin(), ExperimentNames().end(), name) == ExperimentNames().end())
+      throw ConfigError("unknown experiment \"" + name + "\" (known: " + Join(ExperimentNames(), ' ') + ")");
+  auto selected = [&](const std::string& n) {
+    return opt.only.empty() || std::find(opt.only.begin(), opt.only.end(), n) != opt.only.end();
+  };
+  const int seeds = opt.quick ? 2 : 5;
+  const int subsets = opt.quick ? 1 : 4;
+  const std::vector<PlantKind> plants = {PlantKind::kPointMass, PlantKind::kCartPole};
+  const std::vector<LesionTiming> timings = {LesionTiming::kBefore, LesionTiming::kAtK1, LesionTiming::kAfterConvergence};
+  std::vector<ExperimentRun> runs;
+  auto add = [&](const std::string& e, std::function<TableRows()> f) { runs.push_back({e, std::move(f)}); };
+  // The gap study first: it is the longest single run, so the pool starts it early.
+  if (selected("gap") && std::find(opt.backends.begin(), opt.backends.end(), BackendKind::kMujoco) != opt.backends.end())
+    add("gap", [q = opt.quick] { return Gap(q); });
+  for (const auto& b : opt.backends)
+    for (const auto& p : plants) {
+      if (selected("convergence"))
+        for (int sd = 1; sd <= seeds; ++sd) add("convergence", [=] { return Convergence(p, b, sd, sd == 1); });
+      if (selected("episode_length"))
+        for (double r : {0.5, 0.8, 0.9, 0.95, 0.99, 1.0, 1.01, 1.05, 1.1, 1.25, 1.5, 2.0, 3.0})
+          for (int sd = 1; sd <= seeds; ++sd) add("episode_length", [=] { return EpisodeLength(p, b, r, sd); });
+      if (selected("discount"))
+        for (double g : {0.3, 0.5, 0.7, 0.8, 0.9, 0.95, 0.97, 0.99, 0.995, 0.999})
+          add("discount", [=] { return Discount(p, b, g); });
+      if (selected("exploration"))
+        for (double s2 : {1e-8, 1e-6, 1e-4, 1e-2, 1.0})
+          for (int sd = 1; sd <= seeds; ++sd) add("exploration", [=] { return Exploration(p, b, s2, sd); });
+      if (selected("lesion_timing"))
+        for (LesionTiming tm : timings) add("lesion_timing", [=] { return LesionTimingRun(p, b, tm); });
+      if (selected("robustness"))
+        for (LesionTiming tm : timings)
+          for (int pc = 10; pc <= 90; pc += 10)
+            for (int sd = 1; sd <= seeds; ++sd)
+              for (int sub = 0; sub < subsets; ++sub)
+                add("robustness", [=] { return Robustness(p, b, tm, pc, sd, sub); });
+      // Beyond the paper: the quick run keeps these to the linear model (annealing on MuJoCo is slow).
+      const bool beyond = !opt.quick || b == BackendKind::kLinear;
+      // Recovery on MuJoCo anneals through many unstable closed loops (~3 s a run): two unit
+      // subsets per seed there keep the full study within its 10-minute budget.
+      const int rec_subsets = b == BackendKind::kLinear ? subsets : std::min(subsets, 2);
+      if (selected("recovery") && p == PlantKind::kCartPole && beyond)
+        for (LesionTiming tm : timings)
+          for (int pc : {20, 50, 80})
+            for (int sd = 1; sd <= seeds; ++sd)
+              for (int sub = 0; sub < rec_subsets; ++sub)
+                add("recovery", [=] { return Robustness(p, b, tm, pc, sd, sub, true); });
+      if (selected("samples") && beyond)
+        for (Strategy st : {Strategy::kPaper, Strategy::kReuse})
+          for (int sd = 1; sd <= seeds; ++sd) add("samples", [=] { return Samples(p, b, st, sd); });
+      if (selected("anneal") && p == PlantKind::kCartPole && beyond)
+        for (int sd = 1; sd <= seeds; ++sd) add("anneal", [=] { return AnnealFromZeroRun(b, sd); });
+    }
+  if (selected("threshold"))
+    for (PlantKind p : plants)
+      for (int n : {2, 4, 6, 8, 10, 12, 16})
+        for (int off : {-1, 0}) add("threshold", [=] { return Threshold(p, n, off); });
+  return runs;
+}
+
+int RunReproduce(const ReproduceOptions& opt) {
+  const std::vector<ExperimentRun> runs = PlanRuns(opt);
+  // Diverging policies (a lesion, a large start) make MuJoCo warn about unstable simulations;
+  // the runs detect divergence from the state, so the warnings are counted, not printed.
+  CountMujocoWarnings();
+  const long warnings_before = MujocoWarningCount();
+  std::vector<size_t> mine;
+  for (size_t i = 0; i < runs.size(); ++i)
+    if (static_cast<int>(i % opt.shard_count) == opt.shard_index) mine.push_back(i);
+  std::vector<TableRows> results(runs.size());
+  std::vector<std::string> errors(runs.size());
+  const int jobs = std::max(1, opt.jobs > 0 ? opt.jobs : static_cast<int>(std::thread::hardware_concurrency()));
+  std::atomic<size_t> next{0}, done{0};
+  std::mutex print_mutex;
+  const auto t0 = std::chrono::steady_clock::now();
+  const bool tty = ::isatty(2);
+  size_t last_printed = 0;
+  auto report_progress = [&](size_t finished, const std::string& exp) {
+    if (!opt.progress) return;
+    std::lock_guard<std::mutex> lock(print_mutex);
+    const double el = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    const double eta = finished ? el / finished * (mine.size() - finished) : 0.0;
+    if (!tty && finished != mine.size() && finished - last_printed < std::max<size_t>(1, mine.size() / 10)) return;
+    last_printed = finished;
+    std::fprintf(stderr, "%sreproduce: %-15s %zu/%zu runs, %s elapsed, ETA %s   %s", tty ? "\r" : "", exp.c_str(),
+                 finished, mine.size(), Eta(el).c_str(), Eta(eta).c_str(), tty ? "" : "\n");
+    std::fflush(stderr);
+  };
+  auto worker = [&] {
+    for (;;) {
+      const size_t j = next.fetch_add(1);
+      if (j >= mine.size()) return;
+      const size_t i = mine[j];
+      try {
+        results[i] = runs[i].run();
+      } catch (const std::exception& e) {
+        errors[i] = e.what();
+      }
+      report_progress(done.fetch_add(1) + 1, runs[i].experiment);
+    }
+  };
+  std::vector<std::thread> pool;
+  for (int k = 0; k < std::min<int>(jobs, static_cast<int>(mine.size())); ++k) pool.emplace_back(worker);
+  for (auto& th : pool) th.join();
+  if (opt.progress && tty) std::fprintf(stderr, "\n");
+  for (size_t i : mine)
+    if (!errors[i].empty()) throw std::runtime_error("run " + std::to_string(i) + " (" + runs[i].experiment + "): " + errors[i]);
+
+  EnsureDirectory(opt.out);
+  std::map<std::string, std::ostringstream> tables;
+  std::set<std::string> experiments;
+  for (const auto& r : runs) experiments.insert(r.experiment);
+  for (size_t i : mine)
+    for (const auto& [table, rows] : results[i])
+      for (const auto& row : rows) tables[table] << i << ',' << row << '\n';
+  json manifest;
+  manifest["quick"] = opt.quick;
+  manifest["backends"] = opt.backends;
+  manifest["experiments"] = std::vector<std::string>(experiments.begin(), experiments.end());
+  manifest["shard_index"] = opt.shard_index;
+  manifest["shard_count"] = opt.shard_count;
+  manifest["runs_total"] = runs.size();
+  manifest["runs_in_shard"] = mine.size();
+  std::vector<std::string> written;
+  for (auto& [table, body] : tables) {
+    WriteFileAtomic(opt.out + "/" + table + ".csv", "run," + TableHeaders().at(table) + "\n" + body.str());
+    written.push_back(table);
+  }
+  manifest["tables"] = written;
+  manifest["mujoco_warnings"] = MujocoWarningCount() - warnings_before;
+  manifest["wall_s"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  WriteFileAtomic(opt.out + "/manifest.json", manifest.dump(2) + "\n");
+  return static_cast<int>(mine.size());
+}
+
+void MergeShards(const std::vector<std::string>& dirs, const std::string& out) {
+  if (dirs.empty()) throw ConfigError("merge needs at least one shard directory");
+  json first;
+  std::set<int> shards;
+  std::map<std::string, std::vector<std::pair<long long, std::string>>> rows;
+  for (const auto& d : dirs) {
+    std::ifstream in(d + "/manifest.json");
+    if (!in) throw ConfigError(d + " is not a reproduce output (no manifest.json)");
+    json m;
+    try {
+      m = json::parse(in);
+    } catch (const json::parse_error& e) {
+      throw ConfigError(d + "/manifest.json is malformed: " + e.what());
+    }
+    if (first.is_null()) first = m;
+    for (const char* k : {"quick", "backends", "experiments", "shard_count", "runs_total"})
+      if (m[k] != first[k]) throw ConfigError(d + " was made with other settings (" + k + ") than " + dirs[0]);
+    if (!shards.insert(m["shard_index"].get<int>()).second)
+      throw ConfigError(d + " repeats shard " + std::to_string(m["shard_index"].get<int>()));
+    for (const auto& table : m["tables"]) {
+      std::ifstream csv(d + "/" + table.get<std::string>() + ".csv");
+      if (!csv) throw ConfigError("missing " + d + "/" + table.get<std::string>() + ".csv");
+      std::string line;
+      std::getline(csv, line);  // header
+      while (std::getline(csv, line))
+        if (!line.empty()) rows[table.get<std::string>()].push_back({std::stoll(line.substr(0, line.find(','))), line});
+    }
+  }
+  if (static_cast<int>(shards.size()) != first["shard_count"].get<int>())
+    std::cerr << "epinet merge: warning: " << shards.size() << " of " << first["shard_count"] << " shards given\n";
+  EnsureDirectory(out);
+  std::vector<std::string> written;
+  for (auto& [table, r] : rows) {
+    std::stable_sort(r.begin(), r.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
+    std::ostringstream body;
+    body << "run," << TableHeaders().at(table) << '\n';
+    for (const auto& x : r) body << x.second << '\n';
+    WriteFileAtomic(out + "/" + table + ".csv", body.str());
+    written.push_back(table);
+  }
+  json m = first;
+  m["shard_index"] = 0;
+  m["merged_from"] = dirs;
+  m["shard_count"] = 1;
+  m["tables"] = written;
+  WriteFileAtomic(out + "/manifest.json", m.dump(2) + "\n");
+}
+
+bool MakeReport(const std::string& dir) {
+  std::string script;
+  try {
+    script = ScriptFile("report.py");
+  } catch (const ConfigError& e) {
+    std::cerr << "epinet: " << e.what() << "; the CSVs are in " << dir << "\n";
+    return false;
+  }
+  const ProcessResult r = RunProcess({PythonInterpreter(), script, dir}, /*capture=*/false);
+  if (!r.started) {
+    std::cerr << "epinet: " << r.error << " (./setup.sh installs Python 3): no figures or report; the CSVs are in "
+              << dir << "\n";
+    return false;
+  }
+  return r.exit_code == 0;
+}
+
+}  // namespace epinet

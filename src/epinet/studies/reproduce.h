@@ -1,0 +1,56 @@
+// `epinet reproduce`: every experiment of the paper's results section (and beyond), on the
+// linear model and, where built, on MuJoCo, as tidy CSV tables. Runs are independent, seeded
+// from their own settings, executed on a pool of threads and written in run order, so the
+// tables are identical whatever the number of jobs; --shard K/N runs every N-th run and
+// `epinet merge` joins shards. Plots and report.md are made from the CSVs alone
+// (scripts/report.py).
+#pragma once
+
+#include <functional>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "epinet/core/kinds.h"
+
+namespace epinet {
+
+struct ReproduceOptions {
+  std::string out = "runs/reproduce";
+  bool quick = false;
+  int jobs = 0;                      // 0 = hardware concurrency
+  std::vector<std::string> only;     // experiment names; empty = all
+  int shard_index = 0, shard_count = 1;  // run i belongs to shard (i mod count)
+  std::vector<BackendKind> backends = {BackendKind::kLinear};
+  bool progress = true;
+};
+
+// A table's rows, each a CSV line without the leading run id and newline.
+using TableRows = std::map<std::string, std::vector<std::string>>;
+
+struct ExperimentRun {
+  std::string experiment;
+  std::function<TableRows()> run;
+};
+
+// Names of all experiments, in report order.
+const std::vector<std::string>& ExperimentNames();
+// CSV header (without the leading "run" column) of every table.
+const std::map<std::string, std::string>& TableHeaders();
+
+// The run list of the selected experiments.  @throws ConfigError for an unknown name.
+std::vector<ExperimentRun> PlanRuns(const ReproduceOptions& opt);
+
+// Executes this shard's runs and writes one CSV per table into opt.out (atomically), plus
+// manifest.json. Returns the number of runs executed.
+int RunReproduce(const ReproduceOptions& opt);
+
+// Joins shard directories into `out`: rows of each table sorted by run id.
+// @throws ConfigError if a directory is not a reproduce output or shards disagree.
+void MergeShards(const std::vector<std::string>& dirs, const std::string& out);
+
+// Runs scripts/report.py on `dir` (figures + report.md). Returns false, with a message on
+// stderr, if Python or matplotlib is missing (the CSVs are kept).
+bool MakeReport(const std::string& dir);
+
+}  // namespace epinet

@@ -1,0 +1,126 @@
+// The paper's plant models (SPEC §3, §4) and the augmentation of §II.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "epinet/setup/settings.h"
+#include "epinet/models/linear_model.h"
+#include "epinet/models/linear_plant.h"
+#include "epinet/known_model/lqr.h"
+#include "epinet/setup/problem.h"
+#include "support/compare.h"
+
+#include "support/settings.h"
+
+namespace epinet {
+using testing::Resolved;
+namespace {
+
+using testing::CompareMatrices;
+
+TEST(CartPole, ErratumEntryAndPaperValues) {
+  const DiscretePlant d = DiscretizeEuler(CartPoleContinuous({}), 0.1);
+  // A_ν(2,1): −Δt mp l b_f / den = −0.1·0.2·0.3·0.1/0.0132 = −0.0454545…
+  const double den = 0.006 * 0.7 + 0.5 * 0.2 * 0.09;
+  EXPECT_NEAR(den, 0.0132, 1e-15);
+  EXPECT_NEAR(d.Ad(3, 2), -0.1 * 0.2 * 0.3 * 0.1 / den, 1e-15);
+  EXPECT_NEAR(d.Ad(3, 2), -0.045454545454545, 1e-14);
+  EXPECT_NEAR(d.Ad(2, 2), 1 - 0.1 * (0.006 + 0.2 * 0.09) * 0.1 / den, 1e-15);
+  EXPECT_NEAR(d.Ad(2, 1), 0.1 * 0.04 * 9.8 * 0.09 / den, 1e-15);
+  EXPECT_NEAR(d.Ad(3, 1), 0.1 * 0.2 * 9.8 * 0.3 * 0.7 / den, 1e-15);
+  EXPECT_NEAR(d.Bd(2, 0), 0.1 * 0.024 / den, 1e-15);
+  EXPECT_NEAR(d.Bd(3, 0), 0.1 * 0.06 / den, 1e-15);
+  EXPECT_NEAR(SpectralRadius(d.Ad), 1.5565, 5e-5);  // SPEC §4 (1.5692 with the appendix slip)
+  DiscretePlant slip = d;
+  slip.Ad(3, 2) = d.Ad(2, 1);
+  EXPECT_NEAR(SpectralRadius(slip.Ad), 1.5692, 5e-5);
+}
+
+TEST(CartPole, ZohUnstableEigenvalue) {
+  // SPEC §6: the exact ZOH map of one 0.1 s period has unstable eigenvalue 1.74457.
+  const DiscretePlant z = DiscretizeZoh(CartPoleContinuous({}), 0.1);
+  EXPECT_NEAR(SpectralRadius(z.Ad), 1.74457, 5e-5);
+}
+
+TEST(PointMass, EulerMatchesPaper) {
+  const DiscretePlant d = DiscretizeEuler(PointMassContinuous({}), 0.1);
+  MatrixXd A(4, 4), B(4, 2);
+  A << 1, 0, 0.1, 0, 0, 1, 0, 0.1, 0, 0, 0.975, 0, 0, 0, 0, 0.975;
+  B << 0, 0, 0, 0, 0.1, 0, 0, 0.1;
+  EXPECT_TRUE(CompareMatrices(d.Ad, A, 1e-16));
+  EXPECT_TRUE(CompareMatrices(d.Bd, B, 1e-16));
+}
+
+TEST(Augment, BlockStructureAndLesion) {
+  MatrixXd b(2, 3);
+  b << 0.1, 0.2, 0.3, 0.4, 0.5, 0.6;
+  const DiscretePlant d = DiscretizeEuler(PointMassContinuous({}), 0.1);
+  const AugmentedSystem s = Augment(d, b, 0.1);
+  ASSERT_EQ(s.A.rows(), 7);
+  EXPECT_TRUE(CompareMatrices(s.A.topLeftCorner(4, 4), d.Ad, 0));
+  EXPECT_TRUE(CompareMatrices(s.A.block(2, 4, 2, 3), 0.1 * b, 1e-17));  // B_x = Δt b
+  EXPECT_TRUE(CompareMatrices(s.A.bottomRightCorner(3, 3), MatrixXd::Identity(3, 3), 0));
+  EXPECT_TRUE(CompareMatrices(s.B.bottomRows(3), 0.1 * MatrixXd::Identity(3, 3), 0));
+  EXPECT_EQ(s.B.topRows(4).norm(), 0.0);
+  const AugmentedSystem l = Augment(d, b, 0.1, {1});
+  for (int j = 0; j < 3; ++j) {
+    if (j == 1)
+      EXPECT_EQ(l.A.col(4 + j).head(4).norm(), 0.0);
+    else
+      EXPECT_TRUE(CompareMatrices(l.A.col(4 + j), s.A.col(4 + j), 0));
+  }
+  EXPECT_THROW(Augment(d, b, 0.1, {3}), std::invalid_argument);
+}
+
+TEST(LinearPlant, LesionZeroesExactlyTheChosenColumns) {
+  MatrixXd b = MatrixXd::Constant(1, 5, 0.5);
+  LinearPlant plant(DiscretizeEuler(CartPoleContinuous({}), 0.1), b, 0.1);
+  const MatrixXd intact = plant.system().A;
+  plant.SetLesion({0, 3});
+  const MatrixXd& les = plant.system().A;
+  for (int j = 0; j < 9; ++j) {
+    const bool zeroed = (j == 4 || j == 7);
+    if (zeroed)
+      EXPECT_EQ(les.col(j).head(4).norm(), 0.0) << j;
+    else
+      EXPECT_TRUE(CompareMatrices(les.col(j), intact.col(j), 0)) << j;
+  }
+  // A lesioned unit's activity no longer moves the plant.
+  VectorXd Om = VectorXd::Zero(9);
+  Om(4) = 1.0;
+  plant.Reset(Om);
+  const VectorXd next = plant.Step(VectorXd::Zero(5));
+  EXPECT_EQ(next.head(4).norm(), 0.0);
+  plant.SetLesion({});
+  EXPECT_TRUE(CompareMatrices(plant.system().A, intact, 0));
+}
+
+TEST(NominalW0, StabilisesTheTrueCartPole) {
+  Config s;
+  s.plant = PlantKind::kCartPole;
+  Rng rng(s.seed);
+  const Problem pr = BuildProblem(Resolved(s), rng);
+  const AugmentedSystem sys = pr.PaperSystem();
+  EXPECT_FALSE(IsAdmissible(sys.A, sys.B, MatrixXd::Zero(10, 14), 0.99));
+  const double rho = SpectralRadius(sys.A + sys.B * pr.W0);
+  EXPECT_LT(rho, 1.0);
+  EXPECT_GT(rho, 0.9);  // a deliberately poor design: SPEC §4 quotes ρ ≈ 0.98
+}
+
+TEST(Problem, ReadoutFromSeedAndInitialState) {
+  Config s;
+  Rng r1(42), r2(42), r3(43);
+  s.seed = 42;
+  const Problem a = BuildProblem(Resolved(s), r1), b = BuildProblem(Resolved(s), r2);
+  EXPECT_TRUE(CompareMatrices(a.b, b.b, 0));
+  s.seed = 43;
+  const Problem c = BuildProblem(Resolved(s), r3);
+  EXPECT_GT((a.b - c.b).norm(), 0.1);
+  EXPECT_GE(a.b.minCoeff(), 0.0);
+  EXPECT_LT(a.b.maxCoeff(), 1.0);
+  EXPECT_EQ(a.D.mean(0), -1.0);  // Ψ0 = −p_T
+  EXPECT_EQ(a.D.half_width.norm(), 0.0);
+}
+
+}  // namespace
+}  // namespace epinet

@@ -1,0 +1,97 @@
+// Settings ↔ JSON: defaults are the paper's values, a round trip is exact, bad input is named.
+#include <gtest/gtest.h>
+
+#include "epinet/setup/settings.h"
+#include "epinet/core/io.h"
+#include "support/compare.h"
+
+namespace epinet {
+namespace {
+
+std::string ErrorOf(const json& j) {
+  try {
+    Resolve(ConfigFromJson(j));
+  } catch (const ConfigError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+TEST(Config, DefaultsAreThePapersValues) {
+  const Settings s = Resolve(Config{});
+  EXPECT_EQ(s.n, 10);
+  EXPECT_EQ(s.dt, 0.1);
+  EXPECT_EQ(s.gamma, 0.99);
+  EXPECT_EQ(s.sigma2, 0.01);
+  EXPECT_EQ(s.T, 500);
+  EXPECT_EQ(s.W0, InitialPolicy::kZero);
+  EXPECT_EQ(s.pointmass.lambda_v, 0.25);
+  Config cc;
+  cc.plant = PlantKind::kCartPole;
+  const Settings c = Resolve(cc);
+  EXPECT_EQ(c.T, 400);
+  EXPECT_EQ(c.W0, InitialPolicy::kNominal);
+  EXPECT_EQ(c.cartpole.I, 0.006);
+  EXPECT_EQ(c.theta0_max_deg, 10.0);
+}
+
+TEST(Config, JsonRoundTripIsExact) {
+  Config s;
+  s.plant = PlantKind::kCartPole;
+  s.n = 6;
+  s.gamma = 0.95;
+  s.sigma2 = 0.123456789012345;
+  s.seed = 987654321;
+  s.lesion = LesionSchedule{{1, 4}, 0, true};
+  s.W0 = InitialPolicy::kMatrix;
+  s.W0_matrix = Eigen::MatrixXd::Random(6, 10);
+  s.solver = LstsqSolver::kColPivQR;
+  const json j = SettingsToJson(Resolve(s));
+  Config back = ConfigFromJson(json::parse(j.dump()));
+  EXPECT_EQ(SettingsToJson(Resolve(back)), j);
+  EXPECT_TRUE(testing::CompareMatrices(back.W0_matrix, s.W0_matrix, 0));
+  ASSERT_TRUE(back.lesion.has_value());
+  EXPECT_TRUE(back.lesion->after_convergence);
+  EXPECT_EQ(back.lesion->units, (std::vector<int>{1, 4}));
+}
+
+TEST(Config, BadInputIsNamed) {
+  EXPECT_NE(ErrorOf({{"plant", "pendulum"}}).find("unknown plant \"pendulum\""), std::string::npos);
+  EXPECT_NE(ErrorOf({{"gama", 0.9}}).find("unknown config key \"gama\""), std::string::npos);
+  EXPECT_NE(ErrorOf({{"n", "ten"}}).find("\"n\" must be an integer"), std::string::npos);
+  EXPECT_NE(ErrorOf({{"n", 2.5}}).find("\"n\" must be an integer"), std::string::npos);
+  EXPECT_NE(ErrorOf({{"gamma", 1.5}}).find("gamma must lie in (0, 1]"), std::string::npos);
+  EXPECT_NE(ErrorOf({{"gamma", 0}}).find("gamma"), std::string::npos);
+  EXPECT_NE(ErrorOf({{"T", 299}}).find("below the number of unknowns p = 300"), std::string::npos);
+  EXPECT_NE(ErrorOf({{"W0", {{1, 2}, {3, 4}}}}).find("W0 has shape 2×2"), std::string::npos);
+  EXPECT_NE(ErrorOf({{"W0", "random"}}).find("W0"), std::string::npos);
+  EXPECT_NE(ErrorOf({{"lesion", {{"units", {10}}}}}).find("lesion unit 10 is out of range"), std::string::npos);
+  EXPECT_NE(ErrorOf({{"lesion", {{"units", {1, 1}}}}}).find("listed twice"), std::string::npos);
+  EXPECT_NE(ErrorOf({{"lesion", {{"units", {1}}, {"at", "later"}}}}).find("lesion.at"), std::string::npos);
+  EXPECT_NE(ErrorOf({{"sigma2", -1}}).find("sigma2"), std::string::npos);
+  EXPECT_NE(ErrorOf({{"solver", "svd"}}).find("unknown solver"), std::string::npos);
+  EXPECT_NE(ErrorOf({{"physics", {{"mass", 0}}}}).find("physics.mass"), std::string::npos);
+  EXPECT_NE(ErrorOf({{"W0", "nominal"}}).find("cart-pole only"), std::string::npos);
+  EXPECT_NE(ErrorOf(json::array()).find("JSON object"), std::string::npos);
+  // A W0 of the right shape is accepted.
+  EXPECT_EQ(ErrorOf({{"W0", MatrixToJson(Eigen::MatrixXd::Zero(10, 14))}}), "");
+}
+
+TEST(Config, NonFiniteNumbersAreRejected) {
+  json j;
+  j["dt"] = std::numeric_limits<double>::infinity();
+  EXPECT_NE(ErrorOf(j).find("\"dt\" must be finite"), std::string::npos);
+  json w;
+  w["W0"] = MatrixToJson(Eigen::MatrixXd::Zero(10, 14));
+  w["W0"][0][0] = std::numeric_limits<double>::quiet_NaN();  // dumps as null
+  EXPECT_NE(ErrorOf(json::parse(w.dump())).find("not a finite number"), std::string::npos);
+}
+
+TEST(Io, CsvNumbersRoundTrip) {
+  for (double v : {0.1, 1.0 / 3.0, 1e-300, -2.5e17, 123456789.0}) EXPECT_EQ(std::stod(CsvNumber(v)), v);
+  EXPECT_EQ(CsvNumber(0.1), "0.1");
+  EXPECT_EQ(CsvNumber(std::numeric_limits<double>::quiet_NaN()), "nan");
+}
+
+}  // namespace
+}  // namespace epinet

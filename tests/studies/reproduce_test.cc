@@ -1,0 +1,145 @@
+// `epinet reproduce` on a tiny grid: table columns, a few known facts, and jobs-independence.
+#include <algorithm>
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <sstream>
+
+#include "epinet/studies/reproduce.h"
+
+namespace epinet {
+namespace {
+
+namespace fs = std::filesystem;
+
+std::vector<std::map<std::string, std::string>> ReadCsv(const fs::path& p) {
+  std::ifstream in(p);
+  std::string line;
+  std::getline(in, line);
+  std::vector<std::string> cols;
+  std::stringstream hs(line);
+  for (std::string c; std::getline(hs, c, ',');) cols.push_back(c);
+  std::vector<std::map<std::string, std::string>> rows;
+  while (std::getline(in, line)) {
+    std::stringstream ls(line);
+    std::map<std::string, std::string> r;
+    size_t i = 0;
+    for (std::string c; std::getline(ls, c, ',');) r[cols.at(i++)] = c;
+    EXPECT_EQ(i, cols.size()) << line;
+    rows.push_back(r);
+  }
+  return rows;
+}
+
+std::string Slurp(const fs::path& p) {
+  std::ifstream in(p);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+class Reproduce : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() / ("epinet_reproduce_" + std::to_string(::getpid()));
+    fs::remove_all(dir_);
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+  ReproduceOptions Options(const std::string& sub, std::vector<std::string> only, int jobs) {
+    ReproduceOptions o;
+    o.out = (dir_ / sub).string();
+    o.quick = true;
+    o.only = std::move(only);
+    o.jobs = jobs;
+    o.backends = {BackendKind::kLinear};
+    o.progress = false;
+    return o;
+  }
+  fs::path dir_;
+};
+
+TEST_F(Reproduce, ThresholdAndLesionFacts) {
+  RunReproduce(Options("a", {"threshold", "robustness"}, 2));
+  const auto thr = ReadCsv(dir_ / "a/threshold.csv");
+  ASSERT_FALSE(thr.empty());
+  for (const auto& r : thr) {
+    if (r.at("T_minus_p") == "-1") {
+      EXPECT_EQ(r.at("status"), "rank_deficient") << r.at("n");
+    }
+    if (r.at("T_minus_p") == "0") {
+      EXPECT_EQ(r.at("status"), "converged") << r.at("n");
+    }
+  }
+  const auto rob = ReadCsv(dir_ / "a/robustness.csv");
+  int pm80 = 0, pm80_ok = 0;
+  for (const auto& r : rob) {
+    ASSERT_TRUE(r.count("dare_task_success"));
+    if (r.at("plant") == "pointmass" && r.at("percent") == "80") {
+      ++pm80;
+      pm80_ok += r.at("task_success") == "1";
+    }
+  }
+  EXPECT_GT(pm80, 0);
+  EXPECT_EQ(pm80_ok, pm80);  // the paper's claim: the point mass still succeeds with 80 % lesioned
+}
+
+TEST_F(Reproduce, ResultsDoNotDependOnJobsOrSharding) {
+  RunReproduce(Options("j1", {"threshold"}, 1));
+  RunReproduce(Options("j2", {"threshold"}, 2));
+  EXPECT_EQ(Slurp(dir_ / "j1/threshold.csv"), Slurp(dir_ / "j2/threshold.csv"));
+  ReproduceOptions s1 = Options("s1", {"threshold"}, 1), s2 = Options("s2", {"threshold"}, 1);
+  s1.shard_index = 0;
+  s1.shard_count = 2;
+  s2.shard_index = 1;
+  s2.shard_count = 2;
+  RunReproduce(s1);
+  RunReproduce(s2);
+  MergeShards({s1.out, s2.out}, (dir_ / "merged").string());
+  EXPECT_EQ(Slurp(dir_ / "j1/threshold.csv"), Slurp(dir_ / "merged/threshold.csv"));
+}
+
+// On MuJoCo: the point mass (linear dynamics) still converges to its W*; the gap study's
+// basins show the linear theory holding to 60° on the linear model but only ~15° on the
+// real pendulum (SPEC §6); and the CSVs do not depend on --jobs with MuJoCo in the threads.
+TEST_F(Reproduce, MujocoFactsAndJobsIndependence) {
+  ReproduceOptions a = Options("m2", {"convergence", "gap"}, 2), b = Options("m1", {"convergence", "gap"}, 1);
+  a.backends = b.backends = {BackendKind::kMujoco};
+  RunReproduce(a);
+  RunReproduce(b);
+  for (const char* table : {"convergence.csv", "gap.csv", "gap_openloop.csv", "gap_training.csv"})
+    EXPECT_EQ(Slurp(dir_ / "m1" / table), Slurp(dir_ / "m2" / table)) << table;
+
+  std::map<std::string, double> final_err;  // seed → last W_rel_err of the point mass
+  for (const auto& r : ReadCsv(dir_ / "m2/convergence.csv"))
+    if (r.at("plant") == "pointmass") final_err[r.at("seed")] = std::stod(r.at("W_rel_err"));
+  ASSERT_EQ(final_err.size(), 2u);
+  for (const auto& [seed, err] : final_err) EXPECT_LE(err, 1e-8) << "seed " << seed;
+
+  // Basin of W* of MuJoCo's linearisation: largest θ0 up to which every start balances.
+  std::map<std::string, std::vector<std::pair<double, bool>>> pts;
+  for (const auto& r : ReadCsv(dir_ / "m2/gap.csv"))
+    if (r.at("controller") == "W_star_mujoco")
+      pts[r.at("plant")].push_back({std::stod(r.at("theta0_deg")), r.at("success") == "1"});
+  auto basin = [](std::vector<std::pair<double, bool>> v) {
+    std::sort(v.begin(), v.end());
+    double b = 0;
+    for (const auto& [th, ok] : v) {
+      if (!ok) break;
+      b = th;
+    }
+    return b;
+  };
+  EXPECT_EQ(basin(pts["linear"]), 60.0);
+  EXPECT_GE(basin(pts["mujoco"]), 10.0);
+  EXPECT_LE(basin(pts["mujoco"]), 20.0);
+}
+
+TEST_F(Reproduce, UnknownExperimentIsRejected) {
+  EXPECT_THROW(PlanRuns(Options("x", {"nonsense"}, 1)), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace epinet

@@ -1,0 +1,294 @@
+// Strategies beyond Algorithm 1 (issue 6): discount annealing from W0 = 0, lesion recovery,
+// sample reuse. The known-model numerics (lqr.h) serve only as the oracle here.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+
+#include "epinet/studies/beyond_paper.h"
+#include "epinet/setup/settings.h"
+#include "epinet/learning/discount_annealing.h"
+#include "epinet/jobs/learn_job.h"
+#include "epinet/known_model/lqr.h"
+#include "epinet/setup/problem.h"
+#include "epinet/learning/sample_reuse.h"
+#include "epinet/learning/strategy.h"
+#include "support/compare.h"
+#include "epinet/learning/transitions.h"
+
+#include "support/settings.h"
+
+namespace epinet {
+using testing::Resolved;
+namespace {
+
+using testing::RelFro;
+
+Config CartPole(std::uint64_t seed, Strategy kind) {
+  Config s;
+  s.plant = PlantKind::kCartPole;
+  s.seed = seed;
+  s.strategy.kind = kind;
+  return s;
+}
+
+
+// The growth rate of noise-free rollouts is the closed loop's spectral radius: open-loop
+// cart-pole ρ(A) = 1.5565 (SPEC §4).
+TEST(Annealing, GrowthRateMeasuresTheSpectralRadius) {
+  Config s = CartPole(1, Strategy::kAnneal);
+  Rng rng(s.seed);
+  const Problem pr = BuildProblem(Resolved(s), rng);
+  auto plant = MakeLinearPlant(pr);
+  const AugmentedSystem sys = pr.PaperSystem();
+  const Eigen::MatrixXd W0 = Eigen::MatrixXd::Zero(s.n, Resolved(s).state_dim());
+  PolicyIterationSettings ps;
+  const GrowthEstimate g = MeasureGrowthRate(*plant, pr.D, W0, 60, 4, ps, rng);
+  EXPECT_NEAR(g.rate, SpectralRadius(sys.A), 1e-3 * SpectralRadius(sys.A));
+  EXPECT_NEAR(SpectralRadius(sys.A), 1.5565, 1e-4);
+  // The stabilising nominal W0 decays: γ = target at once.
+  const GrowthEstimate gn = MeasureGrowthRate(*plant, pr.D, pr.W0, 60, 4, ps, rng);
+  EXPECT_NEAR(gn.rate, SpectralRadius(sys.A + sys.B * pr.W0), 0.02);
+  EXPECT_EQ(DiscountFromGrowth(0.98, 0.95, 0.99), 0.99);
+  EXPECT_NEAR(DiscountFromGrowth(1.5, 0.9, 0.99), 0.36, 1e-15);
+  EXPECT_EQ(RolloutLengthFromGrowth(1.5565, 10.0, 20), 5);
+  EXPECT_EQ(RolloutLengthFromGrowth(1.05, 10.0, 20), 20);
+}
+
+// P = [I; W]'H[I; W] ≻ 0 certifies admissibility; its bound γ/(1−λ) is a true bound.
+TEST(Annealing, CertificateFromTheQFunction) {
+  Config s = CartPole(2, Strategy::kAnneal);
+  Rng rng(s.seed);
+  const Problem pr = BuildProblem(Resolved(s), rng);
+  const AugmentedSystem sys = pr.PaperSystem();
+  const double gamma = 0.3;
+  const Eigen::MatrixXd W0 = Eigen::MatrixXd::Zero(s.n, Resolved(s).state_dim());
+  ASSERT_TRUE(IsAdmissible(sys.A, sys.B, W0, gamma));  // 0.3 · 1.5565² < 1
+  const Eigen::MatrixXd P = PolicyValue(sys.A, sys.B, pr.cost.Q, pr.cost.R, W0, gamma);
+  const Eigen::MatrixXd H = QFunction(sys.A, sys.B, pr.cost.Q, pr.cost.R, P, gamma);
+  const AdmissibilityCertificate c = CertifyFromQFunction(H, W0, pr.cost, gamma);
+  ASSERT_TRUE(c.admissible) << c.reason;
+  EXPECT_GT(c.gamma_bound, gamma);
+  EXPECT_TRUE(IsAdmissible(sys.A, sys.B, W0, 0.999 * c.gamma_bound));
+  EXPECT_LE(c.gamma_bound, 1.0 / std::pow(SpectralRadius(sys.A), 2) * (1 + 1e-12));
+
+  // From data at γ = 0.99, where W0 = 0 is not admissible: the regression returns the
+  // indefinite Stein solution and the certificate refuses it.
+  auto plant = MakeLinearPlant(pr);
+  TransitionBuffer buf(Resolved(s).state_dim(), s.n);
+  RolloutRequest req;
+  req.length = 5;
+  req.total_steps = 400;
+  req.sigma2 = Resolved(s).sigma2;
+  CollectRollouts(*plant, pr.cost, pr.D, W0, req, rng, buf);
+  const Evaluation ev = EvaluatePolicy(buf, W0, 0.99, LstsqSolver::kQR);
+  ASSERT_TRUE(ev.ls.full_rank);
+  EXPECT_FALSE(CertifyFromQFunction(ev.H, W0, pr.cost, 0.99).admissible);
+  const Evaluation ok = EvaluatePolicy(buf, W0, gamma, LstsqSolver::kQR);
+  ASSERT_TRUE(ok.ls.full_rank);
+  EXPECT_LT(RelFro(ok.H, H), 1e-9);  // short rollouts identify H_W exactly
+}
+
+// Issue 6, done-when: the cart-pole from W0 = 0 converges to W* and does the task.
+TEST(Annealing, CartPoleFromZeroReachesTheOptimum) {
+  for (std::uint64_t seed : {1, 2}) {
+    Config s = CartPole(seed, Strategy::kAnneal);
+    s.W0 = InitialPolicy::kZero;
+    const LearnReport rep = RunLearn(Resolved(s));
+    ASSERT_EQ(rep.learn.status, LearnStatus::kConverged) << rep.learn.message;
+    EXPECT_LE(rep.W_rel_err, 1e-8) << "seed " << seed;
+    EXPECT_TRUE(rep.task.success);
+    const auto& h = rep.learn.history;
+    EXPECT_LT(h.front().gamma, 0.5);  // 0.95² / 1.5565² = 0.37
+    EXPECT_EQ(h.back().gamma, s.gamma);
+    int stages = 1;
+    for (size_t i = 1; i < h.size(); ++i) {
+      EXPECT_GE(h[i].gamma, h[i - 1].gamma) << "no fall-back expected on the intact plant";
+      stages += h[i].gamma != h[i - 1].gamma;
+      EXPECT_GT(h[i].samples, 0);
+    }
+    EXPECT_GE(stages, 3);
+    EXPECT_LE(stages, 12);
+    EXPECT_LT(TotalSamples(rep.learn), 40000);
+    // Every learned H_k is the known Q-function of W_k at its own γ_k.
+    for (const IterationMetrics& m : rep.metrics) EXPECT_LT(m.H_eval_err, 1e-8);
+  }
+  // Algorithm 1 from the same W0 = 0 explodes in its first episode (SPEC §4).
+  Config s = CartPole(1, Strategy::kPaper);
+  s.W0 = InitialPolicy::kZero;
+  EXPECT_EQ(RunLearn(Resolved(s)).learn.status, LearnStatus::kDiverged);
+}
+
+TEST(Annealing, WithoutLesionPaperPlusRecoveryIsAlgorithmOne) {
+  Config s = CartPole(3, Strategy::kPaper);
+  const LearnReport a = RunLearn(Resolved(s));
+  s.strategy.recover = true;
+  const LearnReport b = RunLearn(Resolved(s));
+  ASSERT_EQ(a.learn.history.size(), b.learn.history.size());
+  EXPECT_TRUE(testing::CompareMatrices(a.learn.W, b.learn.W, 0));
+  EXPECT_EQ(b.learn.status, LearnStatus::kConverged);
+}
+
+// Issue 6: a 50 % lesion after convergence destabilises the cart-pole's policy in use (the LQR
+// gain margin downward is ~10 %, SPEC §5). Algorithm 1 explodes; with recovery the learner
+// detects it from data, anneals from the current W and converges to the lesioned optimum.
+TEST(Recovery, HalfLesionAfterConvergenceOnTheCartPole) {
+  Config s = CartPole(1, Strategy::kPaper);
+  s.lesion = LesionSchedule{{1, 3, 5, 7, 9}, 0, true};
+  const LearnReport plain = RunLearn(Resolved(s));
+  ASSERT_GT(plain.learn.lesion_episode, 0);
+  EXPECT_EQ(plain.learn.status, LearnStatus::kDiverged);
+  EXPECT_FALSE(plain.task.success);
+
+  for (Strategy kind : {Strategy::kPaper, Strategy::kAnneal}) {
+    Config r = s;
+    r.strategy.kind = kind;
+    r.strategy.recover = true;
+    const LearnReport rep = RunLearn(Resolved(r));
+    SCOPED_TRACE(ToString(kind));
+    ASSERT_EQ(rep.learn.status, LearnStatus::kConverged) << rep.learn.message;
+    ASSERT_GT(rep.learn.lesion_episode, 0);
+    EXPECT_EQ(rep.final_lesion, s.lesion->units);
+    EXPECT_LE(rep.W_rel_err, 1e-8);  // against the lesioned plant's optimum
+    EXPECT_GT(RelFro(rep.W_star, rep.W_star_intact), 0.1);
+    EXPECT_TRUE(rep.task.success);
+    // The fall-back shows in the records: γ drops below the target after the lesion and
+    // climbs back to it.
+    double lowest = 1.0;
+    for (const IterationRecord& h : rep.learn.history)
+      if (h.k >= rep.learn.lesion_episode) lowest = std::min(lowest, h.gamma);
+    EXPECT_LT(lowest, 0.9);
+    EXPECT_EQ(rep.learn.history.back().gamma, s.gamma);
+  }
+  // Without recovery the annealing strategy stops as Algorithm 1 does, with a reason.
+  Config off = s;
+  off.strategy.kind = Strategy::kAnneal;
+  off.strategy.recover = false;
+  const LearnReport rep = RunLearn(Resolved(off));
+  EXPECT_EQ(rep.learn.status, LearnStatus::kDiverged);
+  EXPECT_FALSE(rep.learn.message.empty());
+}
+
+// A lesion that keeps the policy admissible needs no annealing: recovery changes nothing.
+TEST(Recovery, PointMassLesionNeedsNoFallBack) {
+  Config s;
+  s.seed = 4;
+  s.lesion = LesionSchedule{{0, 1, 2, 3, 4, 5, 6, 7}, 5, false};
+  const LearnReport a = RunLearn(Resolved(s));
+  s.strategy.recover = true;
+  const LearnReport b = RunLearn(Resolved(s));
+  EXPECT_EQ(b.learn.status, LearnStatus::kConverged);
+  EXPECT_TRUE(testing::CompareMatrices(a.learn.W, b.learn.W, 0));
+  for (const IterationRecord& h : b.learn.history) EXPECT_EQ(h.gamma, s.gamma);
+}
+
+// Issue 6: off-policy reuse reaches ‖W − W*‖/‖W*‖ ≤ 1e-8 with ≥ 5× fewer environment steps.
+TEST(Reuse, FewerSamplesToTheOptimumThanAlgorithmOne) {
+  for (PlantKind plant : {PlantKind::kPointMass, PlantKind::kCartPole})
+    for (std::uint64_t seed : {1, 2}) {
+      Config s;
+      s.plant = plant;
+      s.seed = seed;
+      const LearnReport paper = RunLearn(Resolved(s));
+      s.strategy.kind = Strategy::kReuse;
+      const LearnReport reuse = RunLearn(Resolved(s));
+      SCOPED_TRACE(std::string(ToString(plant)) + " seed " + std::to_string(seed));
+      ASSERT_EQ(reuse.learn.status, LearnStatus::kConverged) << reuse.learn.message;
+      EXPECT_LE(reuse.W_rel_err, 1e-8);
+      EXPECT_TRUE(reuse.task.success);
+      const long long n_paper = SamplesTo(paper, 1e-8), n_reuse = SamplesTo(reuse, 1e-8);
+      ASSERT_GT(n_paper, 0);
+      ASSERT_GT(n_reuse, 0);
+      EXPECT_GE(static_cast<double>(n_paper) / n_reuse, 5.0) << n_paper << " vs " << n_reuse;
+      EXPECT_EQ(TotalSamples(reuse.learn), reuse.learn.history.front().samples) << "one batch sufficed";
+      // Each H_k, learned off-policy from W0's episode, is the known Q-function of W_k.
+      for (const IterationMetrics& m : reuse.metrics) EXPECT_LT(m.H_eval_err, 1e-6);
+    }
+}
+
+// Rank deficiency (T < p in the batch) asks for more excitation instead of failing.
+TEST(Reuse, ShortBatchCollectsMoreEpisodes) {
+  Config s;
+  s.plant = PlantKind::kCartPole;
+  s.seed = 3;
+  PolicyIterationSettings ps;
+  ps.T = Resolved(s).T;
+  Rng rng(s.seed);
+  const Problem pr = BuildProblem(Resolved(s), rng);
+  auto plant = MakeLinearPlant(pr);
+  ReuseSettings rs;
+  rs.episode_length = 200;  // p = 300: two episodes are needed
+  const LearnResult r = RunSampleReuse(*plant, pr.cost, pr.D, pr.W0, ps, rs, rng);
+  ASSERT_EQ(r.status, LearnStatus::kConverged) << r.message;
+  ASSERT_GE(r.history.size(), 2u);
+  EXPECT_TRUE(r.history[0].H.size() == 0);  // rank deficient: no H, one more episode
+  EXPECT_EQ(r.history[1].samples, 200);
+  const AugmentedSystem sys = pr.PaperSystem();
+  const DareResult opt = DiscountedDare(sys.A, sys.B, pr.cost.Q, pr.cost.R, s.gamma);
+  EXPECT_LE(RelFro(r.W, opt.W), 1e-8);
+}
+
+TEST(BeyondPaper, RecoveryTableCellAndCurves) {
+  RecoveryTableSpec spec;
+  spec.base.plant = PlantKind::kCartPole;
+  spec.fractions = {0.5};
+  spec.timings = {LesionTiming::kAfterConvergence};
+  spec.seeds = {2};
+  spec.subsets = 1;
+  const std::vector<RecoveryCell> cells = RecoveryTable(spec);
+  ASSERT_EQ(cells.size(), 1u);
+  EXPECT_EQ(cells[0].trials, 1);
+  EXPECT_EQ(cells[0].feasible, 1);
+  EXPECT_EQ(cells[0].without, 0);
+  EXPECT_EQ(cells[0].with_feasible, 1);
+  EXPECT_GT(cells[0].samples_with, cells[0].samples_without);
+  EXPECT_EQ(LesionSubset(10, 0.5, 2, 0), LesionSubset(10, 0.5, 2, 0));
+  EXPECT_EQ(LesionSubset(10, 0.8, 2, 0).size(), 8u);
+
+  Config base;
+  base.plant = PlantKind::kCartPole;
+  const auto curves = SamplesToAccuracy(base, {Strategy::kPaper, Strategy::kReuse}, {1});
+  ASSERT_EQ(curves.size(), 2u);
+  EXPECT_GE(static_cast<double>(curves[0].samples_to_tol) / curves[1].samples_to_tol, 5.0);
+  EXPECT_TRUE(std::is_sorted(curves[0].samples.begin(), curves[0].samples.end()));
+
+  const auto zero = AnnealFromZero(base, {3});
+  ASSERT_EQ(zero.size(), 1u);
+  EXPECT_EQ(zero[0].status, LearnStatus::kConverged);
+  EXPECT_TRUE(zero[0].task_success);
+  EXPECT_LE(zero[0].W_rel_err, 1e-8);
+  EXPECT_EQ(zero[0].stage_gammas.back(), 0.99);
+  EXPECT_TRUE(std::is_sorted(zero[0].stage_gammas.begin(), zero[0].stage_gammas.end()));
+}
+
+TEST(Strategies, ConfigKeysRoundTripAndBadValues) {
+  const json j = json::parse(R"({"plant": "cartpole", "strategy": "anneal", "W0": "zero",
+                                 "rollout_length": 12, "gamma0": 0.3, "recover": false})");
+  Config s = ConfigFromJson(j);
+  EXPECT_EQ(s.strategy.kind, Strategy::kAnneal);
+  EXPECT_EQ(s.strategy.anneal.rollout_length, 12);
+  EXPECT_FALSE(s.strategy.recover_enabled());
+  Config back = ConfigFromJson(json::parse(SettingsToJson(Resolved(s)).dump()));
+  EXPECT_EQ(SettingsToJson(Resolved(back)), SettingsToJson(Resolved(s)));
+  Config d;
+  EXPECT_FALSE(SettingsToJson(Resolved(d)).contains("strategy"));  // the paper's config is unchanged
+  EXPECT_TRUE(Settings{}.strategy.recover_enabled() == false);
+  auto error = [](const char* text) {
+    try {
+      Resolve(ConfigFromJson(json::parse(text)));
+    } catch (const ConfigError& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  EXPECT_NE(error(R"({"strategy": "gradient"})").find("unknown strategy"), std::string::npos);
+  EXPECT_NE(error(R"({"recover": 1})").find("recover"), std::string::npos);
+  EXPECT_NE(error(R"({"rollout_length": 1})").find("rollout_length"), std::string::npos);
+  EXPECT_NE(error(R"({"gamma0": 1.5})").find("gamma0"), std::string::npos);
+  EXPECT_NE(error(R"({"strategy": "reuse", "recover": true})").find("recover"), std::string::npos);
+  EXPECT_NE(error(R"({"strategy": "reuse", "episode_length": 100})").find("unknowns"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace epinet
