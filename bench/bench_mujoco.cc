@@ -1,4 +1,4 @@
-// MuJoCo backend costs (issue item 7):
+// MuJoCo backend costs:
 //  * one 0.1 s control step of MujocoPlant (ctrl = b x, 50 substeps, state read-out, x update)
 //    next to the raw mj_step substeps it runs, timed alternately in the same loop so machine
 //    load affects both alike; the counter `ratio` must stay ≤ 1.2;

@@ -1,4 +1,4 @@
-// Offscreen rendering throughput at 640×480 (SPEC §7), frames per second side by side:
+// Offscreen rendering throughput at 640×480 (docs/method.md §7), frames per second side by side:
 //   Raw       mjr_render + mjr_readPixels of the scene (plus mj_forward/mjv_updateScene and the
 //             row flip, which every frame needs), fast settings: no MSAA, shadows, reflections;
 //   Overlays  the same + overlays, nothing written;

@@ -1,5 +1,5 @@
 #!/usr/bin/python3
-"""NumPy peer of one epinet policy iteration (point mass, SPEC §2-3).
+"""NumPy peer of one epinet policy iteration (point mass, docs/method.md §2–3).
 
 Same problem as bench_learner's BM_PolicyIteration: an episode of T steps under W = W*/2 with
 exploration, the quadratic Bellman features, numpy.linalg.lstsq (LAPACK gelsd), the greedy

@@ -1,4 +1,4 @@
-<!-- Cart-pole of Mallik & Ching §III-B (SPEC §4, §6).
+<!-- Cart-pole of Mallik & Ching §III-B (docs/method.md §4, §6).
      Physical parameters: cart M = 0.5 kg, pole mass mp = 0.2 kg, pivot-to-centre l = 0.3 m,
      pole inertia about its centre I = 0.006 kg m², cart friction b_f = 0.1 N s/m (slider
      damping), g = 9.8 m/s². Everything that enters the dynamics is explicit (inertials, no

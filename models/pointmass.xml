@@ -1,5 +1,5 @@
-<!-- Point mass of Mallik & Ching §III-A (SPEC §3, §6): a unit mass in the plane with viscous
-     damping lambda_v = 0.25 on each axis (slide joints), no gravity, two motors with gear 1
+<!-- Point mass of Mallik & Ching §III-A (docs/method.md §3, §6): a unit mass in the plane with
+     viscous damping lambda_v = 0.25 on each axis (slide joints), no gravity, two motors with gear 1
      (ctrl = force F = b x). The target p_T = (1, 0) is a marker site (no dynamics).
      timestep 0.002 s: the control period dt = 0.1 s is 50 Euler substeps. -->
 <mujoco model="epinet pointmass">

@@ -1,6 +1,6 @@
-// Algorithm 1 driving MuJoCo (SPEC §6, issue item 5): the point mass (linear on MuJoCo too)
-// converges to the optimum of MuJoCo's own discrete linearisation; the cart-pole trained on a
-// small range lands close to its W* and balances; the MuJoCo-specific facts of SPEC §6 hold.
+// Algorithm 1 driving MuJoCo (docs/method.md §6): the point mass (linear on MuJoCo too) converges
+// to the optimum of MuJoCo's own discrete linearisation; the cart-pole trained on a small range
+// lands close to its W* and balances; the MuJoCo-specific facts of docs/method.md §6 hold.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -43,7 +43,7 @@ TEST_F(MujocoLearn, PointMassConvergesToMujocosOptimum) {
   const LearnReport r = RunLearn(Resolved(s));
   EXPECT_EQ(r.learn.status, LearnStatus::kConverged) << r.learn.message;
   EXPECT_EQ(r.problem.reference_name, "mujoco_discrete");
-  EXPECT_LE(r.W_rel_err, 1e-6);  // issue "done when"; measured 2e-13
+  EXPECT_LE(r.W_rel_err, 1e-6);  // acceptance bound; measured 2e-13
   EXPECT_TRUE(r.task.success);
   // MuJoCo's map of the point mass is close to, but not, the paper's Euler map.
   EXPECT_GT(r.W_rel_err_paper, 1e-4);
@@ -77,8 +77,8 @@ TEST_F(MujocoLearn, CartPoleFromZeroByAnnealing) {
 }
 
 TEST_F(MujocoLearn, SpecFactsOfTheSampledNonlinearPlant) {
-  // SPEC §6: MuJoCo's discrete linearisation has unstable eigenvalue ≈ 1.7446; its optimum is
-  // ~13 % from the paper's W*; the Euler-designed nominal W0 does not stabilise it, the
+  // docs/method.md §6: MuJoCo's discrete linearisation has unstable eigenvalue ≈ 1.7446; its
+  // optimum is ~13 % from the paper's W*; the Euler-designed nominal W0 does not stabilise it, the
   // paper's own W* does (ρ ≈ 0.94).
   const Settings s = Resolved(MujocoSettings("cartpole"));
   const MujocoBackend backend(Resolved(s));

@@ -1,5 +1,5 @@
-// The gap study on a small grid (the full study is `epinet gap`): SPEC §6's open-loop
-// divergence values and the basins' basic shape.
+// The gap study on a small grid (the full study is `epinet gap`): the open-loop
+// divergence values of docs/method.md §6 and the basins' basic shape.
 #include <gtest/gtest.h>
 
 #include <filesystem>
@@ -23,8 +23,9 @@ TEST(MujocoGap, OpenLoopTableAndBasinsOnASmallGrid) {
   g.trajectory_theta0_deg = {10.0};
   const GapResult r = RunGapStudy(s, g);
   ASSERT_EQ(r.openloop.size(), 4u);
-  // SPEC §6: θ error of the exact linearisation after 0.5 s at zero force: 5° → 1.6°,
-  // 10° → 9.5°, 20° → 40°, 30° → 84°; from 5° the paper's Euler model predicts ~23° where MuJoCo reaches ~39°.
+  // docs/method.md §6: θ error of the exact linearisation after 0.5 s at zero force:
+  // 5° → 1.6°, 10° → 9.5°, 20° → 40°, 30° → 84°; from 5° the paper's Euler model predicts ~23°
+  // where MuJoCo reaches ~39°.
   const double spec[4] = {1.6, 9.5, 40.0, 84.0};
   for (int i = 0; i < 4; ++i) EXPECT_NEAR(r.openloop[i].linearised_error_deg(), spec[i], 0.05 * spec[i] + 0.25) << i;
   EXPECT_NEAR(r.openloop[0].mujoco_deg, 39.0, 1.0);

@@ -1,4 +1,4 @@
-// Algorithm 1 (SPEC §2): features, the Bellman identity on recorded data, equality with
+// Algorithm 1 (docs/method.md §2): features, the Bellman identity on recorded data, equality with
 // Hewer's policy iteration, convergence, thresholds and failure statuses, lesions.
 #include <gtest/gtest.h>
 
@@ -60,10 +60,10 @@ TEST(Features, QuadraticFormAndPacking) {
   BellmanFeatures(z, z2, 0.9, bell);
   QuadraticFeatures(z2, phi2);
   EXPECT_TRUE(CompareMatrices(bell, phi - 0.9 * phi2, 1e-14));
-  EXPECT_EQ(FeatureCount(24), 300);  // n = 10, m = 2: p = 300 (SPEC §2)
+  EXPECT_EQ(FeatureCount(24), 300);  // n = 10, m = 2: p = 300 (docs/method.md §2)
 }
 
-// Φ_t' θ_W = c_t on every sample of a recorded episode, for the known H_W (SPEC §2).
+// Φ_t' θ_W = c_t on every sample of a recorded episode, for the known H_W (docs/method.md §2).
 TEST(Learner, BellmanIdentityOnRecordedEpisode) {
   for (PlantKind plant : {PlantKind::kPointMass, PlantKind::kCartPole}) {
     Fixture f = Make(plant, 3);
@@ -115,7 +115,7 @@ TEST(Learner, ConvergesOnBothPlantsForSeveralSeeds) {
       EXPECT_LE(rep.W_rel_err, 1e-8) << plant << " seed " << seed;
       EXPECT_NEAR(rep.J_ratio, 1.0, 1e-9);
       EXPECT_TRUE(rep.task.success) << plant << " seed " << seed;
-      // SPEC §2: ~9–10 episodes for the point mass from W0 = 0, ~6 for the cart-pole.
+      // docs/method.md §2: ~9–10 episodes for the point mass from W0 = 0, ~6 for the cart-pole.
       EXPECT_LE(rep.learn.iterations, plant == PlantKind::kPointMass ? 12 : 9);
       // Every learned H equals the known H_{W_k} to round-off.
       for (const IterationMetrics& m : rep.metrics) EXPECT_LT(m.H_eval_err, 1e-9);

@@ -1,4 +1,4 @@
-// The paper's plant models (SPEC §3, §4) and the augmentation of §II.
+// The paper's plant models (docs/method.md §3, §4) and the augmentation of §II.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -30,14 +30,14 @@ TEST(CartPole, ErratumEntryAndPaperValues) {
   EXPECT_NEAR(d.Ad(3, 1), 0.1 * 0.2 * 9.8 * 0.3 * 0.7 / den, 1e-15);
   EXPECT_NEAR(d.Bd(2, 0), 0.1 * 0.024 / den, 1e-15);
   EXPECT_NEAR(d.Bd(3, 0), 0.1 * 0.06 / den, 1e-15);
-  EXPECT_NEAR(SpectralRadius(d.Ad), 1.5565, 5e-5);  // SPEC §4 (1.5692 with the appendix slip)
+  EXPECT_NEAR(SpectralRadius(d.Ad), 1.5565, 5e-5);  // docs/method.md §4 (1.5692 with the appendix slip)
   DiscretePlant slip = d;
   slip.Ad(3, 2) = d.Ad(2, 1);
   EXPECT_NEAR(SpectralRadius(slip.Ad), 1.5692, 5e-5);
 }
 
 TEST(CartPole, ZohUnstableEigenvalue) {
-  // SPEC §6: the exact ZOH map of one 0.1 s period has unstable eigenvalue 1.74457.
+  // docs/method.md §6: the exact ZOH map of one 0.1 s period has unstable eigenvalue 1.74457.
   const DiscretePlant z = DiscretizeZoh(CartPoleContinuous({}), 0.1);
   EXPECT_NEAR(SpectralRadius(z.Ad), 1.74457, 5e-5);
 }
@@ -104,7 +104,7 @@ TEST(NominalW0, StabilisesTheTrueCartPole) {
   EXPECT_FALSE(IsAdmissible(sys.A, sys.B, MatrixXd::Zero(10, 14), 0.99));
   const double rho = SpectralRadius(sys.A + sys.B * pr.W0);
   EXPECT_LT(rho, 1.0);
-  EXPECT_GT(rho, 0.9);  // a deliberately poor design: SPEC §4 quotes ρ ≈ 0.98
+  EXPECT_GT(rho, 0.9);  // a deliberately poor design: docs/method.md §4 quotes ρ ≈ 0.98
 }
 
 TEST(Problem, ReadoutFromSeedAndInitialState) {

@@ -1,4 +1,4 @@
-// Parity of MuJoCo's linearisation with the paper's equations (SPEC §6, issue item 4): the
+// Parity of MuJoCo's linearisation with the paper's equations (docs/method.md §6): the
 // paper side is evaluated from the physical parameters READ OUT of the loaded model, so the
 // parity holds for any model of the same structure (the variant model proves it).
 #include <gtest/gtest.h>
@@ -20,7 +20,7 @@ using mjtest::ModelPath;
 using mjtest::MujocoTest;
 using mjtest::TestDataPath;
 
-// SPEC §6: continuous Jacobians by central differences match the equations to ~1e-11.
+// docs/method.md §6: continuous Jacobians by central differences match the equations to ~1e-11.
 constexpr double kContinuousAtol = 1e-8;
 
 struct Loaded {
@@ -137,7 +137,8 @@ TEST_F(MujocoParity, DiscreteMapConvergesToZohAtFirstOrder) {
       }
       kappa_prev = N * err;
       if (std::string(file) == "cartpole.xml") {
-        // SPEC §6 golden values: 5.9e-3 at N = 10, 1.2e-3 at N = 50 (relative Frobenius of [A B]).
+        // docs/method.md §6 golden values: 5.9e-3 at N = 10, 1.2e-3 at N = 50 (relative Frobenius
+        // of [A B]).
         EXPECT_NEAR(err, N == 10 ? 5.9e-3 : 1.2e-3, N == 10 ? 0.05e-3 : 0.05e-3) << "N = " << N;
       }
     }
@@ -147,7 +148,8 @@ TEST_F(MujocoParity, DiscreteMapConvergesToZohAtFirstOrder) {
 TEST_F(MujocoParity, EulerVsZohGapIsReportedNotAsserted) {
   const Loaded l = Load(ModelPath("cartpole.xml"), 2, 1);
   const MujocoLinearization L = Linearize(l.model.get(), l.map, 0.1);
-  // SPEC §4, §6: the paper's Euler map has unstable eigenvalue 1.5565, the exact sampled plant 1.74457.
+  // docs/method.md §4, §6: the paper's Euler map has unstable eigenvalue 1.5565, the exact sampled
+  // plant 1.74457.
   EXPECT_NEAR(SpectralRadius(L.euler.Ad), 1.5565, 5e-5);
   EXPECT_NEAR(SpectralRadius(L.zoh.Ad), 1.74457, 5e-5);
   EXPECT_NEAR(SpectralRadius(L.mujoco.Ad), SpectralRadius(L.zoh.Ad), 2e-3 * SpectralRadius(L.zoh.Ad));

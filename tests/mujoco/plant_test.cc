@@ -1,5 +1,5 @@
-// MujocoPlant behind the Plant interface (SPEC §6): coordinates, the C++-held network, the
-// readout with lesions and ctrlrange, substep observers and episode recording.
+// MujocoPlant behind the Plant interface (docs/method.md §6): coordinates, the C++-held network,
+// the readout with lesions and ctrlrange, substep observers and episode recording.
 #include <gtest/gtest.h>
 
 #include <cmath>

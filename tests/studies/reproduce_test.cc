@@ -101,9 +101,9 @@ TEST_F(Reproduce, ResultsDoNotDependOnJobsOrSharding) {
   EXPECT_EQ(Slurp(dir_ / "j1/threshold.csv"), Slurp(dir_ / "merged/threshold.csv"));
 }
 
-// On MuJoCo: the point mass (linear dynamics) still converges to its W*; the gap study's
-// basins show the linear theory holding to 60° on the linear model but only ~15° on the
-// real pendulum (SPEC §6); and the CSVs do not depend on --jobs with MuJoCo in the threads.
+// On MuJoCo: the point mass (linear dynamics) still converges to its W*; the gap study's basins
+// show the linear theory holding to 60° on the linear model but only ~15° on the real pendulum
+// (docs/method.md §6); and the CSVs do not depend on --jobs with MuJoCo in the threads.
 TEST_F(Reproduce, MujocoFactsAndJobsIndependence) {
   ReproduceOptions a = Options("m2", {"convergence", "gap"}, 2), b = Options("m1", {"convergence", "gap"}, 1);
   a.backends = b.backends = {BackendKind::kMujoco};

@@ -1,5 +1,5 @@
-// Strategies beyond Algorithm 1 (issue 6): discount annealing from W0 = 0, lesion recovery,
-// sample reuse. The known-model numerics (lqr.h) serve only as the oracle here.
+// Strategies beyond Algorithm 1 (docs/beyond_the_paper.md): discount annealing from W0 = 0, lesion
+// recovery, sample reuse. The known-model numerics (lqr.h) serve only as the oracle here.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -35,7 +35,7 @@ Config CartPole(std::uint64_t seed, Strategy kind) {
 
 
 // The growth rate of noise-free rollouts is the closed loop's spectral radius: open-loop
-// cart-pole ρ(A) = 1.5565 (SPEC §4).
+// cart-pole ρ(A) = 1.5565 (docs/method.md §4).
 TEST(Annealing, GrowthRateMeasuresTheSpectralRadius) {
   Config s = CartPole(1, Strategy::kAnneal);
   Rng rng(s.seed);
@@ -90,7 +90,7 @@ TEST(Annealing, CertificateFromTheQFunction) {
   EXPECT_LT(RelFro(ok.H, H), 1e-9);  // short rollouts identify H_W exactly
 }
 
-// Issue 6, done-when: the cart-pole from W0 = 0 converges to W* and does the task.
+// Discount annealing: the cart-pole from W0 = 0 converges to W* and does the task.
 TEST(Annealing, CartPoleFromZeroReachesTheOptimum) {
   for (std::uint64_t seed : {1, 2}) {
     Config s = CartPole(seed, Strategy::kAnneal);
@@ -114,7 +114,7 @@ TEST(Annealing, CartPoleFromZeroReachesTheOptimum) {
     // Every learned H_k is the known Q-function of W_k at its own γ_k.
     for (const IterationMetrics& m : rep.metrics) EXPECT_LT(m.H_eval_err, 1e-8);
   }
-  // Algorithm 1 from the same W0 = 0 explodes in its first episode (SPEC §4).
+  // Algorithm 1 from the same W0 = 0 explodes in its first episode (docs/method.md §4).
   Config s = CartPole(1, Strategy::kPaper);
   s.W0 = InitialPolicy::kZero;
   EXPECT_EQ(RunLearn(Resolved(s)).learn.status, LearnStatus::kDiverged);
@@ -130,9 +130,9 @@ TEST(Annealing, WithoutLesionPaperPlusRecoveryIsAlgorithmOne) {
   EXPECT_EQ(b.learn.status, LearnStatus::kConverged);
 }
 
-// Issue 6: a 50 % lesion after convergence destabilises the cart-pole's policy in use (the LQR
-// gain margin downward is ~10 %, SPEC §5). Algorithm 1 explodes; with recovery the learner
-// detects it from data, anneals from the current W and converges to the lesioned optimum.
+// Lesion recovery: a 50 % lesion after convergence destabilises the cart-pole's policy in use (the
+// LQR gain margin downward is ~10 %, docs/method.md §5). Algorithm 1 explodes; with recovery the
+// learner detects it from data, anneals from the current W and converges to the lesioned optimum.
 TEST(Recovery, HalfLesionAfterConvergenceOnTheCartPole) {
   Config s = CartPole(1, Strategy::kPaper);
   s.lesion = LesionSchedule{{1, 3, 5, 7, 9}, 0, true};
@@ -183,7 +183,7 @@ TEST(Recovery, PointMassLesionNeedsNoFallBack) {
   for (const IterationRecord& h : b.learn.history) EXPECT_EQ(h.gamma, s.gamma);
 }
 
-// Issue 6: off-policy reuse reaches ‖W − W*‖/‖W*‖ ≤ 1e-8 with ≥ 5× fewer environment steps.
+// Sample reuse reaches ‖W − W*‖/‖W*‖ ≤ 1e-8 with ≥ 5× fewer environment steps.
 TEST(Reuse, FewerSamplesToTheOptimumThanAlgorithmOne) {
   for (PlantKind plant : {PlantKind::kPointMass, PlantKind::kCartPole})
     for (std::uint64_t seed : {1, 2}) {

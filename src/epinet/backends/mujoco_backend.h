@@ -1,7 +1,7 @@
-// The MuJoCo backend of `epinet learn` (SPEC §6, issue item 5): the learner drives a
-// MujocoPlant, W* is the optimum of MuJoCo's own discrete linearisation of one control period
-// (with the network appended as in SPEC §1), and the paper's Euler model is evaluated from the
-// physical parameters read out of the MJCF.
+// The MuJoCo backend of `epinet learn` (docs/method.md §6): the learner drives a MujocoPlant, W* is
+// the optimum of MuJoCo's own discrete linearisation of one control period (with the network
+// appended as in docs/method.md §1), and the paper's Euler model is evaluated from the physical
+// parameters read out of the MJCF.
 #pragma once
 
 #include <memory>

@@ -1,4 +1,5 @@
-// The initial-state distribution D of the episodes (SPEC §2): Ω0 = mean + U(−h, h) elementwise.
+// The initial-state distribution D of the episodes (docs/method.md §2): Ω0 = mean + U(−h, h)
+// elementwise.
 #pragma once
 
 #include <Eigen/Dense>

@@ -1,6 +1,6 @@
-// The plant interface the learner drives (SPEC §1: Ω = [Ψ; ν; x], u ∈ R^n the network input).
-// Implementations: LinearPlant (the paper's models) and MujocoPlant (MuJoCo physics with the
-// network held in C++).
+// The plant interface the learner drives (docs/method.md §1: Ω = [Ψ; ν; x], u ∈ R^n the network
+// input). Implementations: LinearPlant (the paper's models) and MujocoPlant (MuJoCo physics with
+// the network held in C++).
 #pragma once
 
 #include <Eigen/Dense>

@@ -1,7 +1,7 @@
-// An episode as the renderer needs it: the MuJoCo configuration and the network's activity at
-// every rendered instant. The MuJoCo plant fills it from its substeps (SPEC §7: frames come
-// from the substeps at a frame rate of simulated time, not from the 0.1 s control steps);
-// the renderer replays it and never drives the learner.
+// An episode as the renderer needs it: the MuJoCo configuration and the network's activity at every
+// rendered instant. The MuJoCo plant fills it from its substeps (docs/method.md §7: frames come
+// from the substeps at a frame rate of simulated time, not from the 0.1 s control steps); the
+// renderer replays it and never drives the learner.
 #pragma once
 
 #include <Eigen/Dense>

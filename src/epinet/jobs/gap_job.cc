@@ -21,7 +21,7 @@
 namespace epinet {
 namespace {
 
-constexpr double kBalancedDeg = 0.5;  // SPEC §4's final-angle check
+constexpr double kBalancedDeg = 0.5;  // the final-angle part of the task check, docs/method.md §4
 
 struct Controller {
   std::string name;

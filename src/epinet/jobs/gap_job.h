@@ -1,4 +1,4 @@
-// The nonlinear-vs-linearised gap study (`epinet gap`, issue item 6): where does the linear
+// The nonlinear-vs-linearised gap study (`epinet gap`, docs/method.md §6): where does the linear
 // theory stop holding on the real nonlinear cart-pole?
 //
 // Controllers: W* of the paper's Euler model, W* of MuJoCo's discrete linearisation, W learned
@@ -6,13 +6,13 @@
 // θ0 ~ U(−θmax, θmax), θmax ∈ train_theta0_max. Each is run noise-free for T steps from
 // θ0 ∈ {0, step, …, theta0_max} on the linear (paper Euler) model and on MuJoCo.
 // "Balanced" = the episode ends with |θ_T| ≤ 0.5° without |θ| ever exceeding fall_angle and
-// without diverging (SPEC §4's final-angle check; its "within 10°" part is dropped, since the
-// study's starts go far beyond 10°). The basin of a controller on a plant is the largest grid
-// θ0 such that every start up to it balances.
+// without diverging (the final-angle part of the task check of docs/method.md §4; its
+// "within 10°" part is dropped, since the study's starts go far beyond 10°). The basin of a
+// controller on a plant is the largest grid θ0 such that every start up to it balances.
 //
 // Open-loop table: θ after 0.5 s at zero force from θ0 ∈ {5, 10, 20, 30}° on MuJoCo, on its
 // own exact linearisation (the ZOH of A_c, sampled every control period) and on the paper's
-// Euler model, and the errors of the two linear predictions (SPEC §6).
+// Euler model, and the errors of the two linear predictions (docs/method.md §6).
 #pragma once
 
 #include <nlohmann/json.hpp>
@@ -70,8 +70,8 @@ GapResult RunGapStudy(const Config& base, const GapSettings& g);
 // gap.csv, gap_trajectories.csv, openloop.csv and gap.json into dir (created), each atomically.
 void WriteGapOutputs(const std::string& dir, const GapResult& r);
 
-// Runs scripts/plot_gap.py with Debian's /usr/bin/python3 to make dir/gap.png from the CSVs.
-// Returns "" on success, else a one-line reason (no python3 or matplotlib, script failed);
+// Runs scripts/plot_gap.py with PythonInterpreter() (core/paths.h) to make dir/gap.png from the
+// CSVs. Returns "" on success, else a one-line reason (no python3 or matplotlib, script failed);
 // never throws: the CSV/JSON outputs stand without the plot.
 std::string PlotGap(const std::string& dir);
 

@@ -1,5 +1,5 @@
 // `epinet linearize`: MuJoCo's linearisations of a model next to the paper's equations
-// (issue item 3), as JSON and as a small table.
+// (docs/method.md §6), as JSON and as a small table.
 #pragma once
 
 #include <nlohmann/json.hpp>

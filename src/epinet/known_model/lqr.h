@@ -1,5 +1,5 @@
-// Known-model numerics for discounted linear-quadratic control (SPEC §1). The learner never
-// calls these: tests, reports and the reference optimum W* do.
+// Known-model numerics for discounted linear-quadratic control (docs/method.md §1). The learner
+// never calls these: tests, reports and the reference optimum W* do.
 #pragma once
 
 #include <Eigen/Dense>
@@ -36,7 +36,8 @@ DareResult DiscountedDare(MatRef A, MatRef B, MatRef Q, MatRef R, double gamma);
 // @throws std::domain_error if sqrt(γ) ρ(Acl) ≥ 1 (no finite solution).
 MatrixXd DiscountedLyapunov(MatRef Acl, MatRef Qbar, double gamma);
 
-// P_W = Q + W'RW + γ (A+BW)' P_W (A+BW)  (SPEC §1).  @throws std::domain_error if W is not admissible.
+// P_W = Q + W'RW + γ (A+BW)' P_W (A+BW) (docs/method.md §1). @throws std::domain_error if W is not
+// admissible.
 MatrixXd PolicyValue(MatRef A, MatRef B, MatRef Q, MatRef R, MatRef W, double gamma);
 
 // H = [[Q + γA'PA, γA'PB], [γB'PA, R + γB'PB]],  (n'+n) × (n'+n).

@@ -3,7 +3,7 @@
 // model-free (Perdomo, Umenberger & Simchowitz, "Stabilizing dynamical systems via policy
 // gradient methods", NeurIPS 2021, with least-squares policy iteration as the inner solver).
 //
-// Algorithm 1 needs sqrt(γ) ρ(A + B W0) < 1 (SPEC §2). Annealing instead
+// Algorithm 1 needs sqrt(γ) ρ(A + B W0) < 1 (docs/method.md §2). Annealing instead
 //   1. measures the growth rate g of W's closed loop from short noise-free rollouts from D,
 //      g = (S_L / S_h)^{1/(2(L−h))}, S_t = Σ_rollouts ‖Ω_t‖², h = L/2 (the late window skips
 //      the transient), and picks γ_j = min(γ_target, (margin/g)²) so that sqrt(γ_j) g ≤ margin;

@@ -1,5 +1,5 @@
 // Algorithm 1 of Mallik & Ching: episodic least-squares policy iteration on a quadratic
-// Q-function (SPEC §2). Model-free: it sees only the plant's transitions and the cost.
+// Q-function (docs/method.md §2). Model-free: it sees only the plant's transitions and the cost.
 #pragma once
 
 #include <Eigen/Dense>

@@ -1,4 +1,4 @@
-// Quadratic features of the Q-function regression (SPEC §2).
+// Quadratic features of the Q-function regression (docs/method.md §2).
 #pragma once
 
 #include <Eigen/Dense>

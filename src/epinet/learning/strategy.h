@@ -1,6 +1,6 @@
 // Learner strategies beyond the paper's Algorithm 1, and the dispatcher `epinet learn` uses.
 //
-//   "paper"  — Algorithm 1 unchanged (RunPolicyIteration, SPEC §2);
+//   "paper"  — Algorithm 1 unchanged (RunPolicyIteration, docs/method.md §2);
 //   "anneal" — discount annealing from any W0 (discount_annealing.h), with lesion recovery;
 //   "reuse"  — off-policy (LSPI-style) evaluation on every transition seen so far
 //              (sample_reuse.h).

@@ -1,5 +1,5 @@
 // Recorded transitions (Ω_t, u_t, c_t, Ω_{t+1}) and the policy evaluation the strategies share:
-// the Bellman regression of SPEC §2 rebuilt for any policy W and discount γ,
+// the Bellman regression of docs/method.md §2 rebuilt for any policy W and discount γ,
 //   Φ_t = φ([Ω_t; u_t]) − γ φ([Ω_{t+1}; W Ω_{t+1}]),   Φ_t' θ ≈ c_t,
 // which holds exactly on every sample of a deterministic plant whatever policy produced it
 // (off-policy evaluation, Lagoudakis & Parr 2003). Model-free: only data and the cost weights.

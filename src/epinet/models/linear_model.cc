@@ -37,7 +37,7 @@ ContinuousPlant CartPoleContinuous(const CartPoleParams& p) {
   c.Ac(2, 1) = p.mp * p.mp * p.g * p.l * p.l / den;
   c.Ac(2, 2) = -J * p.bf / den;
   c.Ac(3, 1) = p.mp * p.g * p.l * (p.M + p.mp) / den;
-  c.Ac(3, 2) = -p.mp * p.l * p.bf / den;  // the appendix's A_ν(2,1) is a slip (SPEC §4)
+  c.Ac(3, 2) = -p.mp * p.l * p.bf / den;  // the appendix's A_ν(2,1) is a slip (docs/method.md §4)
   c.Bc = MatrixXd::Zero(4, 1);
   c.Bc(2, 0) = J / den;
   c.Bc(3, 0) = p.mp * p.l / den;

@@ -1,5 +1,5 @@
 // Linear models of the paper's plants and of the augmented plant+network system
-// (Mallik & Ching, §II and Appendix; SPEC §1, §3, §4).
+// (Mallik & Ching, §II and Appendix; docs/method.md §1, §3, §4).
 #pragma once
 
 #include <Eigen/Dense>
@@ -42,8 +42,8 @@ struct CartPoleParams {
   double g = 9.8;
 };
 
-// The nominal (deliberately wrong) cart-pole used to design the stabilising W0 (SPEC §4):
-// M +40 %, mp −40 %, l +30 %, I +50 %, b_f −50 %.
+// The nominal (deliberately wrong) cart-pole used to design the stabilising W0
+// (docs/method.md §4): M +40 %, mp −40 %, l +30 %, I +50 %, b_f −50 %.
 CartPoleParams NominalCartPole(const CartPoleParams& truth);
 
 ContinuousPlant PointMassContinuous(const PointMassParams& p);

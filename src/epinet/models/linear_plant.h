@@ -1,4 +1,4 @@
-// Ω_{t+1} = A Ω_t + B u_t with a lesionable readout (SPEC §1).
+// Ω_{t+1} = A Ω_t + B u_t with a lesionable readout (docs/method.md §1).
 #pragma once
 
 #include "epinet/models/linear_model.h"

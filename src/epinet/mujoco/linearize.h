@@ -1,6 +1,6 @@
 // Linearisations of an MJCF model about its reference configuration (qpos0, zero velocity,
 // zero control), in the mapped coordinates s = [qpos_j − qpos0_j; qvel_j], input = ctrl of the
-// mapped actuators (SPEC §6, issue item 3):
+// mapped actuators (docs/method.md §6):
 //   continuous  ṡ = A_c s + B_c ctrl          central differences of mj_forward's qacc
 //   discrete    s⁺ = A_d s + B_d ctrl         one control period as MuJoCo steps it
 //                                             (N = dt/timestep substeps, ctrl held)

@@ -1,5 +1,5 @@
-// MJCF models of the paper's plants (SPEC §6): loading with MuJoCo's own error message turned
-// into ConfigError, and the mapping of a model's joints and actuators onto Ψ, ν and F.
+// MJCF models of the paper's plants (docs/method.md §6): loading with MuJoCo's own error message
+// turned into ConfigError, and the mapping of a model's joints and actuators onto Ψ, ν and F.
 #pragma once
 
 #include <mujoco/mujoco.h>

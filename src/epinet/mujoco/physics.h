@@ -1,6 +1,6 @@
-// The paper's physical parameters read out of a loaded MJCF model (SPEC §3, §4, §6), so that
-// the paper's equations can be evaluated for any model of the same structure and compared
-// with MuJoCo's own linearisation.
+// The paper's physical parameters read out of a loaded MJCF model (docs/method.md §3, §4, §6), so
+// that the paper's equations can be evaluated for any model of the same structure and compared with
+// MuJoCo's own linearisation.
 //
 // Cart-pole structure: joint 0 a slide (the cart; M = subtree mass of its body minus the pole,
 // b_f = its damping), joint 1 a hinge on a body below the cart (the pole; mp = its mass,

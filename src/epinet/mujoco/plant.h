@@ -1,10 +1,10 @@
-// The paper's plant+network system with MuJoCo physics (SPEC §6): the network's units stay in
-// C++ and drive MuJoCo's actuators through the readout b.
+// The paper's plant+network system with MuJoCo physics (docs/method.md §6): the network's units
+// stay in C++ and drive MuJoCo's actuators through the readout b.
 //
 //   Ψ = qpos[joints] − origin,  ν = qvel[joints],  Ω = [Ψ; ν; x]
 //   each control period Δt:  ctrl = clamp(b x_t) (to ctrlrange where the model limits it),
 //                            N = Δt / timestep substeps of mj_step with ctrl held,
-//                            x_{t+1} = x_t + Δt u_t                     (SPEC §1)
+//                            x_{t+1} = x_t + Δt u_t                     (docs/method.md §1)
 #pragma once
 
 #include <Eigen/Dense>
@@ -70,7 +70,7 @@ class MujocoPlant final : public Plant {
 
 // Records a noise-free episode u = W Ω from Ω0 for T control steps: one frame at t = 0 and
 // then one each time simulated time reaches the next multiple of 1/fps (frames come from the
-// substeps, SPEC §7). The plant's own observer is restored afterwards.
+// substeps, docs/method.md §7). The plant's own observer is restored afterwards.
 // @throws std::invalid_argument if fps ≤ 0 or fps exceeds the substep rate.
 RecordedEpisode RecordPolicyEpisode(MujocoPlant& plant, const Eigen::MatrixXd& W,
                                     const Eigen::VectorXd& Omega0, int T, double fps,

@@ -223,7 +223,7 @@ void EpisodeRenderer::AddPointMassDecor(const RecordedEpisode& ep, size_t i) {
     if (scn_.ngeom >= scn_.maxgeom) return nullptr;
     return &scn_.geoms[scn_.ngeom++];
   };
-  // Target and its 5 % tolerance disc (SPEC §3 task check).
+  // Target and its 5 % tolerance disc (the task check, docs/method.md §3).
   const double tol = std::max(0.05 * settings_.target.norm(), 1e-3);
   // Decorations lie just under the body's centre plane, so the body is drawn over them.
   const double dz = -0.9 * body_radius_;

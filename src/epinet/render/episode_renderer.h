@@ -1,5 +1,5 @@
-// Replays a RecordedEpisode through MuJoCo's offscreen renderer (SPEC §7): qpos → mj_forward →
-// mjv_updateScene → mjr_render into an offscreen FBO of the frame size → overlays →
+// Replays a RecordedEpisode through MuJoCo's offscreen renderer (docs/method.md §7): qpos →
+// mj_forward → mjv_updateScene → mjr_render into an offscreen FBO of the frame size → overlays →
 // mjr_readPixels, rows flipped top-down. Never drives the learner or the physics.
 //
 // Fast settings by default (OSMesa/llvmpipe): no multisampling, shadows and reflections off.

@@ -1,5 +1,5 @@
-// An OSMesa (software OpenGL) context for headless rendering (SPEC §7): no display, no GPU.
-// MuJoCo's mjr_* pipeline then renders into its own offscreen framebuffer (mjFB_OFFSCREEN).
+// An OSMesa (software OpenGL) context for headless rendering (docs/method.md §7): no display, no
+// GPU. MuJoCo's mjr_* pipeline then renders into its own offscreen framebuffer (mjFB_OFFSCREEN).
 #pragma once
 
 #include <vector>

@@ -1,4 +1,4 @@
-// MP4 (H.264, yuv420p) through a pipe into ffmpeg (SPEC §7):
+// MP4 (H.264, yuv420p) through a pipe into ffmpeg (docs/method.md §7):
 //   ffmpeg -f rawvideo -pix_fmt rgb24 -s WxH -r F -i - -c:v libx264 -pix_fmt yuv420p OUT
 // Frames are written top-down (already flipped). The file appears atomically: ffmpeg writes a
 // temporary file that is renamed over OUT when Close() succeeds.

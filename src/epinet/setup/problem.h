@@ -1,5 +1,5 @@
 // A control problem: plant model, readout b, cost, discount, initial-state distribution D and
-// the task check (SPEC §3, §4). Built from resolved Settings.
+// the task check (docs/method.md §3, §4). Built from resolved Settings.
 #pragma once
 
 #include <memory>
@@ -40,13 +40,13 @@ Problem BuildProblem(const Settings& resolved, Rng& rng);
 // model calls it again.  @throws ConfigError (e.g. a DARE failure).
 void BuildInitialPolicy(Problem& problem);
 
-// The cart-pole's default start (SPEC §4): the discounted-LQR gain of the nominal model
+// The cart-pole's default start (docs/method.md §4): the discounted-LQR gain of the nominal model
 // NominalCartPole(params) with the true readout b.
 Eigen::MatrixXd NominalCartPoleW0(const Settings& s, const Eigen::MatrixXd& b);
 
 struct TaskOutcome {
   bool success = false;
-  double final_error = 0.0;        // point mass: |p_T − p_T|; cart-pole: |θ_T| in degrees
+  double final_error = 0.0;        // point mass: |p_T − p|; cart-pole: |θ_T| in degrees
   double max_abs_theta_deg = 0.0;  // cart-pole only
   double cost = 0.0;               // Σ c_t of the noise-free episode
   bool diverged = false;
@@ -56,8 +56,9 @@ struct TaskOutcome {
 // The task's start state: point mass Ω0 = [−p_T, 0, 0]; cart-pole θ0 = 5°, the rest 0.
 Eigen::VectorXd TaskInitialState(const Problem& problem, double theta0_deg = 5.0);
 
-// Noise-free episode of T steps with u = W Ω from the task start, judged by SPEC's check:
-// point mass |p_T − p_T| ≤ 5 % |p_T|; cart-pole |θ| ≤ 10° throughout and |θ_T| ≤ 0.5°.
+// Noise-free episode of T steps with u = W Ω from the task start, judged by the task check of
+// docs/method.md §3, §4: point mass |p_T − p| ≤ 5 % |p_T|; cart-pole |θ| ≤ 10° throughout and
+// |θ_T| ≤ 0.5°.
 TaskOutcome RunTaskCheck(const Problem& problem, Plant& plant, const Eigen::MatrixXd& W,
                          double theta0_deg = 5.0);
 

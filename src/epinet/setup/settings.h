@@ -1,5 +1,5 @@
-// Run settings: a struct whose defaults are the paper's values (SPEC §3, §4), read from and
-// written to JSON so every run records exactly what it used.
+// Run settings: a struct whose defaults are the paper's values (docs/method.md §3, §4), read from
+// and written to JSON so every run records exactly what it used.
 #pragma once
 
 #include <Eigen/Dense>
