@@ -29,3 +29,11 @@ epinet_add_test(test_mujoco_linearize mujoco/linearize_test.cc LIBS epinet_jobs)
 epinet_add_test(test_mujoco_plant mujoco/plant_test.cc LIBS epinet_mujoco epinet_setup)
 epinet_add_test(test_mujoco_learn backends/mujoco_learn_test.cc LIBS epinet_jobs)
 epinet_add_test(test_mujoco_gap jobs/gap_job_test.cc LIBS epinet_jobs)
+
+# Install into a temporary prefix, build a consumer with find_package(epinet), run the installed
+# binary from elsewhere.
+if(NOT EPINET_SANITIZE)  # a consumer would need the sanitizer runtime too
+add_test(NAME install.ConsumerAndRelocatedBinary
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/install/install_test.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
+set_tests_properties(install.ConsumerAndRelocatedBinary PROPERTIES TIMEOUT 600)
+endif()

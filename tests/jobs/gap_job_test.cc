@@ -12,6 +12,25 @@
 namespace epinet {
 namespace {
 
+// The training ranges are the study's, whatever the strategy: with recovery on, the MuJoCo
+// cart-pole's small-signal default (0.01°) must not replace them.
+TEST(MujocoGap, TrainingRangesAreHonouredWithRecovery) {
+  Config s;
+  s.plant = PlantKind::kCartPole;
+  s.backend = BackendKind::kMujoco;
+  s.strategy.recover = true;
+  GapSettings g;
+  g.theta0_max_deg = 10.0;
+  g.theta0_step_deg = 10.0;
+  g.train_theta0_max_deg = {2.0};
+  g.trajectory_theta0_deg = {};
+  const GapResult r = RunGapStudy(s, g);
+  const auto& t = r.summary["training"];
+  EXPECT_EQ(t["learned_mujoco_2deg"]["trained_theta0_max"], 2.0);
+  EXPECT_EQ(t["learned_linear"]["trained_theta0_max"], 10.0);
+  EXPECT_EQ(t["learned_linear"]["trained_sigma2"], 0.01);
+}
+
 TEST(MujocoGap, OpenLoopTableAndBasinsOnASmallGrid) {
   Config s;
   s.plant = PlantKind::kCartPole;

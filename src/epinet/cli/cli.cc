@@ -1,3 +1,4 @@
+#include "epinet/core/version.h"
 #include "epinet/cli/cli.h"
 
 #include <iostream>
@@ -16,7 +17,7 @@ int RunCli(int argc, char** argv) {
       "learned model-free by least-squares policy iteration."};
   app.name("epinet");
   app.require_subcommand(1);
-  app.set_version_flag("--version", std::string("epinet 0.1.0"));
+  app.set_version_flag("--version", "epinet " + version() + " (" + git_commit() + ")");
 
   std::vector<Subcommand> commands;
   commands.push_back(AddLearnCommand(app));

@@ -16,3 +16,7 @@ epinet_add_layer(core
   SOURCES io.cc kinds.cc paths.cc subprocess.cc version.cc
   DEPS Eigen3::Eigen nlohmann_json::nlohmann_json ${CMAKE_DL_LIBS})
 add_dependencies(epinet_core epinet_git_commit)
+# One Eigen memory layout for the library and everything that links it (an installed epinet
+# built with -march=native has 64-byte aligned Eigen allocations; a consumer built without it
+# would otherwise free them with another scheme).
+target_compile_definitions(epinet_core PUBLIC EIGEN_MAX_ALIGN_BYTES=64)

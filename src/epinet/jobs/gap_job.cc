@@ -78,7 +78,9 @@ json LearnInfo(const LearnReport& r) {
           {"iterations", r.learn.iterations},
           {"W_rel_err", r.W_rel_err},
           {"W_rel_err_paper", r.W_rel_err_paper},
-          {"task_success", r.task.success}};
+          {"task_success", r.task.success},
+          {"trained_theta0_max", r.problem.settings.theta0_max_deg},
+          {"trained_sigma2", r.problem.settings.sigma2}};
 }
 
 }  // namespace

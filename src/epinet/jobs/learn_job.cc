@@ -13,6 +13,7 @@
 #include "epinet/backends/factory.h"
 #include "epinet/core/io.h"
 #include "epinet/core/math.h"
+#include "epinet/core/version.h"
 #include "epinet/known_model/lqr.h"
 #include "epinet/learning/strategy.h"
 
@@ -188,6 +189,8 @@ void WriteLearnOutputs(const std::string& dir, const LearnReport& rep) {
   WriteFileAtomic(d + "iterations.csv", csv.str());
 
   json res;
+  res["version"] = version();
+  res["git_commit"] = git_commit();
   res["status"] = ToString(rep.learn.status);
   res["message"] = rep.learn.message;
   res["iterations"] = rep.learn.iterations;

@@ -23,6 +23,7 @@
 #include "epinet/setup/settings.h"
 #include "epinet/core/io.h"
 #include "epinet/core/paths.h"
+#include "epinet/core/version.h"
 #include "epinet/core/subprocess.h"
 #include "epinet/core/math.h"
 #include "epinet/jobs/learn_job.h"
@@ -473,6 +474,8 @@ int RunReproduce(const ReproduceOptions& opt) {
     for (const auto& [table, rows] : results[i])
       for (const auto& row : rows) tables[table] << i << ',' << row << '\n';
   json manifest;
+  manifest["version"] = version();
+  manifest["git_commit"] = git_commit();
   manifest["quick"] = opt.quick;
   manifest["backends"] = opt.backends;
   manifest["experiments"] = std::vector<std::string>(experiments.begin(), experiments.end());
