@@ -213,20 +213,36 @@ def clipped_plot(ax, x, y, lim, **kw):
 
 # ---- figures -----------------------------------------------------------------------------------
 
+def panel_pairs(plt, rows, w=6.4, h=3.5):
+    """A figure with two stacked panels per (backend, plant): one column per plant, a pair of
+    rows per backend (narrow enough to read inline in report.html). Returns (fig, {(backend,
+    plant): (upper, lower)})."""
+    keys = {(r["backend"], r["plant"]) for r in rows}
+    bks = backends_of(rows)
+    pls = [p for p in PLANTS if any(k[1] == p for k in keys)]
+    fig, axes = plt.subplots(2 * len(bks), len(pls), figsize=(w * len(pls), h * 2 * len(bks)), squeeze=False)
+    pairs = {}
+    for bi, b in enumerate(bks):
+        for pi, p in enumerate(pls):
+            if (b, p) in keys:
+                pairs[(b, p)] = (axes[2 * bi][pi], axes[2 * bi + 1][pi])
+            else:
+                axes[2 * bi][pi].axis("off")
+                axes[2 * bi + 1][pi].axis("off")
+    return fig, pairs
+
+
 def fig_convergence(F, conv):
     plt = F.plt
-    bks = backends_of(conv)
-    cols = [(b, p) for b in bks for p in PLANTS if any(r["plant"] == p and r["backend"] == b for r in conv)]
-    fig, axes = plt.subplots(2, len(cols), figsize=(4.6 * len(cols), 8), squeeze=False)
+    fig, pairs = panel_pairs(plt, conv)
     n_fail_all = 0
-    for ci, (b, p) in enumerate(cols):
+    for (b, p), (a0, a1) in sorted(pairs.items(), key=lambda kv: (kv[0][0] != "linear", kv[0])):
         series = defaultdict(list)
         status = {}
         for r in conv:
             if r["plant"] == p and r["backend"] == b:
                 series[r["seed"]].append((r["k"], r["W_rel_err"], r["J_ratio_minus_1"]))
                 status[r["seed"]] = r["status"]
-        a0, a1 = axes[0][ci], axes[1][ci]
         inf_j = False
         for si, (s, pts) in enumerate(sorted(series.items())):
             pts.sort()
@@ -239,10 +255,14 @@ def fig_convergence(F, conv):
                 ax.semilogy([q[0] for q in xy], [q[1] for q in xy], label=lab if ax is a0 else None, **kw)
                 if not ok and xy and ax is a0:
                     ax.plot([xy[-1][0]], [xy[-1][1]], marker="X", ms=11, color="firebrick", ls="none")
+                    ax.annotate(f"seed {s} {status_word(status[s])}: not a result", (xy[-1][0], xy[-1][1]),
+                                xytext=(10, -4), textcoords="offset points", color="firebrick", fontsize=10,
+                                va="top")
             for q in pts:
                 if not finite(q[2]):
                     mark_top(a1, q[0], color=FAIL_COLOR if not ok else f"C{si}")
-                    inf_j = True
+                    inf_j = inf_j or []
+                    inf_j.append(s)
         n_ok = sum(is_ok(s) for s in status.values())
         n_fail_all += len(status) - n_ok
         a0.set_title(f"{TITLE[p]} ({b})\n{title_counts(n_ok, len(status), status.values())}",
@@ -261,7 +281,8 @@ def fig_convergence(F, conv):
         if inf_j:
             from matplotlib.lines import Line2D
             a1.legend([Line2D([], [], marker="^", ms=8, color=FAIL_COLOR, ls="none")],
-                      ["J = ∞ (W not stabilising), off scale"], loc="upper right")
+                      [f"J = ∞ for seed {', '.join(map(str, sorted(set(inf_j))))} (W not stabilising), off scale"],
+                      loc="upper right")
         a0.legend(handles, labels, loc="best")
     fig.suptitle("Convergence of Algorithm 1 per seed; failed runs grey, dashed, ×: not results")
     F.add(fig, "fig_convergence",
@@ -337,14 +358,11 @@ def fig_heatmaps(F, heat, conv):
 
 def fig_activity(F, act, wel, conv):
     plt = F.plt
-    cols = [(b, p) for b in backends_of(act or wel) for p in PLANTS
-            if any(r["plant"] == p and r["backend"] == b for r in (act or []) + (wel or []))]
-    fig, axes = plt.subplots(2, len(cols), figsize=(4.8 * len(cols), 8.5), squeeze=False)
+    fig, pairs = panel_pairs(plt, (act or []) + (wel or []), h=4.0)
     failed = []
-    for ci, (b, p) in enumerate(cols):
+    for (b, p), (a0, a1) in sorted(pairs.items(), key=lambda kv: (kv[0][0] != "linear", kv[0])):
         st, eps = run_status(conv, p, b)
         ok = is_ok(st)
-        a0, a1 = axes[0][ci], axes[1][ci]
         units = defaultdict(list)
         for r in act:
             if r["plant"] == p and r["backend"] == b:
@@ -543,8 +561,11 @@ def fig_episode_length(F, el, thr):
 def fig_discount(F, costs, disc):
     plt = F.plt
     import matplotlib.colors as mcolors
-    cols = [(b, p) for b in backends_of(costs) for p in PLANTS if any(r["plant"] == p and r["backend"] == b for r in costs)]
-    fig, axes = plt.subplots(1, len(cols), figsize=(4.6 * len(cols) + 1.2, 4.8), squeeze=False)
+    bks = backends_of(costs)
+    pls = [p for p in PLANTS if any(r["plant"] == p for r in costs)]
+    cols = [(b, p) for b in bks for p in pls if any(r["plant"] == p and r["backend"] == b for r in costs)]
+    fig, grid = plt.subplots(len(bks), len(pls), figsize=(6.0 * len(pls) + 1.2, 4.4 * len(bks)), squeeze=False)
+    axes = [[grid[bks.index(b)][pls.index(p)] for b, p in cols]]
     gammas = sorted({r["gamma"] for r in costs})
     cmap = plt.get_cmap("viridis", len(gammas))
     task = {(r["plant"], r["backend"], r["gamma"]): r["W_star_task_success"] for r in disc}
@@ -565,6 +586,8 @@ def fig_discount(F, costs, disc):
                 fails.append(g)
             ax.semilogy([q[0] for q in xy], [q[1] for q in xy], color=cmap(gammas.index(g)), lw=1.6,
                         ls="-" if ok else "--")
+            if xy and len(pts) < horizon and len(by[g]) < max(len(v) for v in by.values()):
+                ax.plot([xy[-1][0]], [xy[-1][1]], "X", ms=10, color=cmap(gammas.index(g)), mec="firebrick")
         nfail += len(fails)
         ax.set_title(f"{TITLE[p]} ({b})" + (f"\nW*_γ fails the task for γ ≤ {max(fails):g}" if fails and
                                              all(g <= max(fails) for g in fails) and
@@ -574,10 +597,12 @@ def fig_discount(F, costs, disc):
         ax.set_xlabel(f"t (control steps, first {horizon})")
         ax.set_ylabel("running cost Ω′QΩ + u′Ru")
         ax.set_yscale("log")
-    fig.suptitle("Running cost of W*_γ from the task's start — solid: W*_γ does the task; dashed: it fails the task check")
+    fig.suptitle("Running cost of W*_γ from the task's start\nsolid: W*_γ does the task; dashed: it fails the task "
+                 "check; ×: the episode diverged there")
     norm = mcolors.BoundaryNorm(list(range(len(gammas) + 1)), len(gammas))
     sm = plt.cm.ScalarMappable(norm=norm, cmap=cmap)
-    cb = fig.colorbar(sm, ax=list(axes[0]), ticks=[i + 0.5 for i in range(len(gammas))])
+    cb = fig.colorbar(sm, ax=[a for row in grid for a in row], ticks=[i + 0.5 for i in range(len(gammas))], shrink=0.8)
+    cb.ax.minorticks_off()
     cb.ax.set_yticklabels([f"{g:g}" for g in gammas])
     cb.set_label("discount γ")
     F.add(fig, "fig_discount", "Running cost of W*_γ (the known-model optimum for discount γ) on the task, for every "
@@ -653,9 +678,9 @@ def fig_exploration(F, ex, exw, nrows, nw):
         ax.set_xscale("log")
         ax.set_xlabel("exploration variance σ²")
         ax.set_ylabel("learned W[0,0]  (Ψ1 → input of unit 0)")
-        ax.set_title(f"{TITLE[p]}: learned W[0,0] per seed, converged runs"
-                     + (f" ({plural(n_here, 'failed run')} left out)" if n_here else "") +
-                     "\nthe spread across seeds is that of their optima W*\n(each seed has its own b), not an effect of σ²")
+        ax.set_title(f"{TITLE[p]}: learned W[0,0] per seed"
+                     + (f"\n(converged runs; {plural(n_here, 'failed run')} left out)" if n_here else "\n(converged runs)") +
+                     "\nits spread across seeds is that of their optima W*\n(each seed has its own b), not an effect of σ²")
         ax.legend(loc="best", fontsize=9)
     F.add(fig, "fig_exploration",
           "Exploration σ²: final error per seed (each seed is its own problem, with its own readout b) and the outcome "
@@ -709,13 +734,16 @@ def fig_lesions(F, les, ltraj, lruns):
     plt = F.plt
     from matplotlib.lines import Line2D
     bks = backends_of(les or ltraj)
-    ncol = 2 + len(bks)
-    fig = plt.figure(figsize=(5.0 * ncol, 13))
-    gs = fig.add_gridspec(4, ncol, height_ratios=[3, 1.25, 3, 1.25])
-    axes = [[fig.add_subplot(gs[2 * pi, c]) for c in range(ncol)] for pi in range(2)]
-    leg_axes = []
+    # Per plant: the two distance panels, their legend, the trajectory panels (one per backend)
+    # and theirs; two columns, so that the figure reads inline in report.html.
+    fig = plt.figure(figsize=(13, 25))
+    gs = fig.add_gridspec(8, 2, height_ratios=[3, 1.3, 3, 1.0] * 2)
+    axes, leg_axes = [], []
     for pi in range(2):
-        row = [fig.add_subplot(gs[2 * pi + 1, 0:2])] + [fig.add_subplot(gs[2 * pi + 1, c]) for c in range(2, ncol)]
+        r0 = 4 * pi
+        axes.append([fig.add_subplot(gs[r0, 0]), fig.add_subplot(gs[r0, 1])] +
+                    [fig.add_subplot(gs[r0 + 2, c]) for c in range(len(bks))])
+        row = [fig.add_subplot(gs[r0 + 1, :])] + [fig.add_subplot(gs[r0 + 3, c]) for c in range(len(bks))]
         for a in row:
             a.axis("off")
         leg_axes.append(row)
