@@ -126,7 +126,7 @@ def plot(plt, d):
         ax.set_xlabel("t (s)")
         ax.set_ylabel("θ (deg)")
         ax.set_title("%s: MuJoCo solid, linear dotted\n%d lost runs: dashed, × where they end" % (c, lost))
-        ax.legend(fontsize=9, loc="lower right")
+        ax.legend(fontsize=10, loc="lower right")
 
     fig.suptitle("Cart-pole: where the linear theory stops holding (network controller u = W Ω); "
                  "red dotted: the fall angle, curves beyond it are cut at the frame")

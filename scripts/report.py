@@ -401,7 +401,7 @@ def fig_activity(F, act, wel, conv):
         kmax = max((q[0] for pts in el.values() for q in pts), default=1)
         a1.set_xlim(-0.5, max(kmax, 1) + 0.5)
         if el:
-            a1.legend(ncol=3, fontsize=9, loc="upper center", bbox_to_anchor=(0.5, -0.2), frameon=False)
+            a1.legend(ncol=3, fontsize=10, loc="upper center", bbox_to_anchor=(0.5, -0.2), frameon=False)
     note = f" The run of {', '.join(failed)} failed: its activity is left out and its iterates are dashed." if failed else ""
     F.add(fig, "fig_activity", "Network activity over the first 100 steps of the learned policy and nine elements of "
           "W_k against the episode, for every plant and backend." + note,
@@ -451,7 +451,7 @@ def fig_trajectories(F, traj, conv):
         for ax in ([axes[0]] if p == "pointmass" else [axes[1], axes[2]]):
             ax.plot([], [], label=f"learned ({b}): NOT DRAWN — run {what}", **fail_style())
     for ax in axes:
-        ax.legend(loc="best", fontsize=9)
+        ax.legend(loc="best", fontsize=10)
     if not_drawn:
         fig.suptitle(f"Learned and optimal policies from the task's start; {plural(len(not_drawn), 'failed learned run')} "
                      "left out (see legend)", color="firebrick")
@@ -493,7 +493,7 @@ def _outcome_panels(plt, fig, gs_top, gs_bottom, rows, xkey, series, xfmt, share
     status_grid(a_grid, [f"{TITLE[p]} ({b})" for p, b in series], xs, cells, [xfmt(x) for x in xs])
     plt.setp(a_err.get_xticklabels(), visible=False)
     a_err.set_ylabel(r"final $\Vert W - W^*\Vert \,/\,\Vert W^*\Vert $" + "\n(converged runs only)")
-    a_err.legend(loc="best", fontsize=9)
+    a_err.legend(loc="best", fontsize=10)
     return a_err, a_grid, xs, n_fail
 
 
@@ -512,7 +512,7 @@ def fig_episode_length(F, el, thr):
             a_err.annotate("T = p", (i1 - 0.5, 1), xycoords=("data", "axes fraction"), xytext=(4, -14),
                            textcoords="offset points", fontsize=10)
         a_err.set_title("Episode length: error of the runs that converged (top),\noutcome of every run (bottom)")
-        a_grid.set_xlabel("T / p   (p = number of Q-function features; " + STATUS_LEGEND + ")", fontsize=9.5)
+        a_grid.set_xlabel("T / p   (p = number of Q-function features; " + STATUS_LEGEND + ")", fontsize=10)
     a_thr = fig.add_subplot(gs[:, 1])
     markers = {"exact": ("o", "smallest converging T = p (T = p − 1 fails)"),
                "le": ("v", "converges already at T = p − 1: smallest T ≤ p − 1"),
@@ -549,7 +549,7 @@ def fig_episode_length(F, el, thr):
     a_thr.set_xlabel("network size n (units)")
     a_thr.set_ylabel("episode length T (steps)")
     a_thr.set_title("Smallest T that converges against n\n(T = p − 1 and T = p tried for each n)")
-    a_thr.legend(loc="upper left", fontsize=9)
+    a_thr.legend(loc="upper left", fontsize=10)
     F.add(fig, "fig_episode_length",
           "Episode length: the final error of the runs that converged against T/p (top left), the outcome of every run "
           f"(bottom left; {n_fail} failed runs, counted by status and never plotted as an error), and the threshold "
@@ -637,7 +637,7 @@ def fig_exploration(F, ex, exw, nrows, nw):
     gs = fig.add_gridspec(2, 3, height_ratios=[2.6, 0.35 + 0.42 * max(len(series), 1)], width_ratios=[1.2, 1, 1])
     a_err, a_grid, _, n_fail = _outcome_panels(plt, fig, gs[0, 0], gs[1, 0], ex, "sigma2", series, lambda x: f"{x:g}")
     a_err.set_title("Final error against σ² (a point per seed;\neach seed draws its own b: a different problem)")
-    a_grid.set_xlabel("exploration variance σ²\n" + STATUS_LEGEND, fontsize=9.5)
+    a_grid.set_xlabel("exploration variance σ²\n" + STATUS_LEGEND, fontsize=10)
     have_noise = bool(nrows) and bool(nw)
     left_out = 0
     for pi, p in enumerate(PLANTS):
@@ -658,7 +658,7 @@ def fig_exploration(F, ex, exw, nrows, nw):
             ax.set_xlabel("exploration variance σ²")
             ax.set_ylabel(r"spread over noise seeds: $\max_{ij}\,\mathrm{std}(W_{ij})\,/\,\max_{ij}|W^*_{ij}|$")
             ax.set_title(f"{TITLE[p]}: one problem (same b), {nn} noise seeds\n(failed runs left out: counted in the caption)")
-            ax.legend(loc="best", fontsize=9)
+            ax.legend(loc="best", fontsize=10)
             continue
         # Without one-problem data: show what the seeds differ in — their problems (b, hence W*).
         n_here = 0
@@ -681,7 +681,7 @@ def fig_exploration(F, ex, exw, nrows, nw):
         ax.set_title(f"{TITLE[p]}: learned W[0,0] per seed"
                      + (f"\n(converged runs; {plural(n_here, 'failed run')} left out)" if n_here else "\n(converged runs)") +
                      "\nits spread across seeds is that of their optima W*\n(each seed has its own b), not an effect of σ²")
-        ax.legend(loc="best", fontsize=9)
+        ax.legend(loc="best", fontsize=10)
     F.add(fig, "fig_exploration",
           "Exploration σ²: final error per seed (each seed is its own problem, with its own readout b) and the outcome "
           f"of every run ({n_fail} failed runs, counted by status, never plotted as errors). " +
@@ -781,7 +781,7 @@ def fig_lesions(F, les, ltraj, lruns):
         if any(not v[0] for k, v in outcome.items() if k[0] == p):
             handles.append(Line2D([], [], marker="X", ms=10, color="firebrick", ls="none", label="last W_k of a failed run"))
         handles.append(Line2D([], [], color="0.4", ls=":", label="k1 = 5"))
-        leg_axes[pi][0].legend(handles=handles, loc="upper left", ncol=2, fontsize=9, frameon=False)
+        leg_axes[pi][0].legend(handles=handles, loc="upper left", ncol=2, fontsize=10, frameon=False)
         # Trajectories with the lesion at k1 = 5, one panel per backend.
         for bi, b in enumerate(bks):
             ax = axes[pi][2 + bi]
@@ -817,7 +817,7 @@ def fig_lesions(F, les, ltraj, lruns):
                 ax.set_ylabel("p2 (m)")
                 ax.set_title(f"{TITLE[p]} ({b}): path, lesion at k1 = 5")
             h, l_ = ax.get_legend_handles_labels()
-            leg_axes[pi][1 + bi].legend(h, l_, loc="upper left", fontsize=9, frameon=False)
+            leg_axes[pi][1 + bi].legend(h, l_, loc="upper left", fontsize=10, frameon=False)
     F.add(fig, "fig_lesions",
           "Lesions of 50 % of the units before learning, at k1 = 5 and after convergence: distance of W_k to the intact "
           f"and to the lesioned optimum, and the trajectories with the lesion at k1 = 5. {plural(n_failed, 'lesion run')} "
@@ -853,9 +853,9 @@ def fmt_basin(b, grid_end):
 
 def fig_gap(F, gap, gtraj):
     plt = F.plt
-    fig = plt.figure(figsize=(17, 6))
-    gs = fig.add_gridspec(1, 3, width_ratios=[1.35, 1, 1])
-    ax = fig.add_subplot(gs[0, 0])
+    fig = plt.figure(figsize=(13, 12.5))
+    gs = fig.add_gridspec(2, 2, height_ratios=[1.1, 1])
+    ax = fig.add_subplot(gs[0, :])
     basins, grid_end = gap_basins(gap)
     ctrls = sorted({r["controller"] for r in gap})
     labels = []
@@ -874,22 +874,22 @@ def fig_gap(F, gap, gtraj):
             if b[1]:
                 ax.annotate("", (grid_end * 1.07, y), xytext=(grid_end, y),
                             arrowprops=dict(arrowstyle="-|>", color=f"C{ci}", lw=1.5), annotation_clip=False)
-            ax.annotate(txt, (grid_end * 1.08, y), xytext=(4, 0), textcoords="offset points", va="center", fontsize=9.5,
+            ax.annotate(txt, (grid_end * 1.08, y), xytext=(4, 0), textcoords="offset points", va="center", fontsize=10,
                         annotation_clip=False)
             labels.append((y, f"{gap_name(c)}\non {'MuJoCo' if pl == 'mujoco' else 'the linear model'}"))
             y -= 1
     from matplotlib.lines import Line2D
     ax.set_yticks([q[0] for q in labels])
-    ax.set_yticklabels([q[1] for q in labels], fontsize=9)
+    ax.set_yticklabels([q[1] for q in labels], fontsize=10)
     ax.set_xlabel("initial angle θ0 (deg)")
     ax.set_xlim(-0.02 * (grid_end or 1), grid_end * 1.36 if grid_end else 1)
     ax.grid(axis="y", alpha=0)
     ax.set_title("Which starts θ0 balance?  ■ balanced, × lost\n(basin ≥ x, arrow: every start of the grid balanced)")
     ax.legend([Line2D([], [], marker="s", color="C0", ls="none"), Line2D([], [], marker="x", color=FAIL_COLOR, ls="none")],
               ["balanced (|θ_T| ≤ 0.5°, never past the fall angle)", "lost (fell, diverged or not settled)"],
-              loc="upper center", bbox_to_anchor=(0.5, -0.13), ncol=2, fontsize=9, frameon=False)
+              loc="upper center", bbox_to_anchor=(0.5, -0.1), ncol=2, fontsize=10, frameon=False)
     for k, pl in enumerate(("mujoco", "linear")):
-        a = fig.add_subplot(gs[0, 1 + k])
+        a = fig.add_subplot(gs[1, k])
         starts = sorted({r["theta0_deg"] for r in gtraj if r["controller"] == "W_star_mujoco" and r["plant"] == pl})
         cmap = plt.get_cmap("viridis", max(len(starts), 2))
         fell = 0
@@ -912,9 +912,9 @@ def fig_gap(F, gap, gtraj):
         a.set_xlim(0, min(10.0, tmax))
         a.set_xlabel("time (s)" + (f", first 10 of {tmax:g} s" if tmax > 10 else ""))
         a.set_ylabel("θ (deg)")
-        a.set_title(f"θ(t) under W* of MuJoCo's linearisation\non {'MuJoCo' if pl == 'mujoco' else 'the linear model'}"
-                    f" ({fell} of {len(starts)} starts lost, dashed ×)")
-        a.legend(loc="upper center", bbox_to_anchor=(0.5, -0.13), ncol=2, fontsize=9, frameon=False)
+        a.set_title(f"θ(t) under W* of MuJoCo's linearisation\non {'MuJoCo' if pl == 'mujoco' else 'the linear model'}:"
+                    f" {fell} of {len(starts)} starts lost (dashed)")
+        a.legend(loc="upper center", bbox_to_anchor=(0.5, -0.13), ncol=2, fontsize=10, frameon=False)
     F.add(fig, "fig_gap",
           "The nonlinear gap: for each controller and plant, which starts θ0 balance (■) and which are lost (×), with "
           "the basin (≥ where every start of the grid balances); θ(t) under W* of MuJoCo's linearisation from several "
@@ -942,7 +942,7 @@ def fig_samples(F, runs):
             ax.set_title(f"{TITLE[p_]} ({b_}): accuracy vs environment steps, all seeds")
             ax.set_xlabel("environment steps")
             ax.set_ylabel("‖W − W*‖ / ‖W*‖")
-            ax.legend(loc="best", fontsize=9)
+            ax.legend(loc="best", fontsize=10)
     F.add(fig, "fig_samples", "Beyond the paper: environment steps against accuracy, Algorithm 1 and sample reuse, "
           "every seed.", "Log-log accuracy against environment steps for Algorithm 1 and sample reuse")
 
@@ -968,9 +968,10 @@ def claims_convergence(conv, t):
             word = "confirmed" if worst <= 1e-8 else ("confirmed approximately" if worst <= 1e-2 else "not reproduced")
             detail = "" if word == "confirmed" else f"worst converged error {worst:.1e}"
         elif ok:
-            word, detail = "partly", f"{fmt_failures([x[0] for x in runs])} of {len(runs)} seeds"
+            word = "partly"
+            detail = f"{len(runs) - len(ok)} of {len(runs)} seeds failed: {fmt_failures([x[0] for x in runs])}"
         else:
-            word, detail = "not reproduced", f"no seed converged: {fmt_failures([x[0] for x in runs])} of {len(runs)}"
+            word, detail = "not reproduced", f"no seed converged: {fmt_failures([x[0] for x in runs])}"
         if p == "cartpole" and b == "mujoco" and word != "confirmed":
             extra = []
             gt = [r for r in t.get("gap_training", []) if r["backend"] == "mujoco" and is_ok(r["status"])]
@@ -985,7 +986,7 @@ def claims_convergence(conv, t):
                 n_ok = sum(is_ok(r["status"]) for r in last.values())
                 extra.append(f"by discount annealing in the small-signal regime {n_ok}/{len(last)} seeds converge")
             detail = ("finding: at the paper's θ0 ≤ 10° the episodes reach the nonlinear regime and the pole is lost"
-                      + (f" ({detail})" if detail and ok else (f" ({detail.split(': ', 1)[-1]})" if detail else ""))
+                      + (f" ({detail})" if detail else "")
                       + ("; " + "; ".join(extra) if extra else ""))
             word = "not reproduced"
         out.append((f"Algorithm 1 converges to the optimal policy ({TITLE.get(p, p)}, {b})", measured, word, detail))
@@ -1106,10 +1107,13 @@ def claims_exploration(ex, nrows, nw):
             without = [s2 for s2 in sorted(by) if s2 not in with_ok]
             detail = ("this experiment keeps only the final W, and the seeds draw different problems (b), so the spread "
                       "of policies over noise draws on one problem is not measured")
-            if with_ok:
+            if len(with_ok) >= 2:
                 detail += (f"; where a seed converged the final W equals W* to ≤ {worst:.0e} "
                            f"({'every σ²' if not without else 'σ² ∈ {' + ', '.join(f'{x:g}' for x in with_ok) + '}'}), "
                            "so σ² changes the regression's conditioning, not the policy learned")
+            elif with_ok:
+                detail += (f"; seeds converged only at σ² = {with_ok[0]:g} (final W within {worst:.0e} of W*), too few "
+                           "to compare σ²")
             if without:
                 detail += f"; no seed converged at σ² ∈ {{{', '.join(f'{x:g}' for x in without)}}}"
             if bad:

@@ -307,7 +307,7 @@ def test_report_html_in_chromium(fixture_dir, tmp_path):
     try:
         r = subprocess.run([chromium, "--headless", "--no-sandbox", "--disable-gpu", "--no-first-run",
                             f"--user-data-dir={tmp_path / 'profile'}", "--window-size=1280,4000",
-                            "--enable-logging=stderr", "--v=0", "--virtual-time-budget=10000", "--dump-dom",
+                            "--enable-logging=stderr", "--v=0", "--virtual-time-budget=5000", "--dump-dom",
                             test_page.as_uri()], capture_output=True, text=True, timeout=90)
     finally:
         test_page.unlink()
