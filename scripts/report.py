@@ -27,10 +27,10 @@ from collections import defaultdict
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 
-from report_doc import Doc, code, em, link, strong  # noqa: E402
+from report_doc import Doc, code, link  # noqa: E402
 from report_lib import (FAIL_COLOR, ReportError, basin, fail_style, fmt_censored,  # noqa: E402
                         fmt_censored_range, fmt_failures, fmt_num, fmt_range, is_ok, panel_message,
-                        plural, read_csv, save_figure, split_ok, status_counts, status_grid, status_word,
+                        plural, read_csv, save_figure, split_ok, status_grid, status_word,
                         style, summarize_runs, STATUS_LEGEND)
 
 PLANTS = ["pointmass", "cartpole"]
@@ -289,7 +289,7 @@ def fig_convergence(F, conv):
           "Convergence: relative error of W and of the cost against the episode, per seed. Failed runs "
           f"(grey, dashed, ×; {n_fail_all} in all) are drawn apart and labelled with their status.",
           "Line plots of the relative error of W and of J against episode k, one panel pair per plant and backend; "
-          f"{n_fail_all} failed runs are shown as grey dashed lines with x markers.")
+          f"{plural(n_fail_all, 'failed run')} are shown as grey dashed lines with x markers.")
 
 
 def fig_heatmaps(F, heat, conv):
@@ -353,7 +353,7 @@ def fig_heatmaps(F, heat, conv):
     fig.suptitle("W* of the known model and the learned W (seed 1), on one colour scale per row" + ("\n" + note[2:] if note else ""))
     F.add(fig, "fig_heatmaps", "W* of the known model and the learned W of seed 1, on W*'s colour scale" + note + ".",
           "Heatmaps of the feedback matrices W* and learned W per plant and backend" +
-          (f"; {len(left_out)} panel(s) replaced by a note because the run failed" if left_out else ""))
+          (f"; {plural(len(left_out), 'panel')} replaced by a note because the run failed" if left_out else ""))
 
 
 def fig_activity(F, act, wel, conv):
@@ -406,7 +406,7 @@ def fig_activity(F, act, wel, conv):
     F.add(fig, "fig_activity", "Network activity over the first 100 steps of the learned policy and nine elements of "
           "W_k against the episode, for every plant and backend." + note,
           "Line plots of network unit activity over time and of nine elements of W_k against episode" +
-          (f"; {len(failed)} failed run(s) marked" if failed else ""))
+          (f"; {plural(len(failed), 'failed run')} marked" if failed else ""))
 
 
 def fig_trajectories(F, traj, conv):
@@ -457,7 +457,7 @@ def fig_trajectories(F, traj, conv):
                      "left out (see legend)", color="firebrick")
     F.add(fig, "fig_trajectories",
           "Trajectories of the learned (seed 1) and the optimal policy from the task's start." +
-          (f" {len(not_drawn)} learned run(s) failed and are not drawn: " +
+          (f" {plural(len(not_drawn), 'learned run')} failed and {'is' if len(not_drawn) == 1 else 'are'} not drawn: " +
            "; ".join(f"{TITLE[p]} ({b}) {status_word(st)}" for p, b, st, _ in not_drawn) + "." if not_drawn else ""),
           "Point-mass path, cart-pole angle and cart position against time for the learned and optimal policies")
 
@@ -552,7 +552,7 @@ def fig_episode_length(F, el, thr):
     a_thr.legend(loc="upper left", fontsize=10)
     F.add(fig, "fig_episode_length",
           "Episode length: the final error of the runs that converged against T/p (top left), the outcome of every run "
-          f"(bottom left; {n_fail} failed runs, counted by status and never plotted as an error), and the threshold "
+          f"(bottom left; {plural(n_fail, 'failed run')}, counted by status and never plotted as an error), and the threshold "
           "T = p against the network size n.",
           "Final error against T over p for converged runs, a grid of run outcomes per setting, and the smallest "
           "converging episode length against network size")
@@ -643,21 +643,29 @@ def fig_exploration(F, ex, exw, nrows, nw):
     for pi, p in enumerate(PLANTS):
         ax = fig.add_subplot(gs[:, 1 + pi])
         if have_noise:
-            nn = 0
+            nn, bad_here = 0, 0
             for bi, b in enumerate(backends_of(nrows)):
                 sp = _noise_spread(nrows, nw, p, b)
                 if not sp:
                     continue
                 xs = sorted(sp)
-                pts = [(x, pos(sp[x][3])) for x in xs]
-                ax.loglog([q[0] for q in pts if q[1] is not None], [q[1] for q in pts if q[1] is not None], "o-",
+                pts = [(x, sp[x][3]) for x in xs if finite(sp[x][3])]
+                ax.loglog([q[0] for q in pts if q[1] > 0], [q[1] for q in pts if q[1] > 0], "o-",
                           color=f"C{bi}", label=f"{b}: problem seed {', '.join(map(str, sp[xs[0]][0]))}")
+                zeros = [q[0] for q in pts if q[1] == 0]
+                if zeros:  # no spread at all: below any log axis, marked at its bottom edge
+                    import matplotlib.transforms as mtrans
+                    tr = mtrans.blended_transform_factory(ax.transData, ax.transAxes)
+                    ax.plot(zeros, [0.03] * len(zeros), "v", ms=9, color=f"C{bi}", transform=tr, clip_on=False,
+                            ls="none", label=f"{b}: spread exactly 0 (off the log scale)")
                 for x in xs:
                     left_out += len(sp[x][2])
+                    bad_here += len(sp[x][2])
                 nn = max(nn, max(len(v[1]) + len(v[2]) for v in sp.values()))
             ax.set_xlabel("exploration variance σ²")
             ax.set_ylabel(r"spread over noise seeds: $\max_{ij}\,\mathrm{std}(W_{ij})\,/\,\max_{ij}|W^*_{ij}|$")
-            ax.set_title(f"{TITLE[p]}: one problem (same b), {nn} noise seeds\n(failed runs left out: counted in the caption)")
+            ax.set_title(f"{TITLE[p]}: one problem (same b), {nn} noise seeds per σ²\n(converged runs; "
+                         f"{plural(bad_here, 'failed run')} left out)")
             ax.legend(loc="best", fontsize=10)
             continue
         # Without one-problem data: show what the seeds differ in — their problems (b, hence W*).
@@ -684,11 +692,11 @@ def fig_exploration(F, ex, exw, nrows, nw):
         ax.legend(loc="best", fontsize=10)
     F.add(fig, "fig_exploration",
           "Exploration σ²: final error per seed (each seed is its own problem, with its own readout b) and the outcome "
-          f"of every run ({n_fail} failed runs, counted by status, never plotted as errors). " +
+          f"of every run ({plural(n_fail, 'failed run')}, counted by status, never plotted as errors). " +
           ("Right: the spread of the learned W across exploration-noise seeds on one problem (same b)"
-           f"; {left_out} failed runs left out of it." if have_noise else
+           f"; {plural(left_out, 'failed run')} left out of it." if have_noise else
            "Right: learned W[0,0] per seed against that seed's own W*[0,0] "
-           f"({left_out} failed runs left out): the seeds' spread is the spread of their problems, so it says nothing "
+           f"({plural(left_out, 'failed run')} left out): the seeds' spread is the spread of their problems, so it says nothing "
            "about σ². The spread over noise seeds on one problem is not in these CSVs."),
           "Final error against exploration variance per seed, a grid of run outcomes, and learned W[0,0] per seed "
           "against each seed's own optimum")
@@ -1092,7 +1100,7 @@ def claims_exploration(ex, nrows, nw):
                 nbad = sum(len(v[2]) for v in sp.values())
                 measured2 = (f"one problem, {nseeds} noise seeds: spread max_ij std(W_ij)/max|W*| = " +
                              "; ".join(f"σ² = {x:g}: {v:.1e}" for x, v in vals) +
-                             (f" ({nbad} failed runs excluded)" if nbad else ""))
+                             (f" ({plural(nbad, 'failed run')} excluded)" if nbad else ""))
                 grows = len(vals) >= 2 and all(b2 >= a2 for (_, a2), (_, b2) in zip(vals, vals[1:])) and \
                     vals[-1][1] > 10 * max(vals[0][1], 1e-300)
                 word = "confirmed" if grows else "not reproduced"
@@ -1169,7 +1177,7 @@ def claims_gap(gap, gtrain):
         if any(v is None for v in vals):
             n_none = sum(v is None for v in vals)
             rest = [b for b in bs if b[0] is not None]
-            return (rng(rest) + "; " if rest else "") + f"{n_none} controller(s) with no basin"
+            return (rng(rest) + "; " if rest else "") + f"{plural(n_none, 'controller')} with no basin"
         cap = grid_end if any(b[1] for b in bs) else None
         return fmt_censored_range(vals, cap, "g", "°")
 

@@ -51,7 +51,7 @@ def num(v):
             return "nan"
         if math.isinf(v):
             return "inf" if v > 0 else "-inf"
-        return f"{v:.6g}"
+        return repr(v)
     return str(v)
 
 

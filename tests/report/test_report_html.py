@@ -102,7 +102,7 @@ def test_exploration_claim_does_not_contradict_itself():
           for r in noise]
     (_, measured, word, detail), = report.claims_exploration(rows, noise, nw)
     assert word == "confirmed" and "grows" in detail
-    assert "1 failed run" in measured or "1 failed runs" in measured
+    assert "(1 failed run excluded)" in measured
 
 
 def test_threshold_and_discount_verdicts_follow_the_data():
@@ -222,7 +222,7 @@ def test_noise_data_are_used_when_present(tmp_path):
     F = report.Figures(plt, str(d))
     report.fig_exploration(F, t["exploration"], t["exploration_w"], t["exploration_noise"], t["exploration_noise_w"])
     (name, caption, alt), = F.items
-    assert "one problem (same b)" in caption and "1 failed runs left out" in caption or "failed runs left out" in caption
+    assert "one problem (same b)" in caption and "1 failed run left out" in caption
     claims = report.claims_exploration(t["exploration"], t["exploration_noise"], t["exploration_noise_w"])
     assert all("one problem" in c[1] for c in claims)
 
@@ -335,4 +335,4 @@ def test_report_html_in_chromium(fixture_dir, tmp_path):
     assert "4 fell at T ≥ p" in text
     assert "(1 diverged)" in text
     assert "≥ 10°" in text
-    assert "failed runs" in text or "failed run" in text
+    assert "1 failed run left out: cart-pole (mujoco)" in text  # the heatmap's caption
