@@ -500,8 +500,8 @@ def _outcome_panels(plt, fig, gs_top, gs_bottom, rows, xkey, series, xfmt, share
 def fig_episode_length(F, el, thr):
     plt = F.plt
     series = [(p, b) for b in backends_of(el) for p in PLANTS if any(r["plant"] == p and r["backend"] == b for r in el)]
-    fig = plt.figure(figsize=(17, 7.4))
-    gs = fig.add_gridspec(2, 2, height_ratios=[2.6, 0.35 + 0.42 * max(len(series), 1)], width_ratios=[1.45, 1])
+    fig = plt.figure(figsize=(13, 15))
+    gs = fig.add_gridspec(3, 1, height_ratios=[2.6, 0.25 + 0.3 * max(len(series), 1), 2.6])
     n_fail = 0
     if el:
         a_err, a_grid, xs, n_fail = _outcome_panels(plt, fig, gs[0, 0], gs[1, 0], el, "T_over_p", series, lambda x: f"{x:g}")
@@ -512,8 +512,8 @@ def fig_episode_length(F, el, thr):
             a_err.annotate("T = p", (i1 - 0.5, 1), xycoords=("data", "axes fraction"), xytext=(4, -14),
                            textcoords="offset points", fontsize=10)
         a_err.set_title("Episode length: error of the runs that converged (top),\noutcome of every run (bottom)")
-        a_grid.set_xlabel("T / p   (p = number of Q-function features; " + STATUS_LEGEND + ")", fontsize=10)
-    a_thr = fig.add_subplot(gs[:, 1])
+        a_grid.set_xlabel("T / p   (p = number of Q-function features)\n" + STATUS_LEGEND, fontsize=10)
+    a_thr = fig.add_subplot(gs[2, 0])
     markers = {"exact": ("o", "smallest converging T = p (T = p − 1 fails)"),
                "le": ("v", "converges already at T = p − 1: smallest T ≤ p − 1"),
                "gt": ("^", "fails at T = p: smallest T > p")}
@@ -633,15 +633,15 @@ def _noise_spread(nrows, nw, p, b):
 def fig_exploration(F, ex, exw, nrows, nw):
     plt = F.plt
     series = [(p, b) for b in backends_of(ex) for p in PLANTS if any(r["plant"] == p and r["backend"] == b for r in ex)]
-    fig = plt.figure(figsize=(18, 7.2))
-    gs = fig.add_gridspec(2, 3, height_ratios=[2.6, 0.35 + 0.42 * max(len(series), 1)], width_ratios=[1.2, 1, 1])
-    a_err, a_grid, _, n_fail = _outcome_panels(plt, fig, gs[0, 0], gs[1, 0], ex, "sigma2", series, lambda x: f"{x:g}")
+    fig = plt.figure(figsize=(13, 15))
+    gs = fig.add_gridspec(3, 2, height_ratios=[2.6, 0.25 + 0.3 * max(len(series), 1), 3.6])
+    a_err, a_grid, _, n_fail = _outcome_panels(plt, fig, gs[0, :], gs[1, :], ex, "sigma2", series, lambda x: f"{x:g}")
     a_err.set_title("Final error against σ² (a point per seed;\neach seed draws its own b: a different problem)")
     a_grid.set_xlabel("exploration variance σ²\n" + STATUS_LEGEND, fontsize=10)
     have_noise = bool(nrows) and bool(nw)
     left_out = 0
     for pi, p in enumerate(PLANTS):
-        ax = fig.add_subplot(gs[:, 1 + pi])
+        ax = fig.add_subplot(gs[2, pi])
         if have_noise:
             nn, bad_here = 0, 0
             for bi, b in enumerate(backends_of(nrows)):
