@@ -121,7 +121,7 @@ def make(d, noise=False, version=True):
                     T["episode_length"].append([p, b, 10, pp, TT, TT / pp, seed, st, err, 7])
     for p in PLANTS:
         for n in (2, 4, 6):
-            pp = (4 + n) * (5 + n) // 2
+            pp = (4 + 2 * n) * (5 + 2 * n) // 2
             for off in (-1, 0):
                 T["threshold"].append([p, n, pp, pp + off, off, "converged" if off == 0 else "rank_deficient",
                                        1e-13 if off == 0 else float("nan")])
