@@ -255,9 +255,6 @@ def fig_convergence(F, conv):
                 ax.semilogy([q[0] for q in xy], [q[1] for q in xy], label=lab if ax is a0 else None, **kw)
                 if not ok and xy and ax is a0:
                     ax.plot([xy[-1][0]], [xy[-1][1]], marker="X", ms=11, color="firebrick", ls="none")
-                    ax.annotate(f"seed {s} {status_word(status[s])}: not a result", (xy[-1][0], xy[-1][1]),
-                                xytext=(10, -4), textcoords="offset points", color="firebrick", fontsize=10,
-                                va="top")
             for q in pts:
                 if not finite(q[2]):
                     mark_top(a1, q[0], color=FAIL_COLOR if not ok else f"C{si}")
@@ -278,10 +275,13 @@ def fig_convergence(F, conv):
             from matplotlib.lines import Line2D
             handles.append(Line2D([], [], marker="X", ms=10, color="firebrick", ls="none"))
             labels.append("where a failed run stopped")
+            a0.text(0.02, 0.03, "× failed runs: last iterates, not results", transform=a0.transAxes, color="firebrick",
+                    fontsize=10, va="bottom")
         if inf_j:
             from matplotlib.lines import Line2D
             a1.legend([Line2D([], [], marker="^", ms=8, color=FAIL_COLOR, ls="none")],
-                      [f"J = ∞ for seed {', '.join(map(str, sorted(set(inf_j))))} (W not stabilising), off scale"],
+                      [f"J = ∞ for seed{'s' if len(set(inf_j)) > 1 else ''} {', '.join(map(str, sorted(set(inf_j))))} "
+                       "(W not stabilising), off scale"],
                       loc="upper right")
         a0.legend(handles, labels, loc="best")
     fig.suptitle("Convergence of Algorithm 1 per seed; failed runs grey, dashed, ×: not results")
