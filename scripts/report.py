@@ -76,7 +76,7 @@ SCHEMAS = {
     "lesion_runs": "run:i,plant,backend,timing,status,iterations:i,task_success:b",
 }
 
-# The task check of SPEC §4 (RunTaskCheck), re-applied to a stored trajectory where a table has
+# The task check of docs/method.md §3–§4 (RunTaskCheck), re-applied to a stored trajectory where a table has
 # no task_success column: point mass within 5 % of |p_T| = 1 at the end; cart-pole |θ| ≤ 10°
 # throughout and |θ_T| ≤ 0.5°.
 TASK_THETA_MAX_DEG, TASK_THETA_FINAL_DEG, TASK_PM_TOL = 10.0, 0.5, 0.05
@@ -143,7 +143,7 @@ def run_status(conv, plant, backend, seed=1):
 
 
 def task_check(plant, pts, full_length=None):
-    """SPEC's task check re-applied to a trajectory [(time, q1, q2)]: (success, reason)."""
+    """The task check (docs/method.md §3–§4) re-applied to a trajectory [(time, q1, q2)]: (success, reason)."""
     if not pts:
         return False, "no trajectory"
     if plant == "cartpole":
@@ -1235,7 +1235,7 @@ def build(d, manifest, t, figs_items):
         "out and say so; ranges of results exclude it and give the count of the runs they exclude.",
         "A value that stopped at the end of its grid is a lower bound and is written “≥ x” (a basin that reaches the "
         "last θ0 tried); ▲ at the top of a log axis marks a value off the scale (J = ∞).",
-        "Trajectory panels re-apply the task check of SPEC §4 (point mass within 5 % of the target; cart-pole "
+        "Trajectory panels re-apply the task check of docs/method.md §3–§4 (point mass within 5 % of the target; cart-pole "
         "|θ| ≤ 10° throughout, |θ_T| ≤ 0.5°) and label a trajectory that fails it.",
     ])
     doc.heading(2, "Claims")
