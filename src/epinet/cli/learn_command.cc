@@ -57,7 +57,7 @@ Subcommand AddLearnCommand(CLI::App& app) {
   CLI::App* learn = app.add_subcommand(
       "learn", "Learn W with Algorithm 1 and compare it with the known-model optimum W*.");
   learn->add_option("--plant", flags->plant, "pointmass | cartpole (overrides the config)")
-      ->check(CLI::IsMember({"pointmass", "cartpole"}));
+      ->check(CLI::IsMember(PlantNames()));
   learn->add_option("--config", flags->config,
                     "JSON config; every key optional, defaults = the paper's values. Keys: plant, "
                     "backend, n, dt, gamma, T, sigma2, seed, tol, max_iter, W0 (\"zero\" | \"nominal\" | "

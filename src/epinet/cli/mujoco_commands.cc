@@ -89,7 +89,7 @@ Subcommand AddGapCommand(CLI::App& app) {
       "of initial angles on the linear model and on MuJoCo; writes gap.csv, gap_trajectories.csv,\n"
       "openloop.csv, gap.json and gap.png.");
   c->add_option("--plant", f->plant, "cartpole (the study) | pointmass (a sanity check: no gap expected)")
-      ->check(CLI::IsMember({"pointmass", "cartpole"}))
+      ->check(CLI::IsMember(PlantNames()))
       ->capture_default_str();
   c->add_option("--config", f->config, "JSON config (as for learn; backend is ignored: both are used)");
   c->add_option("--model", f->model, "MJCF file (default models/PLANT.xml)");
@@ -116,7 +116,7 @@ Subcommand AddLinearizeCommand(CLI::App& app) {
       "physical parameters read out of the model.");
   c->add_option("--model", f->model, "MJCF file (default models/PLANT.xml)");
   c->add_option("--plant", f->plant, "shipped model to use when --model is not given")
-      ->check(CLI::IsMember({"pointmass", "cartpole"}));
+      ->check(CLI::IsMember(PlantNames()));
   c->add_option("--joints", f->joints, "joints carrying the state, in order (default: all, in model order)")
       ->delimiter(',');
   c->add_option("--actuators", f->actuators, "actuators receiving the input (default: all, in model order)")

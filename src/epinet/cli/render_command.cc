@@ -61,7 +61,7 @@ Subcommand AddRenderCommand(CLI::App& app) {
       "Render episodes of the MuJoCo plant headless (OSMesa) to an MP4 and/or PNG frames: a learned policy\n"
       "(from --policy, or learned first on the linear model), lesioned networks, or every learning episode.");
   c->add_option("--plant", f->job.plant, "cartpole | pointmass")
-      ->check(CLI::IsMember({"cartpole", "pointmass"}))
+      ->check(CLI::IsMember(PlantNames()))
       ->capture_default_str();
   c->add_option("--model", f->job.model, "MJCF model (default models/PLANT.xml)");
   c->add_option("--policy", f->job.policy,

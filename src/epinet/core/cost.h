@@ -10,9 +10,6 @@ namespace epinet {
 struct CostWeights {
   Eigen::MatrixXd Q;  // n' × n'
   Eigen::MatrixXd R;  // n × n
-  double StageCost(const Eigen::VectorXd& Omega, const Eigen::VectorXd& u) const {
-    return Omega.dot(Q * Omega) + u.dot(R * u);
-  }
 };
 
 }  // namespace epinet

@@ -13,6 +13,10 @@ PlantKind ParsePlantKind(const std::string& name) {
   throw ConfigError("unknown plant \"" + name + "\" (expected pointmass or cartpole)");
 }
 
+std::vector<std::string> PlantNames() {
+  return {ToString(PlantKind::kPointMass), ToString(PlantKind::kCartPole)};
+}
+
 BackendKind ParseBackendKind(const std::string& name) {
   if (name == "linear") return BackendKind::kLinear;
   if (name == "mujoco") return BackendKind::kMujoco;

@@ -4,6 +4,7 @@
 #include <nlohmann/json.hpp>
 #include <ostream>
 #include <string>
+#include <vector>
 
 namespace epinet {
 
@@ -17,6 +18,8 @@ const char* ToString(BackendKind k);  // "linear", "mujoco"
 // @throws ConfigError naming the value and the choices.
 PlantKind ParsePlantKind(const std::string& name);
 BackendKind ParseBackendKind(const std::string& name);
+// Every plant's name, for command-line choices.
+std::vector<std::string> PlantNames();
 
 inline std::ostream& operator<<(std::ostream& o, PlantKind k) { return o << ToString(k); }
 inline std::ostream& operator<<(std::ostream& o, BackendKind k) { return o << ToString(k); }

@@ -61,10 +61,11 @@ ProcessResult RunProcess(const std::vector<std::string>& args, bool capture) {
 }
 
 std::string LastLine(const std::string& output) {
-  size_t end = output.size();
-  while (end > 0 && (output[end - 1] == '\n' || output[end - 1] == '\r' || output[end - 1] == ' ')) --end;
-  const size_t nl = output.rfind('\n', end ? end - 1 : 0);
-  return output.substr(nl == std::string::npos || end == 0 ? 0 : nl + 1, end - (nl == std::string::npos || end == 0 ? 0 : nl + 1));
+  const size_t end = output.find_last_not_of(" \r\n");
+  if (end == std::string::npos) return "";
+  const size_t nl = output.rfind('\n', end);
+  const size_t begin = nl == std::string::npos ? 0 : nl + 1;
+  return output.substr(begin, end + 1 - begin);
 }
 
 }  // namespace epinet

@@ -21,8 +21,6 @@
 namespace epinet {
 namespace {
 
-constexpr double kBalancedDeg = 0.5;  // the final-angle part of the task check, docs/method.md §4
-
 struct Controller {
   std::string name;
   Eigen::MatrixXd W;
@@ -67,8 +65,8 @@ EpisodeOutcome RunEpisode(Plant& plant, const Problem& pr, const Eigen::MatrixXd
     out.cost = std::numeric_limits<double>::infinity();
     return out;
   }
-  out.success = cartpole ? std::abs(out.theta_deg.back()) <= kBalancedDeg
-                         : Omega.head(2).norm() <= 0.05 * s.target.norm();
+  out.success = cartpole ? std::abs(out.theta_deg.back()) <= kCartPoleFinalAngleDeg
+                         : Omega.head(2).norm() <= PointMassTaskBound(s);
   return out;
 }
 

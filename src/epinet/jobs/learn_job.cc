@@ -207,7 +207,7 @@ void WriteLearnOutputs(const std::string& dir, const LearnReport& rep) {
   json task;
   if (s.plant == PlantKind::kPointMass) {
     task["final_distance"] = rep.task.final_error;
-    task["tolerance"] = 0.05 * s.target.norm();
+    task["tolerance"] = PointMassTaskBound(s);
   } else {
     task["theta0_deg"] = 5.0;
     task["final_abs_theta_deg"] = rep.task.final_error;
@@ -243,7 +243,7 @@ std::string LearnSummary(const LearnReport& rep) {
   o << buf;
   if (s.plant == PlantKind::kPointMass)
     std::snprintf(buf, sizeof buf, "  task       %s (final distance to target %.3g, tolerance %.3g)\n",
-                  rep.task.success ? "success" : "FAILED", rep.task.final_error, 0.05 * s.target.norm());
+                  rep.task.success ? "success" : "FAILED", rep.task.final_error, PointMassTaskBound(s));
   else
     std::snprintf(buf, sizeof buf, "  task       %s (from 5 deg: max |theta| %.3g deg, final |theta| %.3g deg)\n",
                   rep.task.success ? "success" : "FAILED", rep.task.max_abs_theta_deg, rep.task.final_error);

@@ -220,6 +220,7 @@ RenderJobResult RunRenderJob(const RenderJobSettings& job) {
   }
   RenderSettings rs = job.render;
   rs.target = ps.target;
+  rs.target_tolerance = PointMassTaskBound(ps);
   EpisodeRenderer renderer(model.get(), kind, rs);  // checks the size and the camera
 
   Source src = loaded ? std::move(*loaded) : LearnPolicy(learn_settings);

@@ -22,18 +22,6 @@ std::string Num(double v) {
   return o.str();
 }
 
-void CheckShapes(Plant& plant, const CostWeights& cost, const InitialStateDistribution& D,
-                 const Eigen::MatrixXd& W0, const PolicyIterationSettings& ps) {
-  const int ns = plant.state_dim(), n = plant.input_dim();
-  if (W0.rows() != n || W0.cols() != ns)
-    throw std::invalid_argument("W0 has shape " + std::to_string(W0.rows()) + "×" + std::to_string(W0.cols()) +
-                                ", expected " + std::to_string(n) + "×" + std::to_string(ns));
-  if (cost.Q.rows() != ns || cost.Q.cols() != ns || cost.R.rows() != n || cost.R.cols() != n)
-    throw std::invalid_argument("cost weights do not match the plant's dimensions");
-  if (D.mean.size() != ns || D.half_width.size() != ns)
-    throw std::invalid_argument("initial-state distribution does not match the plant");
-  if (ps.T < 1 || ps.max_iter < 1) throw std::invalid_argument("T and max_iter must be positive");
-}
 
 }  // namespace
 
@@ -95,7 +83,7 @@ LearnResult RunDiscountAnnealing(Plant& plant, const CostWeights& cost, const In
                                  const AnnealSettings& as, bool recover, bool start_at_target, Rng& rng) {
   using Clock = std::chrono::steady_clock;
   const auto t_start = Clock::now();
-  CheckShapes(plant, cost, D, W0, ps);
+  CheckLearnerInputs(plant, cost, D, W0, ps);
   if (as.rollout_length < 2) throw std::invalid_argument("rollout_length must be at least 2");
   if (!(as.margin > 0 && as.margin < 1)) throw std::invalid_argument("anneal margin must lie in (0, 1)");
   if (!(as.rollout_growth > 1)) throw std::invalid_argument("rollout_growth must exceed 1");

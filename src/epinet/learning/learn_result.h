@@ -9,6 +9,9 @@
 #include <string>
 #include <vector>
 
+#include "epinet/core/cost.h"
+#include "epinet/core/initial_state.h"
+#include "epinet/core/plant.h"
 #include "epinet/learning/least_squares.h"
 
 namespace epinet {
@@ -61,5 +64,11 @@ struct LearnResult {
   std::vector<IterationRecord> history;
   double wall_s = 0.0;
 };
+
+// The inputs every strategy checks before it runs: W0 is n × n', Q is n' × n', R is n × n, D has
+// n' entries, T and max_iter are positive (n' = plant.state_dim(), n = plant.input_dim()).
+// @throws std::invalid_argument naming the first mismatch.
+void CheckLearnerInputs(const Plant& plant, const CostWeights& cost, const InitialStateDistribution& D,
+                        const Eigen::MatrixXd& W0, const PolicyIterationSettings& s);
 
 }  // namespace epinet

@@ -63,15 +63,7 @@ LearnResult RunPolicyIteration(Plant& plant, const CostWeights& cost,
   using Clock = std::chrono::steady_clock;
   const auto t_start = Clock::now();
   const int ns = plant.state_dim(), n = plant.input_dim(), N = ns + n;
-  if (W0.rows() != n || W0.cols() != ns)
-    throw std::invalid_argument("W0 has shape " + std::to_string(W0.rows()) + "×" +
-                                std::to_string(W0.cols()) + ", expected " + std::to_string(n) +
-                                "×" + std::to_string(ns));
-  if (cost.Q.rows() != ns || cost.Q.cols() != ns || cost.R.rows() != n || cost.R.cols() != n)
-    throw std::invalid_argument("cost weights do not match the plant's dimensions");
-  if (D.mean.size() != ns || D.half_width.size() != ns)
-    throw std::invalid_argument("initial-state distribution does not match the plant");
-  if (s.T < 1 || s.max_iter < 1) throw std::invalid_argument("T and max_iter must be positive");
+  CheckLearnerInputs(plant, cost, D, W0, s);
 
   LearnResult result;
   Eigen::MatrixXd W = W0, H_prev;

@@ -16,13 +16,7 @@ LearnResult RunSampleReuse(Plant& plant, const CostWeights& cost, const InitialS
   using Clock = std::chrono::steady_clock;
   const auto t_start = Clock::now();
   const int ns = plant.state_dim(), n = plant.input_dim(), N = ns + n;
-  if (W0.rows() != n || W0.cols() != ns)
-    throw std::invalid_argument("W0 has shape " + std::to_string(W0.rows()) + "×" + std::to_string(W0.cols()) +
-                                ", expected " + std::to_string(n) + "×" + std::to_string(ns));
-  if (cost.Q.rows() != ns || cost.R.rows() != n) throw std::invalid_argument("cost weights do not match the plant");
-  if (D.mean.size() != ns || D.half_width.size() != ns)
-    throw std::invalid_argument("initial-state distribution does not match the plant");
-  if (ps.max_iter < 1) throw std::invalid_argument("max_iter must be positive");
+  CheckLearnerInputs(plant, cost, D, W0, ps);
   if (rs.batch < 1 || rs.max_episodes < rs.batch) throw std::invalid_argument("reuse batch must lie in [1, max_episodes]");
   const int E = rs.episode_length > 0 ? rs.episode_length : ps.T;
   if (E < 1) throw std::invalid_argument("episode_length must be positive");

@@ -223,8 +223,8 @@ void EpisodeRenderer::AddPointMassDecor(const RecordedEpisode& ep, size_t i) {
     if (scn_.ngeom >= scn_.maxgeom) return nullptr;
     return &scn_.geoms[scn_.ngeom++];
   };
-  // Target and its 5 % tolerance disc (the task check, docs/method.md §3).
-  const double tol = std::max(0.05 * settings_.target.norm(), 1e-3);
+  // Target and its tolerance disc (the task check, docs/method.md §3).
+  const double tol = std::max(settings_.target_tolerance, 1e-3);
   // Decorations lie just under the body's centre plane, so the body is drawn over them.
   const double dz = -0.9 * body_radius_;
   const mjtNum pos[3] = {target_world_(0), target_world_(1), target_world_(2) + dz};

@@ -34,6 +34,7 @@ struct RenderSettings {
   int multisamples = 0;
   bool overlays = true;
   Eigen::Vector2d target{1.0, 0.0};  // point mass: target p_T in slide-joint coordinates
+  double target_tolerance = 0.05;    // point mass: radius of the task's tolerance disc (the task's bound)
 };
 
 // Limits of the frame size (llvmpipe's renderbuffer limit is far above this).

@@ -110,10 +110,10 @@ TaskOutcome RunTaskCheck(const Problem& pr, Plant& plant, const Eigen::MatrixXd&
   if (cart) {
     out.final_error = std::abs(Omega(1)) / kDeg;
     out.max_abs_theta_deg = max_theta / kDeg;
-    out.success = out.max_abs_theta_deg <= 10.0 && out.final_error <= 0.5;
+    out.success = out.max_abs_theta_deg <= kCartPoleMaxAngleDeg && out.final_error <= kCartPoleFinalAngleDeg;
   } else {
     out.final_error = Omega.head(2).norm();  // Ψ = p − p_T
-    out.success = out.final_error <= 0.05 * pr.settings.target.norm();
+    out.success = out.final_error <= PointMassTaskBound(pr.settings);
   }
   return out;
 }

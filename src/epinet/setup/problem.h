@@ -44,6 +44,15 @@ void BuildInitialPolicy(Problem& problem);
 // NominalCartPole(params) with the true readout b.
 Eigen::MatrixXd NominalCartPoleW0(const Settings& s, const Eigen::MatrixXd& b);
 
+// The task checks (docs/method.md §3, §4): the point mass ends within kPointMassTaskTolerance of
+// |p_T| from its target; the cart-pole, from 5°, stays within kCartPoleMaxAngleDeg and ends
+// within kCartPoleFinalAngleDeg.
+inline constexpr double kPointMassTaskTolerance = 0.05;
+inline constexpr double kCartPoleMaxAngleDeg = 10.0;
+inline constexpr double kCartPoleFinalAngleDeg = 0.5;
+// kPointMassTaskTolerance · |p_T|, the point mass's final-distance bound.
+inline double PointMassTaskBound(const Settings& s) { return kPointMassTaskTolerance * s.target.norm(); }
+
 struct TaskOutcome {
   bool success = false;
   double final_error = 0.0;        // point mass: |p_T − p|; cart-pole: |θ_T| in degrees

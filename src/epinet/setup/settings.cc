@@ -60,35 +60,6 @@ const char* ToString(InitialPolicy w) {
   return "unknown";
 }
 
-Config Settings::ToConfig() const {
-  Config c;
-  c.plant = plant;
-  c.backend = backend;
-  c.n = n;
-  c.dt = dt;
-  c.gamma = gamma;
-  c.T = T;
-  c.sigma2 = sigma2;
-  c.seed = seed;
-  c.tol = tol;
-  c.max_iter = max_iter;
-  c.W0 = W0;
-  c.W0_matrix = W0_matrix;
-  c.lesion = lesion;
-  c.solver = solver;
-  c.divergence_bound = divergence_bound;
-  c.theta0_max_deg = theta0_max_deg;
-  c.pointmass = pointmass;
-  c.target = target;
-  c.cartpole = cartpole;
-  c.strategy = strategy;
-  c.model = model;
-  c.joints = joints;
-  c.actuators = actuators;
-  c.fall_angle_deg = fall_angle_deg;
-  return c;
-}
-
 Config ConfigFromJson(const json& j, Config s) {
   CheckKeys(j, "config",
             {"plant", "backend", "n", "dt", "gamma", "T", "sigma2", "seed", "tol", "max_iter", "W0",

@@ -102,13 +102,10 @@ struct Settings {
   std::vector<std::string> actuators;
   double fall_angle_deg = 90.0;
 
-  bool cartpole_plant() const { return plant == PlantKind::kCartPole; }
   // Plant position dimension m: both paper plants have two coordinates (Ψ = [p1, p2] or [p, θ]).
   int m() const { return 2; }
   int state_dim() const { return 2 * m() + n; }
   int feature_count() const;  // p = (n'+n)(n'+n+1)/2
-  // The Config these settings resolve from (every key given).
-  Config ToConfig() const;
 };
 
 struct ResolveOptions {

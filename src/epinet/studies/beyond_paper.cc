@@ -11,17 +11,6 @@
 #include "epinet/known_model/lqr.h"  // the lesioned plant's DARE optimum: the feasibility reference only
 
 namespace epinet {
-namespace {
-
-// One loaded backend per model for a batch of runs (a MuJoCo backend compiles and linearises
-// its model once).
-const PlantBackend& BackendFor(const Settings& s, std::unique_ptr<PlantBackend>& holder) {
-  holder = MakeBackend(s);
-  return *holder;
-}
-
-}  // namespace
-
 long long SamplesTo(const LearnReport& rep, double tol) {
   long long n = 0;
   for (size_t i = 0; i < rep.learn.history.size(); ++i) {
@@ -78,11 +67,10 @@ LesionTrial RunLesionTrial(Config c, const std::vector<int>& units, LesionTiming
   }
   c.lesion = LesionAt(timing, units);
   const Settings s = Resolve(c);
-  std::unique_ptr<PlantBackend> holder;
-  const PlantBackend& backend = BackendFor(s, holder);
-  const LearnReport rep = RunLearn(s, backend);
+  const std::unique_ptr<PlantBackend> backend = MakeBackend(s);
+  const LearnReport rep = RunLearn(s, *backend);
   const Problem& pr = rep.problem;
-  auto plant = backend.MakePlant(pr);
+  auto plant = backend->MakePlant(pr);
   plant->SetLesion(units);
   LesionTrial t;
   t.status = rep.learn.status;
@@ -167,15 +155,15 @@ std::vector<ZeroStartRun> AnnealFromZero(const Config& base, const std::vector<s
 std::vector<AccuracyCurve> SamplesToAccuracy(const Config& base, const std::vector<Strategy>& strategies,
                                              const std::vector<std::uint64_t>& seeds, double tol) {
   std::vector<AccuracyCurve> out;
-  std::unique_ptr<PlantBackend> holder;
+  std::unique_ptr<PlantBackend> backend;  // one loaded model for every curve (the backend ignores the strategy)
   for (Strategy kind : strategies)
     for (std::uint64_t seed : seeds) {
       Config c = base;
       c.seed = seed;
       c.strategy.kind = kind;
       const Settings s = Resolve(c);
-      if (!holder) BackendFor(s, holder);
-      const LearnReport rep = RunLearn(s, *holder);
+      if (!backend) backend = MakeBackend(s);
+      const LearnReport rep = RunLearn(s, *backend);
       AccuracyCurve curve;
       curve.plant = s.plant;
       curve.strategy = kind;
