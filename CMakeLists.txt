@@ -36,6 +36,40 @@ if(EPINET_SANITIZE)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
+# The Python module (src/epinet/python), for Debian's /usr/bin/python3 unless Python3_EXECUTABLE
+# names another interpreter; on by default when pybind11 and that Python's headers are found.
+if(NOT DEFINED Python3_EXECUTABLE AND EXISTS /usr/bin/python3)
+  set(Python3_EXECUTABLE /usr/bin/python3 CACHE FILEPATH "Python 3 interpreter (the Python module is built for it)")
+endif()
+find_package(Python3 COMPONENTS Interpreter Development.Module QUIET)
+if(Python3_Development.Module_FOUND)
+  find_package(pybind11 2.10 CONFIG QUIET)
+endif()
+if(pybind11_FOUND)
+  set(epinet_python_default ON)
+else()
+  set(epinet_python_default OFF)
+endif()
+option(EPINET_PYTHON "Python module epinet (pybind11, python3-dev)" ${epinet_python_default})
+if(EPINET_PYTHON)
+  if(NOT pybind11_FOUND)
+    message(FATAL_ERROR "EPINET_PYTHON needs pybind11 (pybind11-dev) and the headers of ${Python3_EXECUTABLE} (python3-dev)")
+  endif()
+  # Where `cmake --install` puts the module, relative to the prefix: the platlib directory of
+  # that Python's scheme for a prefix (Debian: lib/python3.X/dist-packages, on the path of
+  # /usr/bin/python3 for the prefixes /usr/local and /usr; elsewhere lib/python3.X/site-packages).
+  execute_process(
+    COMMAND ${Python3_EXECUTABLE} -c
+      "import os, sysconfig\nif 'deb_system' in sysconfig.get_scheme_names():\n    print(os.path.relpath(sysconfig.get_path('platlib', 'posix_local'), '/usr/local'))\nelse:\n    print(os.path.relpath(sysconfig.get_path('platlib', vars={'base': '/P', 'platbase': '/P'}), '/P'))"
+    OUTPUT_VARIABLE epinet_platlib OUTPUT_STRIP_TRAILING_WHITESPACE RESULT_VARIABLE rc)
+  if(NOT rc EQUAL 0 OR epinet_platlib STREQUAL "")
+    set(epinet_platlib ${CMAKE_INSTALL_LIBDIR}/python${Python3_VERSION_MAJOR}.${Python3_VERSION_MINOR}/site-packages)
+  endif()
+  set(EPINET_PYTHON_INSTALL_DIR ${epinet_platlib} CACHE STRING
+      "Install directory of the Python module, relative to CMAKE_INSTALL_PREFIX")
+  message(STATUS "epinet: Python module for ${Python3_EXECUTABLE}, installed to <prefix>/${EPINET_PYTHON_INSTALL_DIR}")
+endif()
+
 add_subdirectory(src)
 
 # The build tree mirrors the install: <build>/share/epinet holds links to models/ and scripts/,

@@ -15,6 +15,8 @@ PACKAGES=(
   libpng-dev             # PNG frames
   ffmpeg                 # MP4 video
   python3 python3-numpy python3-matplotlib   # plots and the NumPy benchmark peer
+  pybind11-dev python3-dev   # the Python module epinet (src/epinet/python)
+  python3-pytest             # its tests (tests/python)
 )
 
 missing=()

@@ -29,6 +29,9 @@ endif()
 add_subdirectory(epinet/jobs)
 add_subdirectory(epinet/studies)
 add_subdirectory(epinet/cli)
+if(EPINET_PYTHON)
+  add_subdirectory(epinet/python)  # the Python module, on top of jobs
+endif()
 
 # The whole library for consumers: epinet::epinet (find_package(epinet)).
 add_library(epinet_all INTERFACE)
