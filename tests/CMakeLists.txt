@@ -37,3 +37,15 @@ add_test(NAME install.ConsumerAndRelocatedBinary
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/install/install_test.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
 set_tests_properties(install.ConsumerAndRelocatedBinary PROPERTIES TIMEOUT 600)
 endif()
+
+# The Python module (tests/python, pytest): one ctest test per file. Not under the sanitizers: an
+# ASan-instrumented extension cannot be loaded into an uninstrumented Python.
+if(EPINET_PYTHON AND NOT EPINET_SANITIZE)
+  foreach(file test_learn test_plant test_render test_install test_example)
+    add_test(NAME python.${file}
+             COMMAND ${Python3_EXECUTABLE} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/python/${file}.py
+             WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+    set_tests_properties(python.${file} PROPERTIES TIMEOUT 600 ENVIRONMENT
+      "PYTHONPATH=${PROJECT_BINARY_DIR}/python;EPINET_BINARY=$<TARGET_FILE:epinet>;EPINET_BUILD_DIR=${PROJECT_BINARY_DIR};EPINET_SOURCE_DIR=${PROJECT_SOURCE_DIR};EPINET_PYTHON_INSTALL_DIR=${EPINET_PYTHON_INSTALL_DIR};MPLBACKEND=Agg")
+  endforeach()
+endif()

@@ -321,7 +321,8 @@ py::array_t<std::uint8_t> RenderFrames(py::object plant, py::object policy, int 
   {
     py::gil_scoped_release release;
     if (rep) {  // the policy as `epinet render --policy` reads it: the files of `epinet learn --out`
-      const std::string dir = (tmp.path / "policy").string();
+      // The directory name is the overlay title ("policy result"), as `epinet render --policy result/result.json`.
+      const std::string dir = (tmp.path / "result").string();
       WriteLearnOutputs(dir, *rep);
       job.policy = dir + "/result.json";
     }
