@@ -115,6 +115,8 @@ BAD_CONFIGS = [
     {"W0": [[1.0, 2.0]]},
     {"plant": "bicycle"},
     {"lesion": {"units": [99]}},
+    {"model": "cartpole.xml"},  # a MuJoCo key on the linear backend
+    {"backend": "mujoco", "model": "/nonexistent/cartpole.xml"},
 ]
 
 

@@ -84,6 +84,10 @@ Settings ResolveArgs(const RunArgs& a) {
   put("joints", a.joints);
   put("actuators", a.actuators);
   if (!flags.empty()) c = ConfigFromJson(flags, c);
+  // The check `epinet learn` makes on the merged config before Resolve (cli/learn_command.cc),
+  // with its message; tests/python/test_learn.py compares the two.
+  if (c.backend != BackendKind::kMujoco && (!c.model.empty() || !c.joints.empty() || !c.actuators.empty()))
+    throw ConfigError("--model, --joints and --actuators need --backend mujoco");
   return Resolve(c);
 }
 
