@@ -8,7 +8,9 @@ every key at the paper's default, seed 1). Python: epinet.learn(plant=...) with 
 timed around the call (dict conversion, Resolve, MakeBackend, RunLearn with the GIL released, the
 result object). Both are run in K alternating rounds of N repetitions on the same machine; the
 per-call minimum and median over all rounds are compared. Also printed: the Python-side time not
-spent inside RunLearn (perf_counter around the call minus the report's own wall_s).
+spent inside RunLearn (perf_counter around the call minus the report's own wall_s), alone and
+relative to that call's RunLearn time ("paired": robust on a loaded machine, where the two
+processes' timings drift by more than the overhead).
 Needs a Release build with EPINET_PYTHON (cmake --workflow --preset release).
 """
 import argparse
@@ -52,13 +54,18 @@ for _ in range(args.rounds):
             r = epinet.learn(plant=p)
             dt = time.perf_counter() - t0
             py[p].append(dt)
-            inside[p].append(dt - r.wall_s)
+            inside[p].append((dt - r.wall_s, r.wall_s))
 
 print(f"epinet {epinet.__version__}, {args.rounds} rounds x {args.reps} runs per side")
-print(f"{'paper-settings run':<22}{'C++ min ms':>11}{'py min ms':>11}{'overhead':>10}"
-      f"{'C++ med ms':>12}{'py med ms':>11}{'overhead':>10}{'outside RunLearn ms (med)':>27}")
+print(f"{'paper-settings run':<20}{'C++ min ms':>11}{'py min ms':>10}{'overhead':>10}"
+      f"{'C++ med ms':>11}{'py med ms':>10}{'overhead':>10}{'outside RunLearn ms':>21}{'paired':>9}")
 for p in plants:
     cmin, pmin = min(cpp[p]), min(py[p])
     cmed, pmed = statistics.median(cpp[p]), statistics.median(py[p])
-    print(f"{p:<22}{cmin*1e3:>11.3f}{pmin*1e3:>11.3f}{(pmin/cmin-1)*100:>9.2f}%"
-          f"{cmed*1e3:>12.3f}{pmed*1e3:>11.3f}{(pmed/cmed-1)*100:>9.2f}%{statistics.median(inside[p])*1e3:>27.3f}")
+    outside = statistics.median(o for o, _ in inside[p])
+    paired = statistics.median(o / w for o, w in inside[p])
+    print(f"{p:<20}{cmin*1e3:>11.3f}{pmin*1e3:>10.3f}{(pmin/cmin-1)*100:>9.2f}%"
+          f"{cmed*1e3:>11.3f}{pmed*1e3:>10.3f}{(pmed/cmed-1)*100:>9.2f}%{outside*1e3:>21.3f}{paired*100:>8.2f}%")
+print("overhead: py / C++ - 1 (min and median over all runs); outside RunLearn: perf_counter around\n"
+      "epinet.learn minus the report's wall_s (conversion, Resolve, MakeBackend, result object), median;\n"
+      "paired: that time over the same call's wall_s, median")
