@@ -144,6 +144,11 @@ def test_keyword_arguments_are_config_keys():
     a = epinet.learn(plant="pointmass", config={"n": 4, "seed": 9, "T": 100}, seed=2)
     b = epinet.learn(config={"plant": "pointmass", "n": 4, "seed": 2, "T": 100})
     np.testing.assert_array_equal(a.W, b.W)
+    # any config key as a keyword argument, over the dict's value
+    c = epinet.learn(plant="pointmass", config={"n": 5, "T": 100}, seed=2, n=4)
+    np.testing.assert_array_equal(c.W, a.W)
+    with pytest.raises(epinet.ConfigError, match='unknown config key "bogus"'):
+        epinet.learn(plant="pointmass", bogus=1)
 
 
 def test_numpy_values_in_config():

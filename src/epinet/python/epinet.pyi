@@ -63,12 +63,12 @@ class Plant:
 def learn(plant: Optional[str] = None, backend: Optional[str] = None,
           config: Union[Mapping[str, Any], PathLike, None] = None, seed: Optional[int] = None,
           model: Optional[PathLike] = None, joints: Optional[Sequence[str]] = None,
-          actuators: Optional[Sequence[str]] = None) -> LearnResult: ...
+          actuators: Optional[Sequence[str]] = None, **keys: Any) -> LearnResult: ...
 
 def make_plant(plant: Optional[str] = None, backend: Optional[str] = None,
                config: Union[Mapping[str, Any], PathLike, None] = None, seed: Optional[int] = None,
                model: Optional[PathLike] = None, joints: Optional[Sequence[str]] = None,
-               actuators: Optional[Sequence[str]] = None) -> Plant: ...
+               actuators: Optional[Sequence[str]] = None, **keys: Any) -> Plant: ...
 
 def linearize(model: Optional[PathLike] = None, dt: float = 0.1, plant: str = "cartpole",
               joints: Optional[Sequence[str]] = None, actuators: Optional[Sequence[str]] = None,

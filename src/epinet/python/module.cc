@@ -58,6 +58,7 @@ std::string FsPath(py::handle value) {
 // are checked (and named in errors) exactly as the same keys of a JSON config.
 struct RunArgs {
   py::object plant, backend, config, seed, model, joints, actuators;
+  py::dict keys;  // further config keys given as keyword arguments (n=10, T=400, …)
 };
 
 Settings ResolveArgs(const RunArgs& a) {
@@ -83,6 +84,10 @@ Settings ResolveArgs(const RunArgs& a) {
   put("model", a.model);
   put("joints", a.joints);
   put("actuators", a.actuators);
+  for (auto item : a.keys) {
+    const std::string key = py::str(item.first);
+    flags[key] = ToJson(item.second, key);
+  }
   if (!flags.empty()) c = ConfigFromJson(flags, c);
   // The check `epinet learn` makes on the merged config before Resolve (cli/learn_command.cc),
   // with its message; tests/python/test_learn.py compares the two.
@@ -416,8 +421,8 @@ PYBIND11_MODULE(epinet, m) {
   m.def(
       "learn",
       [](py::object plant, py::object backend, py::object config, py::object seed, py::object model,
-         py::object joints, py::object actuators) {
-        return Learn({plant, backend, config, seed, model, joints, actuators});
+         py::object joints, py::object actuators, py::kwargs keys) {
+        return Learn({plant, backend, config, seed, model, joints, actuators, keys});
       },
       "plant"_a = py::none(), "backend"_a = py::none(), "config"_a = py::none(), "seed"_a = py::none(),
       "model"_a = py::none(), "joints"_a = py::none(), "actuators"_a = py::none(),
@@ -429,6 +434,7 @@ config     dict with the keys of a JSON config (n, dt, gamma, T, sigma2, tol, ma
            lesion, solver, theta0_max, strategy, ...), or the path of a JSON config file
 seed       random seed (b, exploration noise, initial states)
 model, joints, actuators   MuJoCo backend: MJCF file and mapping
+**keys     any further config key, e.g. n=10, T=400, lesion={"units": [2], "at": "converged"}
 The keyword arguments override the config's keys, as the command line's flags override --config.
 Returns a LearnResult. Raises epinet.ConfigError (a ValueError) with the command line's message.
 The GIL is released while learning.)doc");
@@ -475,8 +481,8 @@ The GIL is released while learning.)doc");
   m.def(
       "make_plant",
       [](py::object plant, py::object backend, py::object config, py::object seed, py::object model,
-         py::object joints, py::object actuators) {
-        return MakePlant({plant, backend, config, seed, model, joints, actuators});
+         py::object joints, py::object actuators, py::kwargs keys) {
+        return MakePlant({plant, backend, config, seed, model, joints, actuators, keys});
       },
       "plant"_a = py::none(), "backend"_a = py::none(), "config"_a = py::none(), "seed"_a = py::none(),
       "model"_a = py::none(), "joints"_a = py::none(), "actuators"_a = py::none(),
