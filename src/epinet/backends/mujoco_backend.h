@@ -16,7 +16,8 @@ namespace epinet {
 class MujocoBackend final : public PlantBackend {
  public:
   // Loads settings.model (default models/<plant>.xml), maps settings.joints/actuators (m = 2
-  // joints; 1 actuator for the cart-pole, 2 for the point mass) and linearises the model.
+  // joints; 1 actuator for the cart-pole, 2 for the point mass; any for "mjcf", which also finds
+  // its operating point) and linearises the model.
   // @throws ConfigError for a missing/rejected model, a bad mapping, or a timestep that does
   //         not divide dt — before any learning starts.
   explicit MujocoBackend(const Settings& resolved);
@@ -34,13 +35,21 @@ class MujocoBackend final : public PlantBackend {
   const JointMapping& mapping() const { return map_; }
   const MujocoLinearization& linearization() const { return lin_; }
   const std::string& model_path() const { return path_; }
+  // Plant "mjcf": the refined operating point (docs/method.md §8); presets: qpos0, zero control.
+  const OperatingPoint& operating_point() const { return op_; }
 
  private:
   std::string path_;
   PlantKind plant_;
   MjModelPtr model_;
   JointMapping map_;
+  OperatingPoint op_;
   MujocoLinearization lin_;
 };
+
+// Resolve (settings.h) for every plant; for "mjcf" it first loads the model to count the mapped
+// joints and actuators and their types, which the defaults and checks depend on.
+// @throws ConfigError as Resolve, LoadMujocoModel and ResolveMapping do.
+Settings ResolveSettings(Config config, const ResolveOptions& options = {});
 
 }  // namespace epinet

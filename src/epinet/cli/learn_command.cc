@@ -1,4 +1,5 @@
 // `epinet learn`.
+#include <filesystem>
 #include <iostream>
 #include <memory>
 #include <optional>
@@ -15,7 +16,7 @@ namespace epinet {
 namespace {
 
 struct LearnFlags {
-  std::string plant, config, out, backend, model;
+  std::string plant, config, out, backend, model, keyframe;
   std::vector<std::string> joints, actuators;
   std::optional<long long> seed;
   bool quiet = false;
@@ -25,22 +26,33 @@ Settings ResolveLearnSettings(const LearnFlags& f) {
   Config s;
   if (!f.config.empty()) s = ConfigFromFile(f.config, s);
   if (!f.plant.empty()) s.plant = ParsePlantKind(f.plant);
-  if (!f.backend.empty()) s.backend = ParseBackendKind(f.backend);
+  // --model without a plant (flag or config key) is the generic MJCF plant.
+  if (f.plant.empty() && !s.plant_set && !f.model.empty()) s.plant = PlantKind::kMjcf;
+  if (!f.backend.empty()) {
+    s.backend = ParseBackendKind(f.backend);
+    s.backend_set = true;
+  }
   if (!f.model.empty()) s.model = f.model;
+  if (!f.keyframe.empty()) s.keyframe = f.keyframe;
+  if (s.plant == PlantKind::kMjcf && !s.backend_set) s.backend = BackendKind::kMujoco;
   if (!f.joints.empty()) s.joints = f.joints;
   if (!f.actuators.empty()) s.actuators = f.actuators;
-  if (s.backend != BackendKind::kMujoco && (!s.model.empty() || !s.joints.empty() || !s.actuators.empty()))
+  if (s.plant != PlantKind::kMjcf && s.backend != BackendKind::kMujoco && (!s.model.empty() || !s.joints.empty() || !s.actuators.empty()))
     throw ConfigError("--model, --joints and --actuators need --backend mujoco");
   if (f.seed) {
     if (*f.seed < 0) throw ConfigError("--seed must be non-negative");
     s.seed = static_cast<std::uint64_t>(*f.seed);
   }
-  return Resolve(s);
+  return ResolveSettings(s);
 }
 
 int DoLearn(const LearnFlags& f) {
   const Settings s = ResolveLearnSettings(f);
-  const std::string out = f.out.empty() ? std::string("runs/learn-") + ToString(s.plant) + "-" + ToString(s.backend) : f.out;
+  const std::string out =
+      !f.out.empty() ? f.out
+      : s.plant == PlantKind::kMjcf
+          ? "runs/learn-mjcf-" + std::filesystem::path(s.model).stem().string()
+          : std::string("runs/learn-") + ToString(s.plant) + "-" + ToString(s.backend);
   CheckWritableOutput(out);
   if (s.backend == BackendKind::kMujoco) RouteMujocoWarningsToStderr();
   const std::unique_ptr<PlantBackend> backend = MakeBackend(s);  // loads and checks a MuJoCo model
@@ -56,14 +68,17 @@ Subcommand AddLearnCommand(CLI::App& app) {
   auto flags = std::make_shared<LearnFlags>();
   CLI::App* learn = app.add_subcommand(
       "learn", "Learn W with Algorithm 1 and compare it with the known-model optimum W*.");
-  learn->add_option("--plant", flags->plant, "pointmass | cartpole (overrides the config)")
+  learn->add_option("--plant", flags->plant,
+                    "pointmass | cartpole | mjcf (any MJCF model's slide/hinge joints, MuJoCo only; the default "
+                    "when --model is given without a plant) (overrides the config)")
       ->check(CLI::IsMember(PlantNames()));
   learn->add_option("--config", flags->config,
                     "JSON config; every key optional, defaults = the paper's values. Keys: plant, "
                     "backend, n, dt, gamma, T, sigma2, seed, tol, max_iter, W0 (\"zero\" | \"nominal\" | "
                     "\"paper\" | matrix), lesion {units: [...], at: k | \"converged\"}, solver (qr | "
                     "colpiv_qr | normal), divergence_bound, theta0_max (deg), target, physics; MuJoCo backend: model, "
-                    "joints, actuators, fall_angle (deg, default 90); learner strategy: strategy (paper = "
+                    "joints, actuators, fall_angle (deg, default 90); plant mjcf: keyframe, cost {qpos, qvel, x, u} "
+                    "(scalar or per entry), initial_spread (per mapped joint); learner strategy: strategy (paper = "
                     "Algorithm 1 | anneal = discount annealing, learns from W0 = \"zero\" | reuse = "
                     "off-policy sample reuse), recover (fall back to annealing when the data show the "
                     "policy became inadmissible; default on for anneal), rollout_length (anneal, default "
@@ -71,7 +86,12 @@ Subcommand AddLearnCommand(CLI::App& app) {
   learn->add_option("--backend", flags->backend,
                     "linear (the paper's Euler model) | mujoco (MuJoCo physics, models/PLANT.xml or --model)")
       ->check(CLI::IsMember({"linear", "mujoco"}));
-  learn->add_option("--model", flags->model, "MJCF file for --backend mujoco (default models/PLANT.xml)");
+  learn->add_option("--model", flags->model,
+                    "MJCF file: the generic plant mjcf, or with --plant P --backend mujoco a model of that plant "
+                    "(default models/PLANT.xml)");
+  learn->add_option("--keyframe", flags->keyframe,
+                    "plant mjcf: the keyframe whose qpos/ctrl is the operating pose (default qpos0, zero ctrl), "
+                    "refined to the nearest equilibrium");
   learn->add_option("--joints", flags->joints,
                     "MuJoCo joints carrying [p, theta] / [x, y], comma-separated (default: all, in model order)")
       ->delimiter(',');

@@ -18,7 +18,7 @@ namespace epinet {
 namespace {
 
 struct LinearizeFlags {
-  std::string model, plant = "cartpole", out;
+  std::string model, plant = "cartpole", out, keyframe;
   std::vector<std::string> joints, actuators;
   double dt = 0.1, eps = kLinearizeEps;
   bool quiet = false;
@@ -39,7 +39,7 @@ int DoLinearize(const LinearizeFlags& f) {
   const std::string stem = std::filesystem::path(model).stem().string();
   const std::string out = f.out.empty() ? "runs/linearize-" + stem + ".json" : f.out;
   CheckWritableFile(out);
-  const LinearizeReport r = RunLinearize(model, f.joints, f.actuators, f.dt, f.eps);
+  const LinearizeReport r = RunLinearize(model, f.joints, f.actuators, f.dt, f.eps, f.keyframe);
   EnsureDirectory(std::filesystem::absolute(out).parent_path().string());
   WriteFileAtomic(out, LinearizeReportJson(r).dump(2) + "\n");
   if (!f.quiet) std::cout << LinearizeReportTable(r) << "  output " << out << "\n";
@@ -110,7 +110,8 @@ Subcommand AddLinearizeCommand(CLI::App& app) {
   auto f = std::make_shared<LinearizeFlags>();
   CLI::App* c = app.add_subcommand(
       "linearize",
-      "MuJoCo's linearisation of a model about qpos0 (zero velocity, zero control): continuous A_c, B_c by\n"
+      "MuJoCo's linearisation of a model about its operating point (qpos0 or --keyframe, refined to the\n"
+      "nearest equilibrium; zero velocity): continuous A_c, B_c by\n"
       "central differences of mj_forward, the discrete map of one control period as MuJoCo steps it, the\n"
       "ZOH of (A_c, B_c) and forward Euler, compared with the paper's equations evaluated from the\n"
       "physical parameters read out of the model.");
@@ -123,6 +124,9 @@ Subcommand AddLinearizeCommand(CLI::App& app) {
       ->delimiter(',');
   c->add_option("--dt", f->dt, "control period in seconds (a whole number of timesteps)")->capture_default_str();
   c->add_option("--eps", f->eps, "central-difference step")->capture_default_str();
+  c->add_option("--keyframe", f->keyframe,
+                "keyframe whose qpos/ctrl is the reference (default qpos0, zero ctrl); refined to the nearest "
+                "equilibrium");
   c->add_option("--out", f->out, "JSON output (default runs/linearize-MODEL.json)");
   c->add_flag("--quiet", f->quiet, "print nothing on success");
   return {c, [f] { return DoLinearize(*f); }};

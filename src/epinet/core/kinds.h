@@ -8,12 +8,13 @@
 
 namespace epinet {
 
-// The paper's two plants (docs/method.md §3, §4).
-enum class PlantKind { kPointMass, kCartPole };
+// The paper's two plants (docs/method.md §3, §4) and the generic MJCF plant (§8: any model's
+// slide/hinge joints about an operating point, MuJoCo backend only).
+enum class PlantKind { kPointMass, kCartPole, kMjcf };
 // Where the plant is simulated: the paper's linear Euler model, or a MuJoCo model.
 enum class BackendKind { kLinear, kMujoco };
 
-const char* ToString(PlantKind k);    // "pointmass", "cartpole"
+const char* ToString(PlantKind k);    // "pointmass", "cartpole", "mjcf"
 const char* ToString(BackendKind k);  // "linear", "mujoco"
 // @throws ConfigError naming the value and the choices.
 PlantKind ParsePlantKind(const std::string& name);
@@ -25,7 +26,9 @@ inline std::ostream& operator<<(std::ostream& o, PlantKind k) { return o << ToSt
 inline std::ostream& operator<<(std::ostream& o, BackendKind k) { return o << ToString(k); }
 
 // JSON (config.json, problem.json, gap.json) holds the names, never the enum values.
-NLOHMANN_JSON_SERIALIZE_ENUM(PlantKind, {{PlantKind::kPointMass, "pointmass"}, {PlantKind::kCartPole, "cartpole"}})
+NLOHMANN_JSON_SERIALIZE_ENUM(PlantKind, {{PlantKind::kPointMass, "pointmass"},
+                                        {PlantKind::kCartPole, "cartpole"},
+                                        {PlantKind::kMjcf, "mjcf"}})
 NLOHMANN_JSON_SERIALIZE_ENUM(BackendKind, {{BackendKind::kLinear, "linear"}, {BackendKind::kMujoco, "mujoco"}})
 
 }  // namespace epinet

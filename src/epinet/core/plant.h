@@ -8,6 +8,13 @@
 
 namespace epinet {
 
+// Control steps at a limit of the model since the plant was made (cumulative): a control
+// clamped to its range, a joint or tendon at its limit. The linear plants have none.
+struct LimitCounts {
+  long ctrl_clamped = 0;  // steps with at least one control clamped
+  long joint_limit = 0;   // steps with at least one joint/tendon limit active
+};
+
 class Plant {
  public:
   virtual ~Plant() = default;
@@ -21,6 +28,7 @@ class Plant {
   // Zero the listed columns of the readout b (paper §III-C); an empty list restores the
   // intact network.  @throws std::invalid_argument for an index outside [0, n).
   virtual void SetLesion(const std::vector<int>& units) = 0;
+  virtual LimitCounts limit_counts() const { return {}; }
 };
 
 }  // namespace epinet

@@ -16,6 +16,7 @@
 #include "epinet/core/version.h"
 #include "epinet/known_model/lqr.h"
 #include "epinet/learning/strategy.h"
+#include "epinet/mujoco/plant.h"
 
 namespace epinet {
 namespace {
@@ -96,6 +97,25 @@ LearnReport RunLearn(const Settings& s, const PlantBackend& backend) {
   ps.lesion = s.lesion;
   ps.fell = backend.FellPredicate(pr);
   rep.learn = RunStrategy(*plant, pr.cost, pr.D, pr.W0, ps, s.strategy, rng);  // "paper": Algorithm 1
+  rep.limits = plant->limit_counts();
+  LimitCounts prev;
+  for (const IterationRecord& r : rep.learn.history) {
+    rep.limits_per_iteration.push_back({r.limits_total.ctrl_clamped - prev.ctrl_clamped,
+                                        r.limits_total.joint_limit - prev.joint_limit});
+    prev = r.limits_total;
+  }
+  if (const auto* mp = dynamic_cast<const MujocoPlant*>(plant.get())) {
+    for (int j = 0; j < mp->mapping().a(); ++j)
+      if (mp->clamped_per_actuator()[j] > 0)
+        rep.clamped_actuators.emplace_back(mp->mapping().actuator_names[j], mp->clamped_per_actuator()[j]);
+    for (int j = 0; j < mp->model()->njnt; ++j)
+      if (mp->limit_per_joint()[j] > 0)
+        rep.limited_joints.emplace_back(MujocoName(mp->model(), mjOBJ_JOINT, j), mp->limit_per_joint()[j]);
+    for (int t = 0; t < mp->model()->ntendon; ++t)
+      if (mp->limit_per_tendon()[t] > 0)
+        rep.limited_joints.emplace_back("tendon " + MujocoName(mp->model(), mjOBJ_TENDON, t),
+                                        mp->limit_per_tendon()[t]);
+  }
 
   const bool lesioned = s.lesion && rep.learn.lesion_episode >= 0;
   if (lesioned) rep.final_lesion = s.lesion->units;
@@ -176,15 +196,19 @@ void WriteLearnOutputs(const std::string& dir, const LearnReport& rep) {
       std::vector<double>(pr.D.half_width.data(), pr.D.half_width.data() + pr.D.half_width.size());
   WriteFileAtomic(d + "problem.json", prob.dump(2) + "\n");
 
+  const bool mjcf = s.plant == PlantKind::kMjcf;
   std::ostringstream csv;
-  csv << "k,gamma,samples,W_rel_err,dH_rel,H_eval_err,J_ratio,episode_cost,lesioned,rank,cond_estimate,seconds\n";
+  csv << "k,gamma,samples,W_rel_err,dH_rel,H_eval_err,J_ratio,episode_cost,lesioned,rank,cond_estimate,seconds"
+      << (mjcf ? ",ctrl_clamped,joint_limit\n" : "\n");
   for (size_t i = 0; i < rep.learn.history.size(); ++i) {
     const IterationRecord& r = rep.learn.history[i];
     const IterationMetrics& m = rep.metrics[i];
     csv << r.k << ',' << CsvNumber(r.gamma) << ',' << r.samples << ',' << CsvNumber(m.W_rel_err) << ','
         << CsvNumber(r.dH_rel) << ',' << CsvNumber(m.H_eval_err) << ',' << CsvNumber(m.J_ratio) << ','
         << CsvNumber(r.episode_cost) << ',' << (r.lesioned ? 1 : 0) << ',' << r.rank << ','
-        << CsvNumber(r.cond_estimate) << ',' << CsvNumber(r.seconds) << '\n';
+        << CsvNumber(r.cond_estimate) << ',' << CsvNumber(r.seconds);
+    if (mjcf) csv << ',' << rep.limits_per_iteration[i].ctrl_clamped << ',' << rep.limits_per_iteration[i].joint_limit;
+    csv << '\n';
   }
   WriteFileAtomic(d + "iterations.csv", csv.str());
 
@@ -205,7 +229,15 @@ void WriteLearnOutputs(const std::string& dir, const LearnReport& rep) {
   res["rho_closed_loop"] = rep.rho_closed_loop;
   res["task_success"] = rep.task.success;
   json task;
-  if (s.plant == PlantKind::kPointMass) {
+  if (mjcf) {
+    task["initial_pose_offset"] = std::vector<double>(s.initial_spread.data(), s.initial_spread.data() + s.m());
+    task["final_rel_error"] = rep.task.final_error;
+    task["tolerance"] = kMjcfTaskFinalFraction;
+    task["max_abs_hinge_deg"] = rep.task.max_abs_theta_deg;
+    task["fall_angle_deg"] = s.fall_angle_deg;
+    task["fell"] = rep.task.fell;
+    task["limit_steps"] = rep.task.limit_steps;
+  } else if (s.plant == PlantKind::kPointMass) {
     task["final_distance"] = rep.task.final_error;
     task["tolerance"] = PointMassTaskBound(s);
   } else {
@@ -220,6 +252,25 @@ void WriteLearnOutputs(const std::string& dir, const LearnReport& rep) {
     res["lesion_units"] = s.lesion->units;
     res["lesion_episode"] = rep.learn.lesion_episode;
     res["W_star_intact"] = MatrixToJson(rep.W_star_intact);
+  }
+  if (mjcf) {
+    const json& op = pr.backend_info["operating_point"];
+    res["operating_point"] = {{"qpos", op["qpos"]}, {"qvel", op["qvel"]}, {"ctrl", op["ctrl"]},
+                              {"qacc_residual", op["qacc_residual"]}, {"source", op["source"]}};
+    json lim;
+    lim["ctrl_clamped_steps"] = rep.limits.ctrl_clamped;
+    lim["joint_limit_steps"] = rep.limits.joint_limit;
+    std::vector<int> episodes;
+    for (size_t i = 0; i < rep.limits_per_iteration.size(); ++i)
+      if (rep.limits_per_iteration[i].ctrl_clamped + rep.limits_per_iteration[i].joint_limit > 0)
+        episodes.push_back(rep.learn.history[i].k);
+    lim["iterations_with_limits"] = episodes;
+    json acts = json::object(), joints = json::object();
+    for (const auto& [name, c] : rep.clamped_actuators) acts[name] = c;
+    for (const auto& [name, c] : rep.limited_joints) joints[name] = c;
+    lim["clamped_actuators"] = acts;
+    lim["limited_joints"] = joints;
+    res["limits"] = lim;
   }
   res["wall_s"] = rep.wall_s;
   res["learn_s"] = rep.learn.wall_s;
@@ -241,13 +292,34 @@ std::string LearnSummary(const LearnReport& rep) {
   std::snprintf(buf, sizeof buf, "  J_ratio    %.12g   (J(W) / J*), closed-loop rho = %.6f\n", rep.J_ratio,
                 rep.rho_closed_loop);
   o << buf;
-  if (s.plant == PlantKind::kPointMass)
+  if (s.plant == PlantKind::kMjcf)
+    std::snprintf(buf, sizeof buf,
+                  "  task       %s (from the initial spread: final error %.3g of the initial, tolerance %.3g; max "
+                  "|hinge| %.3g deg; %ld steps at a limit%s)\n",
+                  rep.task.success ? "success" : "FAILED", rep.task.final_error, kMjcfTaskFinalFraction,
+                  rep.task.max_abs_theta_deg, rep.task.limit_steps, rep.task.fell ? "; fell" : "");
+  else if (s.plant == PlantKind::kPointMass)
     std::snprintf(buf, sizeof buf, "  task       %s (final distance to target %.3g, tolerance %.3g)\n",
                   rep.task.success ? "success" : "FAILED", rep.task.final_error, PointMassTaskBound(s));
   else
     std::snprintf(buf, sizeof buf, "  task       %s (from 5 deg: max |theta| %.3g deg, final |theta| %.3g deg)\n",
                   rep.task.success ? "success" : "FAILED", rep.task.max_abs_theta_deg, rep.task.final_error);
   o << buf;
+  if (s.plant == PlantKind::kMjcf) {
+    const json& op = rep.problem.backend_info["operating_point"];
+    o << "  operating  " << op["source"].get<std::string>() << ", refined to qacc = 0 (max |qacc| "
+      << op["qacc_residual"].get<double>() << ", was " << op["given_qacc_residual"].get<double>() << ")\n";
+    if (rep.limits.ctrl_clamped + rep.limits.joint_limit > 0) {
+      std::string names;
+      for (const auto& [name, c] : rep.clamped_actuators) names += (names.empty() ? "" : ", ") + name + " clamped " + std::to_string(c);
+      for (const auto& [name, c] : rep.limited_joints) names += (names.empty() ? "" : ", ") + name + " at its limit " + std::to_string(c);
+      o << "  LIMITS     " << rep.limits.ctrl_clamped << " learning steps with a clamped control, "
+        << rep.limits.joint_limit << " with a joint/tendon limit (" << names
+        << " steps): those data are not from the linear model W* refers to; shrink initial_spread/sigma2\n";
+    } else {
+      o << "  limits     none hit while learning (no control clamped, no joint or tendon limit active)\n";
+    }
+  }
   std::snprintf(buf, sizeof buf, "  time       %.4f s learning, %.4f s in all\n", rep.learn.wall_s, rep.wall_s);
   o << buf;
   return o.str();

@@ -34,6 +34,11 @@ struct LearnReport {
   double rho_closed_loop = 0.0;   // ρ(A + B W) on the reference map
   TaskOutcome task;
   double wall_s = 0.0;
+  // Limit activity during learning (MuJoCo): control steps with a clamped control / an active
+  // joint or tendon limit, per iteration (from IterationRecord::limits_total) and named.
+  LimitCounts limits;
+  std::vector<LimitCounts> limits_per_iteration;
+  std::vector<std::pair<std::string, long>> clamped_actuators, limited_joints;
 };
 
 // Runs the learner on `backend` (already loaded, e.g. shared by several runs of one model).

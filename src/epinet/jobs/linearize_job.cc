@@ -9,8 +9,28 @@
 
 namespace epinet {
 
+namespace {
+
+// The paper's continuous plant under a sign convention: θ → hinge_sign θ (its position and
+// velocity rows/columns), ctrl → input_sign ctrl.
+ContinuousPlant WithSigns(const ContinuousPlant& p, int hinge_sign, int input_sign) {
+  Eigen::VectorXd S = Eigen::VectorXd::Ones(4);
+  S(1) = S(3) = hinge_sign;
+  ContinuousPlant q;
+  q.Ac = S.asDiagonal() * p.Ac * S.asDiagonal();
+  q.Bc = S.asDiagonal() * p.Bc * static_cast<double>(input_sign);
+  return q;
+}
+
+double ParityGap(const ContinuousPlant& a, const ContinuousPlant& b) {
+  return (a.Ac - b.Ac).cwiseAbs().maxCoeff() + (a.Bc - b.Bc).cwiseAbs().maxCoeff();
+}
+
+}  // namespace
+
 LinearizeReport RunLinearize(const std::string& model_path, const std::vector<std::string>& joints,
-                             const std::vector<std::string>& actuators, double dt, double eps) {
+                             const std::vector<std::string>& actuators, double dt, double eps,
+                             const std::string& keyframe) {
   if (!(dt > 0)) throw ConfigError("--dt must be positive");
   if (!(eps > 0)) throw ConfigError("--eps must be positive");
   LinearizeReport r;
@@ -19,7 +39,8 @@ LinearizeReport RunLinearize(const std::string& model_path, const std::vector<st
   const mjModel* m = model.get();
   r.map = ResolveMapping(m, joints, actuators);
   r.timestep = m->opt.timestep;
-  r.L = Linearize(m, r.map, dt, eps);
+  r.op = FindEquilibrium(m, StartingPoint(m, keyframe));
+  r.L = Linearize(m, r.map, dt, eps, &r.op);
   const std::optional<PlantKind> structure = DetectStructure(m, r.map);
   r.structure = structure ? ToString(*structure) : "";
   try {
@@ -35,6 +56,21 @@ LinearizeReport RunLinearize(const std::string& model_path, const std::vector<st
       r.unmodelled = p.unmodelled.Describe();
     }
     if (!r.structure.empty()) r.paper_continuous = PaperContinuousFromModel(m, r.map, *structure);
+    if (r.structure == "cartpole") {
+      // The paper's θ grows as the pole tips toward +p; a hinge axis (or a gear) of the other sign
+      // measures it the other way. Compare under the convention that fits.
+      double best = ParityGap(r.L.continuous, *r.paper_continuous);
+      for (int hs : {1, -1})
+        for (int is : {1, -1}) {
+          const double g = ParityGap(r.L.continuous, WithSigns(*r.paper_continuous, hs, is));
+          if (g < best - 1e-12) {
+            best = g;
+            r.hinge_sign = hs;
+            r.input_sign = is;
+          }
+        }
+      *r.paper_continuous = WithSigns(*r.paper_continuous, r.hinge_sign, r.input_sign);
+    }
   } catch (const ConfigError& e) {
     // Joint types fit, the rest does not (e.g. a pole of several bodies): no paper side.
     r.unmodelled = std::string("not the paper's structure: ") + e.what();
@@ -57,8 +93,16 @@ nlohmann::json LinearizeReportJson(const LinearizeReport& r) {
   j["structure"] = r.structure.empty() ? nlohmann::json(nullptr) : nlohmann::json(r.structure);
   j["joints"] = r.map.joint_names;
   j["actuators"] = r.map.actuator_names;
-  j["state"] = "[qpos - qpos0; qvel] of the joints; input = ctrl of the actuators";
-  j["reference"] = "qpos0, zero velocity, zero control";
+  j["state"] = "[qpos - q*; qvel] of the joints; input = ctrl - ctrl* of the actuators";
+  j["reference"] = r.op.source + " refined to the nearest equilibrium (q*, zero velocity, ctrl*)";
+  auto vec = [](const Eigen::VectorXd& v) { return std::vector<double>(v.data(), v.data() + v.size()); };
+  j["operating_point"] = {{"source", r.op.source},
+                          {"qpos", vec(r.op.qpos)},
+                          {"ctrl", vec(r.op.ctrl)},
+                          {"qacc_residual", r.op.qacc_residual},
+                          {"given_qpos", vec(r.op.given_qpos)},
+                          {"given_qacc_residual", r.op.given_residual},
+                          {"given_is_equilibrium", r.op.was_equilibrium()}};
   j["dt"] = L.dt;
   j["timestep"] = r.timestep;
   j["substeps"] = L.substeps;
@@ -83,6 +127,7 @@ nlohmann::json LinearizeReportJson(const LinearizeReport& r) {
     const DiscretePlant pe = DiscretizeEuler(p, L.dt);
     nlohmann::json paper;
     paper["parameters"] = r.readout;
+    paper["sign_convention"] = {{"hinge", r.hinge_sign}, {"input", r.input_sign}};
     paper["A_c"] = MatrixToJson(p.Ac);
     paper["B_c"] = MatrixToJson(p.Bc);
     paper["A_d_euler"] = MatrixToJson(pe.Ad);
@@ -112,6 +157,26 @@ std::string LinearizeReportTable(const LinearizeReport& r) {
   std::snprintf(buf, sizeof buf, "  dt = %g s = %d substeps of %g s; central differences, eps = %g\n", L.dt,
                 L.substeps, r.timestep, L.eps);
   o << buf;
+  std::string q;
+  for (int i = 0; i < r.op.qpos.size(); ++i) {
+    std::snprintf(buf, sizeof buf, "%s%.9g", i ? ", " : "", r.op.qpos(i));
+    q += buf;
+  }
+  std::string c;
+  for (int i = 0; i < r.op.ctrl.size(); ++i) {
+    std::snprintf(buf, sizeof buf, "%s%.9g", i ? ", " : "", r.op.ctrl(i));
+    c += buf;
+  }
+  std::snprintf(buf, sizeof buf, "  operating point (%s): qpos = [%s], qvel = 0, ctrl = [%s], max |qacc| = %.2e\n",
+                r.op.source.c_str(), q.c_str(), c.c_str(), r.op.qacc_residual);
+  o << buf;
+  if (!r.op.was_equilibrium()) {
+    std::snprintf(buf, sizeof buf,
+                  "  WARNING: the given pose (%s) is not an equilibrium (max |qacc| = %.3g); linearised about the "
+                  "nearest one instead (max pose change %.3g)\n",
+                  r.op.source.c_str(), r.op.given_residual, r.op.pose_change);
+    o << buf;
+  }
   if (r.paper_continuous) {
     std::string params;
     for (const auto& [k, v] : r.readout.items()) {
@@ -127,8 +192,13 @@ std::string LinearizeReportTable(const LinearizeReport& r) {
     std::snprintf(buf, sizeof buf, "  continuous parity with the paper's equations: max|dA_c| = %.2e, max|dB_c| = %.2e\n",
                   MaxAbs(L.continuous.Ac, r.paper_continuous->Ac), MaxAbs(L.continuous.Bc, r.paper_continuous->Bc));
     o << buf;
+    if (r.hinge_sign < 0 || r.input_sign < 0)
+      o << "  sign convention: compared with " << (r.hinge_sign < 0 ? "theta -> -theta (the hinge axis points the other way)" : "")
+        << (r.hinge_sign < 0 && r.input_sign < 0 ? " and " : "")
+        << (r.input_sign < 0 ? "ctrl -> -ctrl (the force acts the other way)" : "") << "; the physics agrees\n";
   }
   if (!r.unmodelled.empty()) o << "  note: " << r.unmodelled << "\n";
+  o << "  (forward Euler of this model's linearisation; for the paper's plants it is the paper's discretisation)\n";
   o << "  discrete map of one period     rho(A_d)    |X-Y|_F/|Y|_F of [A_d B_d]:  vs ZOH     vs MuJoCo\n";
   std::snprintf(buf, sizeof buf, "    MuJoCo (%3d substeps)       %10.6f                                %9.3e   -\n",
                 L.substeps, SpectralRadius(L.mujoco.Ad), RelativeDifference(L.mujoco, L.zoh));
@@ -136,7 +206,7 @@ std::string LinearizeReportTable(const LinearizeReport& r) {
   std::snprintf(buf, sizeof buf, "    ZOH (matrix exponential)    %10.6f                                -           %9.3e\n",
                 SpectralRadius(L.zoh.Ad), RelativeDifference(L.zoh, L.mujoco));
   o << buf;
-  std::snprintf(buf, sizeof buf, "    forward Euler (the paper's) %10.6f                                %9.3e   %9.3e\n",
+  std::snprintf(buf, sizeof buf, "    forward Euler of A_c, B_c   %10.6f                                %9.3e   %9.3e\n",
                 SpectralRadius(L.euler.Ad), RelativeDifference(L.euler, L.zoh), RelativeDifference(L.euler, L.mujoco));
   o << buf;
   return o.str();

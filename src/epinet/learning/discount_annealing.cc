@@ -185,6 +185,7 @@ LearnResult RunDiscountAnnealing(Plant& plant, const CostWeights& cost, const In
     rec.lesioned = lesion_applied && ps.lesion.has_value();
     auto finish = [&](IterationRecord& r) {
       r.seconds = std::chrono::duration<double>(Clock::now() - t0).count();
+      r.limits_total = plant.limit_counts();
       result.history.push_back(std::move(r));
     };
     const std::string where = "iteration " + std::to_string(k) + " (gamma = " + Num(gamma) + "): ";

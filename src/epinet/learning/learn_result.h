@@ -53,6 +53,7 @@ struct IterationRecord {
   int rank = 0;                // numerical rank of Φ
   double cond_estimate = 0.0;  // max|R_ii| / min|R_ii| of the equilibrated Φ
   double seconds = 0.0;
+  LimitCounts limits_total;    // plant.limit_counts() when the record was made (cumulative)
 };
 
 struct LearnResult {

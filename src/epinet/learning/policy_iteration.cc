@@ -103,6 +103,7 @@ LearnResult RunPolicyIteration(Plant& plant, const CostWeights& cost,
                        std::to_string(ls.rank) + " < p = " + std::to_string(FeatureCount(N)) +
                        " (T = " + std::to_string(s.T) + ")";
       rec.seconds = std::chrono::duration<double>(Clock::now() - t0).count();
+      rec.limits_total = plant.limit_counts();
       result.history.push_back(std::move(rec));
       break;
     }
@@ -113,6 +114,7 @@ LearnResult RunPolicyIteration(Plant& plant, const CostWeights& cost,
       result.status = LearnStatus::kDiverged;
       result.message = "episode " + std::to_string(k) + ": " + e.what();
       rec.seconds = std::chrono::duration<double>(Clock::now() - t0).count();
+      rec.limits_total = plant.limit_counts();
       result.history.push_back(std::move(rec));
       break;
     }
@@ -122,7 +124,8 @@ LearnResult RunPolicyIteration(Plant& plant, const CostWeights& cost,
     H_prev = rec.H;
     rec.seconds = std::chrono::duration<double>(Clock::now() - t0).count();
     const bool stop = rec.dH_rel <= s.tol;
-    result.history.push_back(std::move(rec));
+    rec.limits_total = plant.limit_counts();
+      result.history.push_back(std::move(rec));
     if (stop) {
       if (!lesion_applied && s.lesion->after_convergence) {
         plant.SetLesion(s.lesion->units);

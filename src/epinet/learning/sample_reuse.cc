@@ -73,6 +73,7 @@ LearnResult RunSampleReuse(Plant& plant, const CostWeights& cost, const InitialS
     want_episodes = 0;
     auto finish = [&]() {
       rec.seconds = std::chrono::duration<double>(Clock::now() - t0).count();
+      rec.limits_total = plant.limit_counts();
       result.history.push_back(std::move(rec));
     };
     if (failed) {

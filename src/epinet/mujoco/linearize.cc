@@ -5,8 +5,14 @@
 namespace epinet {
 namespace {
 
-// Reference point: qpos0, zero velocity, zero control and activation, t = 0.
-void SetReference(const mjModel* m, mjData* d) { mj_resetData(m, d); }
+// Reference point: qpos0 (or the operating point's pose and control), zero velocity, zero
+// control and activation, t = 0.
+void SetReference(const mjModel* m, mjData* d, const OperatingPoint* op) {
+  mj_resetData(m, d);
+  if (!op) return;
+  for (int i = 0; i < m->nq; ++i) d->qpos[i] = op->qpos(i);
+  for (int i = 0; i < m->nu; ++i) d->ctrl[i] = op->ctrl(i);
+}
 
 // Perturbs coordinate `col` of z = [q (m); v (m); ctrl (a)] by `delta`.
 void Perturb(const mjModel* m, const JointMapping& map, mjData* d, int col, double delta) {
@@ -22,7 +28,7 @@ void Perturb(const mjModel* m, const JointMapping& map, mjData* d, int col, doub
 
 }  // namespace
 
-ContinuousPlant LinearizeContinuous(const mjModel* m, const JointMapping& map, double eps) {
+ContinuousPlant LinearizeContinuous(const mjModel* m, const JointMapping& map, double eps, const OperatingPoint* op) {
   if (!(eps > 0)) throw std::invalid_argument("finite-difference step must be positive");
   const int nm = map.m(), a = map.a(), cols = 2 * nm + a;
   MjDataPtr data = MakeMujocoData(m);
@@ -31,7 +37,7 @@ ContinuousPlant LinearizeContinuous(const mjModel* m, const JointMapping& map, d
   Eigen::VectorXd plus(nm);
   for (int c = 0; c < cols; ++c) {
     for (int sign : {+1, -1}) {
-      SetReference(m, d);
+      SetReference(m, d, op);
       Perturb(m, map, d, c, sign * eps);
       mj_forward(m, d);
       for (int i = 0; i < nm; ++i) {
@@ -52,7 +58,8 @@ ContinuousPlant LinearizeContinuous(const mjModel* m, const JointMapping& map, d
   return out;
 }
 
-DiscretePlant LinearizeDiscrete(const mjModel* m, const JointMapping& map, double dt, double eps) {
+DiscretePlant LinearizeDiscrete(const mjModel* m, const JointMapping& map, double dt, double eps,
+                                const OperatingPoint* op) {
   if (!(eps > 0)) throw std::invalid_argument("finite-difference step must be positive");
   const int N = SubstepCount(m, dt);
   const int nm = map.m(), a = map.a(), cols = 2 * nm + a;
@@ -62,11 +69,11 @@ DiscretePlant LinearizeDiscrete(const mjModel* m, const JointMapping& map, doubl
   Eigen::VectorXd plus(2 * nm);
   for (int c = 0; c < cols; ++c) {
     for (int sign : {+1, -1}) {
-      SetReference(m, d);
+      SetReference(m, d, op);
       Perturb(m, map, d, c, sign * eps);
       for (int k = 0; k < N; ++k) mj_step(m, d);
       for (int i = 0; i < 2 * nm; ++i) {
-        const double s = i < nm ? d->qpos[map.qpos_adr[i]] - m->qpos0[map.qpos_adr[i]] : d->qvel[map.dof_adr[i - nm]];
+        const double s = i < nm ? d->qpos[map.qpos_adr[i]] - (op ? op->qpos(map.qpos_adr[i]) : m->qpos0[map.qpos_adr[i]]) : d->qvel[map.dof_adr[i - nm]];
         if (sign > 0)
           plus(i) = s;
         else
@@ -77,13 +84,14 @@ DiscretePlant LinearizeDiscrete(const mjModel* m, const JointMapping& map, doubl
   return {J.leftCols(2 * nm), J.rightCols(a)};
 }
 
-MujocoLinearization Linearize(const mjModel* m, const JointMapping& map, double dt, double eps) {
+MujocoLinearization Linearize(const mjModel* m, const JointMapping& map, double dt, double eps,
+                              const OperatingPoint* op) {
   MujocoLinearization L;
   L.dt = dt;
   L.substeps = SubstepCount(m, dt);
   L.eps = eps;
-  L.continuous = LinearizeContinuous(m, map, eps);
-  L.mujoco = LinearizeDiscrete(m, map, dt, eps);
+  L.continuous = LinearizeContinuous(m, map, eps, op);
+  L.mujoco = LinearizeDiscrete(m, map, dt, eps, op);
   L.zoh = DiscretizeZoh(L.continuous, dt);
   L.euler = DiscretizeEuler(L.continuous, dt);
   return L;

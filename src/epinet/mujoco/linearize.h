@@ -13,6 +13,7 @@
 
 #include "epinet/models/linear_model.h"
 #include "epinet/mujoco/model.h"
+#include "epinet/mujoco/operating_point.h"
 
 namespace epinet {
 
@@ -21,10 +22,13 @@ namespace epinet {
 constexpr double kLinearizeEps = 1e-6;
 
 // @throws std::invalid_argument if eps ≤ 0.
-ContinuousPlant LinearizeContinuous(const mjModel* m, const JointMapping& map, double eps = kLinearizeEps);
+// `op` (optional): linearise about its (qpos, zero velocity, ctrl) instead of qpos0 and zero control.
+ContinuousPlant LinearizeContinuous(const mjModel* m, const JointMapping& map, double eps = kLinearizeEps,
+                                    const OperatingPoint* op = nullptr);
 
 // @throws ConfigError if the timestep does not divide dt.
-DiscretePlant LinearizeDiscrete(const mjModel* m, const JointMapping& map, double dt, double eps = kLinearizeEps);
+DiscretePlant LinearizeDiscrete(const mjModel* m, const JointMapping& map, double dt, double eps = kLinearizeEps,
+                                const OperatingPoint* op = nullptr);
 
 struct MujocoLinearization {
   double dt = 0.1;
@@ -37,7 +41,8 @@ struct MujocoLinearization {
 };
 
 // All four maps.  @throws ConfigError if the timestep does not divide dt.
-MujocoLinearization Linearize(const mjModel* m, const JointMapping& map, double dt, double eps = kLinearizeEps);
+MujocoLinearization Linearize(const mjModel* m, const JointMapping& map, double dt, double eps = kLinearizeEps,
+                              const OperatingPoint* op = nullptr);
 
 // ‖X − Y‖_F / ‖Y‖_F of the stacked [A B] of two discrete maps.
 double RelativeDifference(const DiscretePlant& X, const DiscretePlant& Y);

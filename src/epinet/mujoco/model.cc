@@ -138,7 +138,8 @@ JointMapping ResolveMapping(const mjModel* m, const std::vector<std::string>& jo
     const int type = m->jnt_type[j];
     if (type != mjJNT_SLIDE && type != mjJNT_HINGE)
       throw ConfigError("joint \"" + MujocoName(m, mjOBJ_JOINT, j) +
-                        "\" is not a slide or hinge joint (free and ball joints cannot carry a plant coordinate)");
+                        "\" is not a slide or hinge joint (free and ball joints cannot carry a plant coordinate; "
+                        "choose the slide and hinge joints with --joints)");
     map.joint_names.push_back(MujocoName(m, mjOBJ_JOINT, j));
     map.qpos_adr.push_back(m->jnt_qposadr[j]);
     map.dof_adr.push_back(m->jnt_dofadr[j]);

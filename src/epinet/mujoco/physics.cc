@@ -22,7 +22,9 @@ double MotorGain(const mjModel* m, int act, int joint) {
   const std::string name = MujocoName(m, mjOBJ_ACTUATOR, act);
   if ((m->actuator_trntype[act] != mjTRN_JOINT && m->actuator_trntype[act] != mjTRN_JOINTINPARENT) ||
       m->actuator_trnid[2 * act] != joint)
-    throw ConfigError("actuator \"" + name + "\" does not act on joint \"" + MujocoName(m, mjOBJ_JOINT, joint) + "\"");
+    throw ConfigError("actuator \"" + name + "\" does not drive joint \"" + MujocoName(m, mjOBJ_JOINT, joint) +
+                      "\" through a joint transmission of its own (the paper's equations need one motor per "
+                      "coordinate; MuJoCo's linearisation covers any transmission)");
   if (m->actuator_dyntype[act] != mjDYN_NONE || m->actuator_gaintype[act] != mjGAIN_FIXED ||
       m->actuator_biastype[act] != mjBIAS_NONE)
     throw ConfigError("actuator \"" + name + "\" is not a plain motor (no dynamics, fixed gain, no bias)");

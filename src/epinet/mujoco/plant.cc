@@ -1,5 +1,6 @@
 #include "epinet/mujoco/plant.h"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
@@ -44,7 +45,22 @@ MujocoPlant::MujocoPlant(MjModelPtr model, JointMapping mapping, Eigen::MatrixXd
   x_ = Eigen::VectorXd::Zero(n_);
   ctrl_ = Eigen::VectorXd::Zero(mapping_.a());
   Omega_ = Eigen::VectorXd::Zero(state_dim());
+  clamped_per_actuator_.assign(mapping_.a(), 0);
+  limit_per_joint_.assign(m->njnt, 0);
+  limit_per_tendon_.assign(m->ntendon, 0);
+  joint_hit_.assign(m->njnt, 0);
+  tendon_hit_.assign(m->ntendon, 0);
   Reset(Omega_);
+}
+
+void MujocoPlant::SetOperatingPoint(const Eigen::VectorXd& qpos, const Eigen::VectorXd& ctrl0) {
+  const mjModel* m = model_.get();
+  if (qpos.size() != m->nq || ctrl0.size() != m->nu)
+    throw std::invalid_argument("operating point has " + std::to_string(qpos.size()) + " qpos and " +
+                                std::to_string(ctrl0.size()) + " ctrl entries, the model " + std::to_string(m->nq) +
+                                " and " + std::to_string(m->nu));
+  op_qpos_ = qpos;
+  op_ctrl_ = ctrl0;
 }
 
 void MujocoPlant::Reset(const Eigen::VectorXd& Omega0) {
@@ -54,6 +70,10 @@ void MujocoPlant::Reset(const Eigen::VectorXd& Omega0) {
   const mjModel* m = model_.get();
   mjData* d = data_.get();
   mj_resetData(m, d);
+  if (op_qpos_.size()) {
+    for (int i = 0; i < m->nq; ++i) d->qpos[i] = op_qpos_(i);
+    for (int i = 0; i < m->nu; ++i) d->ctrl[i] = op_ctrl_(i);
+  }
   for (int i = 0; i < m_; ++i) {
     d->qpos[mapping_.qpos_adr[i]] = origin_(i) + Omega0(i);
     d->qvel[mapping_.dof_adr[i]] = Omega0(m_ + i);
@@ -79,21 +99,60 @@ const Eigen::VectorXd& MujocoPlant::Step(const Eigen::VectorXd& u) {
   const mjModel* m = model_.get();
   mjData* d = data_.get();
   ctrl_.noalias() = b_eff_ * x_;  // F = b x_t, held over the period
+  bool clamped = false;
   for (int j = 0; j < mapping_.a(); ++j) {
     const int id = mapping_.actuators[j];
     double c = ctrl_(j);
-    if (m->actuator_ctrllimited[id])
+    if (op_ctrl_.size()) c += op_ctrl_(id);  // ctrl = ctrl* + b x (generic plant)
+    if (m->actuator_ctrllimited[id]) {
+      const double raw = c;
       c = std::clamp(c, m->actuator_ctrlrange[2 * id], m->actuator_ctrlrange[2 * id + 1]);
+      if (c != raw) {
+        clamped = true;
+        ++clamped_per_actuator_[j];
+      }
+    }
     d->ctrl[id] = c;
   }
   const int bad_before = BadStateWarnings(d);
+  bool limited = false;
+  // Joint and tendon limits active in any substep of the period (their constraint rows).
+  auto scan_limits = [&] {
+    for (int i = 0; i < d->nefc; ++i) {
+      if (d->efc_type[i] == mjCNSTR_LIMIT_JOINT) {
+        joint_hit_[d->efc_id[i]] = 1;
+        limited = true;
+      } else if (d->efc_type[i] == mjCNSTR_LIMIT_TENDON) {
+        tendon_hit_[d->efc_id[i]] = 1;
+        limited = true;
+      }
+    }
+  };
   if (observer_) {
     for (int k = 0; k < substeps_; ++k) {
       mj_step(m, d);
+      scan_limits();
       observer_(m, d, x_);
     }
   } else {
-    for (int k = 0; k < substeps_; ++k) mj_step(m, d);
+    for (int k = 0; k < substeps_; ++k) {
+      mj_step(m, d);
+      scan_limits();
+    }
+  }
+  if (clamped) ++counts_.ctrl_clamped;
+  if (limited) {
+    ++counts_.joint_limit;
+    for (int j = 0; j < m->njnt; ++j)
+      if (joint_hit_[j]) {
+        ++limit_per_joint_[j];
+        joint_hit_[j] = 0;
+      }
+    for (int t = 0; t < m->ntendon; ++t)
+      if (tendon_hit_[t]) {
+        ++limit_per_tendon_[t];
+        tendon_hit_[t] = 0;
+      }
   }
   x_.noalias() += dt_ * u;
   ReadState();

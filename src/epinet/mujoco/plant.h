@@ -41,6 +41,18 @@ class MujocoPlant final : public Plant {
   const Eigen::VectorXd& state() const override { return Omega_; }
   void SetLesion(const std::vector<int>& units) override;
 
+  // Generic MJCF plant (docs/method.md §8): every episode starts from the full pose qpos (nq)
+  // instead of qpos0, and ctrl = ctrl0 + b x (ctrl0: nu entries, the operating control; the
+  // unmapped actuators hold theirs). Call before the first Reset that matters.
+  // @throws std::invalid_argument on sizes.
+  void SetOperatingPoint(const Eigen::VectorXd& qpos, const Eigen::VectorXd& ctrl0);
+  // Control steps with a clamped control / an active joint or tendon limit (cumulative), and
+  // the same per mapped actuator and per joint (njnt) or tendon (ntendon).
+  LimitCounts limit_counts() const override { return counts_; }
+  const std::vector<long>& clamped_per_actuator() const { return clamped_per_actuator_; }
+  const std::vector<long>& limit_per_joint() const { return limit_per_joint_; }
+  const std::vector<long>& limit_per_tendon() const { return limit_per_tendon_; }
+
   void SetSubstepObserver(SubstepObserver observer) { observer_ = std::move(observer); }
   const SubstepObserver& substep_observer() const { return observer_; }
 
@@ -66,6 +78,10 @@ class MujocoPlant final : public Plant {
   Eigen::VectorXd origin_, x_, ctrl_, Omega_;
   std::vector<int> lesion_;
   SubstepObserver observer_;
+  Eigen::VectorXd op_qpos_, op_ctrl_;  // empty: qpos0 and zero control
+  LimitCounts counts_;
+  std::vector<long> clamped_per_actuator_, limit_per_joint_, limit_per_tendon_;
+  std::vector<char> joint_hit_, tendon_hit_;
 };
 
 // Records a noise-free episode u = W Ω from Ω0 for T control steps: one frame at t = 0 and

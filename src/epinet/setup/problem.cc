@@ -2,7 +2,9 @@
 
 #include "epinet/core/math.h"
 
+#include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include "epinet/models/linear_plant.h"
 #include "epinet/known_model/lqr.h"
@@ -29,7 +31,19 @@ Problem BuildProblem(const Settings& s, Rng& rng) {
   pr.settings = s;
   pr.n = s.n;
   const int ns = s.state_dim();
-  if (s.plant == PlantKind::kPointMass) {
+  pr.m = s.m();
+  if (s.plant == PlantKind::kMjcf) {
+    // Placeholders until the backend linearises the model about its operating point.
+    const int m = s.m();
+    pr.continuous.Ac = Eigen::MatrixXd::Zero(2 * m, 2 * m);
+    pr.continuous.Bc = Eigen::MatrixXd::Zero(2 * m, s.actuator_count);
+    pr.cost.Q = Eigen::MatrixXd::Zero(ns, ns);
+    pr.cost.Q.diagonal() << s.cost_qpos, s.cost_qvel, s.cost_x;
+    pr.cost.R = s.cost_u.asDiagonal();
+    pr.D.mean = Eigen::VectorXd::Zero(ns);
+    pr.D.half_width = Eigen::VectorXd::Zero(ns);
+    pr.D.half_width.head(m) = s.initial_spread;
+  } else if (s.plant == PlantKind::kPointMass) {
     pr.continuous = PointMassContinuous(s.pointmass);
     pr.cost = PointMassCost(s.n);
     pr.D.mean = Eigen::VectorXd::Zero(ns);
@@ -49,7 +63,7 @@ Problem BuildProblem(const Settings& s, Rng& rng) {
     for (int j = 0; j < s.n; ++j) pr.b(i, j) = unit(rng);
   pr.paper = DiscretizeEuler(pr.continuous, s.dt);
   pr.reference = pr.paper;
-  BuildInitialPolicy(pr);
+  if (s.plant != PlantKind::kMjcf) BuildInitialPolicy(pr);  // mjcf: the backend builds it
   return pr;
 }
 
@@ -74,14 +88,63 @@ void BuildInitialPolicy(Problem& pr) {
 
 Eigen::VectorXd TaskInitialState(const Problem& pr, double theta0_deg) {
   Eigen::VectorXd Omega0 = Eigen::VectorXd::Zero(pr.settings.state_dim());
-  if (pr.settings.plant == PlantKind::kPointMass)
+  if (pr.settings.plant == PlantKind::kMjcf)
+    Omega0.head(pr.settings.m()) = pr.settings.initial_spread;
+  else if (pr.settings.plant == PlantKind::kPointMass)
     Omega0.head(2) = -pr.settings.target;
   else
     Omega0(1) = theta0_deg * kDeg;
   return Omega0;
 }
 
+namespace {
+
+// The generic MJCF plant's task (docs/method.md §8).
+TaskOutcome RunMjcfTaskCheck(const Problem& pr, Plant& plant, const Eigen::MatrixXd& W) {
+  const Settings& s = pr.settings;
+  const int m = s.m();
+  TaskOutcome out;
+  Eigen::VectorXd Omega = TaskInitialState(pr);
+  Eigen::VectorXd scale = Eigen::VectorXd::Zero(m);
+  for (int i = 0; i < m; ++i)
+    if (s.initial_spread(i) > 0) scale(i) = 1.0 / s.initial_spread(i);
+  auto error = [&](const Eigen::VectorXd& O) { return O.head(m).cwiseProduct(scale).norm(); };
+  auto max_hinge = [&](const Eigen::VectorXd& O) {
+    double a = 0.0;
+    for (int i = 0; i < m; ++i)
+      if (s.joint_is_hinge[i]) a = std::max(a, std::abs(O(i)));
+    return a;
+  };
+  plant.Reset(Omega);
+  const long limits0 = plant.limit_counts().ctrl_clamped + plant.limit_counts().joint_limit;
+  const double e0 = error(Omega);
+  out.trajectory.push_back(Omega);
+  double max_theta = max_hinge(Omega);
+  Eigen::VectorXd u;
+  const int steps = std::max(s.T, kMjcfTaskSteps);
+  for (int t = 0; t < steps; ++t) {
+    u = W * Omega;
+    out.cost += Omega.dot(pr.cost.Q * Omega) + u.dot(pr.cost.R * u);
+    Omega = plant.Step(u);
+    if (!Omega.allFinite() || Omega.norm() > s.divergence_bound) {
+      out.diverged = true;
+      break;
+    }
+    out.trajectory.push_back(Omega);
+    max_theta = std::max(max_theta, max_hinge(Omega));
+  }
+  out.limit_steps = plant.limit_counts().ctrl_clamped + plant.limit_counts().joint_limit - limits0;
+  out.max_abs_theta_deg = out.diverged ? std::numeric_limits<double>::infinity() : max_theta / kDeg;
+  out.fell = out.max_abs_theta_deg > s.fall_angle_deg;
+  out.final_error = out.diverged ? std::numeric_limits<double>::infinity() : error(Omega) / e0;
+  out.success = !out.diverged && !out.fell && out.limit_steps == 0 && out.final_error <= kMjcfTaskFinalFraction;
+  return out;
+}
+
+}  // namespace
+
 TaskOutcome RunTaskCheck(const Problem& pr, Plant& plant, const Eigen::MatrixXd& W, double theta0_deg) {
+  if (pr.settings.plant == PlantKind::kMjcf) return RunMjcfTaskCheck(pr, plant, W);
   TaskOutcome out;
   Eigen::VectorXd Omega = TaskInitialState(pr, theta0_deg);
   plant.Reset(Omega);

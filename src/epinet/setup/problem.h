@@ -59,10 +59,22 @@ struct TaskOutcome {
   double max_abs_theta_deg = 0.0;  // cart-pole only
   double cost = 0.0;               // Σ c_t of the noise-free episode
   bool diverged = false;
+  // Generic MJCF plant (docs/method.md §8): final_error is ‖Ψ_T ./ s‖ / ‖Ψ_0 ./ s‖ (s the
+  // initial spread), max_abs_theta_deg the largest hinge deviation; plus:
+  bool fell = false;        // a hinge beyond fall_angle
+  long limit_steps = 0;     // control steps with a clamped control or an active limit
   std::vector<Eigen::VectorXd> trajectory;  // Ω_0 … Ω_T
 };
 
-// The task's start state: point mass Ω0 = [−p_T, 0, 0]; cart-pole θ0 = 5°, the rest 0.
+// Generic task: success if the final relative error ≤ kMjcfTaskFinalFraction, no limit was hit
+// and no hinge passed fall_angle.
+// It runs max(T, kMjcfTaskSteps) control steps (slow closed-loop modes of weakly actuated models
+// need more than one learning episode to decay 100-fold).
+inline constexpr double kMjcfTaskFinalFraction = 0.01;
+inline constexpr int kMjcfTaskSteps = 2000;
+
+// The task's start state: point mass Ω0 = [−p_T, 0, 0]; cart-pole θ0 = 5°, the rest 0; generic
+// MJCF plant Ψ0 = the initial spread of every mapped joint (the corner of D), the rest 0.
 Eigen::VectorXd TaskInitialState(const Problem& problem, double theta0_deg = 5.0);
 
 // Noise-free episode of T steps with u = W Ω from the task start, judged by the task check of

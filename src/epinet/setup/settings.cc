@@ -1,5 +1,6 @@
 #include "epinet/setup/settings.h"
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <set>
@@ -64,11 +65,17 @@ Config ConfigFromJson(const json& j, Config s) {
   CheckKeys(j, "config",
             {"plant", "backend", "n", "dt", "gamma", "T", "sigma2", "seed", "tol", "max_iter", "W0",
              "lesion", "solver", "divergence_bound", "theta0_max", "physics", "target", "model", "joints",
-             "actuators", "fall_angle",
+             "actuators", "fall_angle", "keyframe", "cost", "initial_spread",
              // learner strategy (strategy.h)
              "strategy", "recover", "rollout_length", "gamma0", "batch", "episode_length"});
-  if (j.contains("plant")) s.plant = ParsePlantKind(GetString(j["plant"], "plant"));
-  if (j.contains("backend")) s.backend = ParseBackendKind(GetString(j["backend"], "backend"));
+  if (j.contains("plant")) {
+    s.plant = ParsePlantKind(GetString(j["plant"], "plant"));
+    s.plant_set = true;
+  }
+  if (j.contains("backend")) {
+    s.backend = ParseBackendKind(GetString(j["backend"], "backend"));
+    s.backend_set = true;
+  }
   if (j.contains("n")) {
     const long long n = GetInteger(j["n"], "n");
     if (n < 1 || n > 200) Fail("config key \"n\" must lie in [1, 200], got " + std::to_string(n));
@@ -158,12 +165,35 @@ Config ConfigFromJson(const json& j, Config s) {
   names("joints", s.joints);
   names("actuators", s.actuators);
   if (j.contains("fall_angle")) s.fall_angle_deg = GetNumber(j["fall_angle"], "fall_angle");
+  if (j.contains("keyframe")) s.keyframe = GetString(j["keyframe"], "keyframe");
+  // A scalar or an array of non-negative numbers.
+  auto weights = [&](const json& v, const std::string& key, std::vector<double>& dst) {
+    dst.clear();
+    if (v.is_array()) {
+      if (v.empty()) Fail("config key \"" + key + "\" must not be an empty array");
+      for (const auto& x : v) dst.push_back(GetNumber(x, key));
+    } else {
+      dst.push_back(GetNumber(v, key));
+    }
+    for (double x : dst)
+      if (!(x >= 0)) Fail("config key \"" + key + "\" must be non-negative");
+  };
+  if (j.contains("cost")) {
+    const json& c = j["cost"];
+    CheckKeys(c, "cost", {"qpos", "qvel", "x", "u"});
+    if (c.contains("qpos")) weights(c["qpos"], "cost.qpos", s.cost_qpos);
+    if (c.contains("qvel")) weights(c["qvel"], "cost.qvel", s.cost_qvel);
+    if (c.contains("x")) weights(c["x"], "cost.x", s.cost_x);
+    if (c.contains("u")) weights(c["u"], "cost.u", s.cost_u);
+  }
+  if (j.contains("initial_spread")) weights(j["initial_spread"], "initial_spread", s.initial_spread);
   if (j.contains("target")) {
     const json& t = j["target"];
     if (!t.is_array() || t.size() != 2) Fail("config key \"target\" must be an array of 2 numbers");
     s.target = {GetNumber(t[0], "target"), GetNumber(t[1], "target")};
   }
   if (j.contains("strategy")) {
+    s.strategy_set = true;
     try {
       s.strategy.kind = ParseStrategy(GetString(j["strategy"], "strategy"));
     } catch (const ConfigError&) {
@@ -222,6 +252,84 @@ Config ConfigFromFile(const std::string& path, Config base) {
   return ConfigFromJson(j, base);
 }
 
+namespace {
+
+// Expands a weight list to `size` entries (empty = `defaults`, one value = every entry).
+Eigen::VectorXd Expand(const std::vector<double>& v, const Eigen::VectorXd& defaults, const std::string& key,
+                       const std::string& what) {
+  const Eigen::Index size = defaults.size();
+  if (v.empty()) return defaults;
+  if (v.size() == 1) return Eigen::VectorXd::Constant(size, v[0]);
+  if (static_cast<Eigen::Index>(v.size()) != size)
+    Fail("config key \"" + key + "\" has " + std::to_string(v.size()) + " entries, expected 1 or " +
+         std::to_string(size) + " (" + what + ")");
+  return Eigen::Map<const Eigen::VectorXd>(v.data(), size);
+}
+
+// The generic MJCF plant (docs/method.md §8): MuJoCo only, discount annealing from W0 = 0 with
+// small-signal data by default.
+Settings ResolveMjcf(const Config& c, Settings s, const ResolveOptions& options) {
+  if (c.model.empty()) Fail("plant \"mjcf\" needs a model (--model FILE or config key \"model\")");
+  if (c.backend == BackendKind::kLinear && c.backend_set)
+    Fail("plant \"mjcf\" runs on the MuJoCo backend only (its linear model is MuJoCo's linearisation)");
+  s.backend = BackendKind::kMujoco;
+  s.keyframe = c.keyframe;
+  s.joint_count = c.joint_count;
+  s.actuator_count = c.actuator_count;
+  s.joint_is_hinge = c.joint_is_hinge;
+  if (s.joint_count < 1) Fail("plant \"mjcf\": the model has no slide or hinge joint to map");
+  if (static_cast<int>(s.joint_is_hinge.size()) != s.joint_count) s.joint_is_hinge.assign(s.joint_count, 1);
+  if (!c.strategy_set) s.strategy.kind = Strategy::kAnneal;
+  const int m = s.joint_count;
+  s.T = c.T.value_or(std::max(400, s.feature_count() + s.feature_count() / 4));
+  s.sigma2 = c.sigma2.value_or(kMjcfSigma2);
+  s.tol = c.tol.value_or(kMjcfTol);
+  s.theta0_max_deg = 0.0;
+  s.W0 = c.W0.value_or(InitialPolicy::kZero);
+  Eigen::VectorXd pose_w(m), spread(m);
+  for (int i = 0; i < m; ++i) {
+    pose_w(i) = s.joint_is_hinge[i] ? kMjcfHingeWeight : kMjcfSlideWeight;
+    spread(i) = s.joint_is_hinge[i] ? kMjcfHingeSpread : kMjcfSlideSpread;
+  }
+  s.cost_qpos = Expand(c.cost_qpos, pose_w, "cost.qpos", "one per mapped joint");
+  s.cost_qvel = Expand(c.cost_qvel, pose_w, "cost.qvel", "one per mapped joint");
+  s.cost_x = Expand(c.cost_x, Eigen::VectorXd::Constant(s.n, kMjcfNetworkWeight), "cost.x", "one per unit");
+  s.cost_u = Expand(c.cost_u, Eigen::VectorXd::Constant(s.n, kMjcfNetworkWeight), "cost.u", "one per unit");
+  s.initial_spread = Expand(c.initial_spread, spread, "initial_spread", "one per mapped joint");
+  if (!(s.cost_u.minCoeff() > 0)) Fail("config key \"cost.u\" must be positive (R must be positive definite)");
+  if (!(s.initial_spread.maxCoeff() > 0)) Fail("config key \"initial_spread\" must have a positive entry");
+
+  if (!(s.dt > 0)) Fail("dt must be positive, got " + std::to_string(s.dt));
+  if (!(s.gamma > 0 && s.gamma <= 1)) Fail("gamma must lie in (0, 1], got " + std::to_string(s.gamma));
+  if (!(s.sigma2 >= 0)) Fail("sigma2 must be non-negative, got " + std::to_string(s.sigma2));
+  if (!(s.tol > 0)) Fail("tol must be positive, got " + std::to_string(s.tol));
+  if (!(s.divergence_bound > 0)) Fail("divergence_bound must be positive");
+  if (!(s.fall_angle_deg > 0)) Fail("fall_angle must be positive (degrees)");
+  const int p = s.feature_count();
+  if (s.T < p && !options.allow_underdetermined)
+    Fail("T = " + std::to_string(s.T) + " is below the number of unknowns p = " + std::to_string(p) +
+         " (n = " + std::to_string(s.n) + ", m = " + std::to_string(m) + "): the regression would be under-determined");
+  if (s.W0 == InitialPolicy::kNominal) Fail("W0 \"nominal\" is defined for the cart-pole only");
+  if (s.W0 == InitialPolicy::kMatrix && (s.W0_matrix.rows() != s.n || s.W0_matrix.cols() != s.state_dim()))
+    Fail("W0 has shape " + std::to_string(s.W0_matrix.rows()) + "×" + std::to_string(s.W0_matrix.cols()) +
+         ", expected n × n' = " + std::to_string(s.n) + "×" + std::to_string(s.state_dim()));
+  if (!(s.strategy.anneal.gamma0 >= 0 && s.strategy.anneal.gamma0 <= s.gamma))
+    Fail("gamma0 must lie in (0, gamma] (0 = chosen from data), got " + std::to_string(s.strategy.anneal.gamma0));
+  if (s.strategy.kind == Strategy::kReuse && s.strategy.recover_enabled())
+    Fail("\"recover\" is offered with strategy \"anneal\" or \"paper\", not \"reuse\"");
+  if (s.lesion) {
+    std::set<int> seen;
+    for (int u : s.lesion->units) {
+      if (u < 0 || u >= s.n)
+        Fail("lesion unit " + std::to_string(u) + " is out of range [0, " + std::to_string(s.n) + ")");
+      if (!seen.insert(u).second) Fail("lesion unit " + std::to_string(u) + " is listed twice");
+    }
+  }
+  return s;
+}
+
+}  // namespace
+
 Settings Resolve(const Config& c, const ResolveOptions& options) {
   Settings s;
   s.plant = c.plant;
@@ -243,6 +351,11 @@ Settings Resolve(const Config& c, const ResolveOptions& options) {
   s.joints = c.joints;
   s.actuators = c.actuators;
   s.fall_angle_deg = c.fall_angle_deg;
+  const bool mjcf = s.plant == PlantKind::kMjcf;
+  if (mjcf) return ResolveMjcf(c, s, options);
+  if (!c.keyframe.empty() || !c.cost_qpos.empty() || !c.cost_qvel.empty() || !c.cost_x.empty() ||
+      !c.cost_u.empty() || !c.initial_spread.empty())
+    Fail("config keys \"keyframe\", \"cost\" and \"initial_spread\" are for plant \"mjcf\"");
   const bool cart = s.plant == PlantKind::kCartPole;
   const bool mujoco = s.backend == BackendKind::kMujoco;
   // Defaults that depend on other keys. The MuJoCo cart-pole: see kMujocoTol and
@@ -321,7 +434,12 @@ json SettingsToJson(const Settings& s) {
   }
   j["solver"] = ToString(s.solver);
   j["divergence_bound"] = s.divergence_bound;
-  if (s.plant == PlantKind::kPointMass) {
+  auto vec = [](const Eigen::VectorXd& v) { return std::vector<double>(v.data(), v.data() + v.size()); };
+  if (s.plant == PlantKind::kMjcf) {
+    j["keyframe"] = s.keyframe;
+    j["cost"] = {{"qpos", vec(s.cost_qpos)}, {"qvel", vec(s.cost_qvel)}, {"x", vec(s.cost_x)}, {"u", vec(s.cost_u)}};
+    j["initial_spread"] = vec(s.initial_spread);
+  } else if (s.plant == PlantKind::kPointMass) {
     j["target"] = {s.target(0), s.target(1)};
     j["physics"] = {{"lambda_v", s.pointmass.lambda_v}, {"mass", s.pointmass.mass}};
   } else {
@@ -344,7 +462,7 @@ json SettingsToJson(const Settings& s) {
     j["model"] = s.model;
     j["joints"] = s.joints;
     j["actuators"] = s.actuators;
-    if (s.plant == PlantKind::kCartPole) j["fall_angle"] = s.fall_angle_deg;
+    if (s.plant != PlantKind::kPointMass) j["fall_angle"] = s.fall_angle_deg;
   }
   return j;
 }

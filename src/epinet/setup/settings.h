@@ -33,6 +33,21 @@ constexpr double kMujocoTol = 1e-3;
 constexpr double kMujocoSmallSignalTheta0Deg = 0.01;
 constexpr double kMujocoSmallSignalSigma2 = 1e-6;
 
+// Generic MJCF plant (docs/method.md §8) defaults, per mapped joint type: the half-width of
+// the initial pose spread (rad for a hinge, m for a slide) and the exploration variance are
+// small-signal, so that the data stay in the model's linear regime and off its limits: at a
+// generic operating point the model's second-order terms leave a floor on ‖ΔH‖/‖H‖ that scales
+// with the signal (≈ 5e-5 at 1e-4, 5e-7 at 1e-6, measured); the stop rule's tolerance sits above
+// it. Cost weights on Ψ and ν: the cart-pole's (ρ_θ = ρ_ω = 10 on a hinge, ρ_p = ρ_v = 1 on a
+// slide); S = R = 2 as in both paper plants.
+constexpr double kMjcfHingeSpread = 1e-6;
+constexpr double kMjcfSlideSpread = 1e-6;
+constexpr double kMjcfSigma2 = 1e-10;
+constexpr double kMjcfHingeWeight = 10.0;
+constexpr double kMjcfSlideWeight = 1.0;
+constexpr double kMjcfNetworkWeight = 2.0;
+constexpr double kMjcfTol = 1e-5;
+
 // The initial policy W0 (docs/method.md §4): "zero", the cart-pole's "nominal" design, "paper"
 // (W* of the paper's Euler model) or a given n × n' matrix.
 enum class InitialPolicy { kZero, kNominal, kPaper, kMatrix };
@@ -71,6 +86,18 @@ struct Config {
   std::vector<std::string> joints;     // mapped joints in order; empty = all, in model order
   std::vector<std::string> actuators;  // mapped actuators; empty = all, in model order
   double fall_angle_deg = 90.0;        // cart-pole on MuJoCo: |θ| beyond this ends a run as "fell"
+  // Generic MJCF plant (plant "mjcf", docs/method.md §8).
+  std::string keyframe;                // operating pose: this keyframe, "" = qpos0
+  // Cost weights: empty = the per-joint-type default, one value = every entry, else one per
+  // entry (m for qpos/qvel, n for x/u). initial_spread: half-width per mapped joint.
+  std::vector<double> cost_qpos, cost_qvel, cost_x, cost_u, initial_spread;
+  // Filled from the model before Resolve (backends' ResolveSettings), never from JSON.
+  int joint_count = 2;
+  int actuator_count = 0;
+  std::vector<char> joint_is_hinge;    // per mapped joint
+  bool plant_set = false;              // the config named a plant
+  bool backend_set = false;            // the config named a backend
+  bool strategy_set = false;           // the config named a strategy
 };
 
 // The complete settings of a run, every default filled in and checked (Resolve). Code below
@@ -101,9 +128,16 @@ struct Settings {
   std::vector<std::string> joints;
   std::vector<std::string> actuators;
   double fall_angle_deg = 90.0;
+  // Generic MJCF plant: operating keyframe, cost weights (m, m, n, n), initial pose spread (m).
+  std::string keyframe;
+  Eigen::VectorXd cost_qpos, cost_qvel, cost_x, cost_u, initial_spread;
+  int joint_count = 2;
+  int actuator_count = 0;
+  std::vector<char> joint_is_hinge;
 
-  // Plant position dimension m: both paper plants have two coordinates (Ψ = [p1, p2] or [p, θ]).
-  int m() const { return 2; }
+  // Plant position dimension m: both paper plants have two coordinates (Ψ = [p1, p2] or [p, θ]);
+  // the generic plant one per mapped joint.
+  int m() const { return joint_count; }
   int state_dim() const { return 2 * m() + n; }
   int feature_count() const;  // p = (n'+n)(n'+n+1)/2
 };
