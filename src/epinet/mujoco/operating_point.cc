@@ -91,9 +91,15 @@ OperatingPoint FindEquilibrium(const mjModel* m, OperatingPoint op, double tol) 
       J.col(c) = (Residual(m, d, s, qp, op.ctrl) - Residual(m, d, s, qm, op.ctrl)) / (2 * eps);
     }
     // Least-norm step: directions that do not change qacc (e.g. a free cart's position) stay put.
-    Eigen::CompleteOrthogonalDecomposition<Eigen::MatrixXd> cod(J);
-    cod.setThreshold(1e-10);
-    const Eigen::VectorXd step = -cod.solve(r);
+    Eigen::CompleteOrthogonalDecomposition<Eigen::MatrixXd> cod(ns, ns);
+    cod.setThreshold(1e-8);  // relative to the largest pivot; set before the factorisation
+    cod.compute(J);
+    Eigen::VectorXd step = -cod.solve(r);
+    // Trust region: at most kMaxStep per joint and step, so that a near-singular Jacobian never
+    // throws the pose to a far equilibrium (or out of the model's range).
+    constexpr double kMaxStep = 0.2;
+    const double biggest = step.size() ? step.cwiseAbs().maxCoeff() : 0.0;
+    if (biggest > kMaxStep) step *= kMaxStep / biggest;
     double alpha = 1.0;
     bool improved = false;
     for (int ls = 0; ls < 30; ++ls, alpha *= 0.5) {
