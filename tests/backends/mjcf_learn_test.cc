@@ -1,4 +1,4 @@
-// The generic MJCF plant (docs/method.md §8): models of our own under tests/data/mjcf/, each
+// The generic MJCF plant (docs/method.md §9): models of our own under tests/data/mjcf/, each
 // learned with the defaults (discount annealing from W0 = 0, small-signal data) to the optimum of
 // MuJoCo's discrete linearisation at the model's operating point, with the generic task check;
 // the operating point against analytic equilibria; limit activity counted and named; bad input.
@@ -16,6 +16,7 @@
 #include "epinet/backends/mujoco_backend.h"
 #include "epinet/jobs/learn_job.h"
 #include "epinet/jobs/linearize_job.h"
+#include "epinet/jobs/mjcf_gap_job.h"
 #include "epinet/setup/settings.h"
 #include "support/mujoco_fixture.h"
 
@@ -148,6 +149,24 @@ TEST_F(MjcfLearn, LimitsAreCountedAndNamed) {
   // The task from a pose beyond the joint range hits the limit and fails.
   EXPECT_FALSE(r.task.success);
   EXPECT_GT(r.task.limit_steps, 0);
+}
+
+// The gap of a generic model: on its own linearisation W* returns from every perturbation of
+// the grid (a linear closed loop scales); on MuJoCo the basin of the off-axis pole ends before.
+TEST_F(MjcfLearn, GapSweepsTheFirstHinge) {
+  Config c = ConfigFromJson({{"plant", "mjcf"}, {"model", Model("off_axis_pole")}});
+  MjcfGapSettings g;
+  g.points = 12;
+  const MjcfGapResult r = RunMjcfGap(c, g);
+  EXPECT_EQ(r.joint, "hinge");
+  EXPECT_EQ(r.unit, "deg");
+  EXPECT_EQ(r.rows.size(), 24u);
+  EXPECT_EQ(r.summary["basin"]["linearised"].get<double>(), 60.0);
+  const double mj = r.summary["basin"]["mujoco"].get<double>();
+  EXPECT_GE(mj, 5.0);   // measured 18 deg (grid of 2 deg)
+  EXPECT_LT(mj, 60.0);
+  g.joint = "nope";
+  EXPECT_THROW(RunMjcfGap(c, g), ConfigError);
 }
 
 struct CliRun {

@@ -176,4 +176,24 @@ TEST_F(render_cli, RendersAPolicyFromALearnResult) {
   EXPECT_FALSE(fs::exists(dir_ / "work" / "g"));
 }
 
+// A generic MJCF model's policy renders from its learn result (docs/method.md §9); without
+// --policy it is a one-line error.
+TEST_F(render_cli, RendersAGenericMjcfPolicy) {
+  const fs::path run = logs_ / "mjcf";
+  const std::string model = std::string(EPINET_SOURCE_DIR) + "/tests/data/mjcf/rk4_pendulum.xml";
+  const std::string learn = "cd '" + (dir_ / "work").string() + "' && " + std::string(EPINET_BINARY) +
+                            " learn --model '" + model + "' --quiet --out '" + run.string() + "'";
+  ASSERT_EQ(std::system(learn.c_str()), 0);
+  const CliRun r = Render("--plant mjcf --policy '" + (run / "result.json").string() + "' --model '" + model +
+                          "' --theta0 3" + kSmall + " --frames f");
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_EQ(CountFrames(dir_ / "work" / "f"), 11);
+  const epinet::render::Image img = epinet::render::ReadPng((dir_ / "work" / "f" / "frame_000005.png").string());
+  EXPECT_GT(epinet::render::PixelVariance(img), 50.0);
+  const CliRun bad = Render("--plant mjcf" + std::string(kSmall) + " --frames g");
+  EXPECT_EQ(bad.status, 2) << bad.err;
+  EXPECT_NE(bad.err.find("needs --policy"), std::string::npos) << bad.err;
+  EXPECT_FALSE(fs::exists(dir_ / "work" / "g"));
+}
+
 }  // namespace

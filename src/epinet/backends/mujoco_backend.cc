@@ -48,7 +48,7 @@ void MujocoBackend::Prepare(Problem& pr) const {
   Settings& s = pr.settings;
   const mjModel* m = model_.get();
   if (plant_ == PlantKind::kMjcf) {
-    // The generic plant (docs/method.md §8): its "paper" model is forward Euler of this model's
+    // The generic plant (docs/method.md §9): its "paper" model is forward Euler of this model's
     // own linearisation at the operating point; W* is for MuJoCo's discrete linearisation.
     json info;
     info["model"] = path_;

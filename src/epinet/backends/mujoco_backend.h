@@ -35,7 +35,7 @@ class MujocoBackend final : public PlantBackend {
   const JointMapping& mapping() const { return map_; }
   const MujocoLinearization& linearization() const { return lin_; }
   const std::string& model_path() const { return path_; }
-  // Plant "mjcf": the refined operating point (docs/method.md §8); presets: qpos0, zero control.
+  // Plant "mjcf": the refined operating point (docs/method.md §9); presets: qpos0, zero control.
   const OperatingPoint& operating_point() const { return op_; }
 
  private:

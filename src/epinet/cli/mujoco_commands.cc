@@ -11,6 +11,8 @@
 #include "epinet/core/io.h"
 #include "epinet/jobs/learn_job.h"
 #include "epinet/jobs/gap_job.h"
+#include "epinet/jobs/mjcf_gap_job.h"
+#include "epinet/backends/mujoco_backend.h"
 #include "epinet/jobs/linearize_job.h"
 #include "epinet/mujoco/model.h"
 
@@ -50,6 +52,7 @@ struct GapFlags {
   std::string plant = "cartpole", config, out, model;
   std::optional<long long> seed;
   GapSettings gap;
+  MjcfGapSettings mjcf;
   bool no_plot = false, quiet = false;
 };
 
@@ -57,6 +60,23 @@ int DoGap(const GapFlags& f) {
   RouteMujocoWarningsToStderr();
   Config s;
   if (!f.config.empty()) s = ConfigFromFile(f.config, s);
+  if (f.plant == "mjcf") {  // the generic model's gap (docs/method.md §9)
+    s.plant = PlantKind::kMjcf;
+    s.backend = BackendKind::kMujoco;
+    if (!f.model.empty()) s.model = f.model;
+    if (f.seed) {
+      if (*f.seed < 0) throw ConfigError("--seed must be non-negative");
+      s.seed = static_cast<std::uint64_t>(*f.seed);
+    }
+    const std::string out =
+        f.out.empty() ? "runs/gap-mjcf-" + std::filesystem::path(s.model).stem().string() : f.out;
+    ResolveSettings(s);  // checks the config and the model before any work
+    CheckWritableOutput(out);
+    const MjcfGapResult r = RunMjcfGap(s, f.mjcf);
+    WriteMjcfGapOutputs(out, r);
+    if (!f.quiet) std::cout << MjcfGapSummary(r) << "  output     " << out << "/\n";
+    return 0;
+  }
   s.plant = ParsePlantKind(f.plant);
   s.backend = BackendKind::kMujoco;
   if (!f.model.empty()) s.model = f.model;
@@ -88,7 +108,9 @@ Subcommand AddGapCommand(CLI::App& app) {
       "learned on the linear model and W learned on MuJoCo (per training range) run noise-free from a grid\n"
       "of initial angles on the linear model and on MuJoCo; writes gap.csv, gap_trajectories.csv,\n"
       "openloop.csv, gap.json and gap.png.");
-  c->add_option("--plant", f->plant, "cartpole (the study) | pointmass (a sanity check: no gap expected)")
+  c->add_option("--plant", f->plant,
+                "cartpole (the study) | pointmass (a sanity check: no gap expected) | mjcf (--model FILE: W* of its "
+                "linearisation from a grid of perturbations of one joint, on MuJoCo and on the linearisation)")
       ->check(CLI::IsMember(PlantNames()))
       ->capture_default_str();
   c->add_option("--config", f->config, "JSON config (as for learn; backend is ignored: both are used)");
@@ -100,6 +122,9 @@ Subcommand AddGapCommand(CLI::App& app) {
                 "training ranges theta0_max (deg) of the controllers learned on MuJoCo, comma-separated")
       ->delimiter(',')
       ->capture_default_str();
+  c->add_option("--joint", f->mjcf.joint, "plant mjcf: the mapped joint to perturb (default: the first hinge)");
+  c->add_option("--max", f->mjcf.max, "plant mjcf: largest perturbation, deg (hinge) or m (slide); default 60 / 0.5");
+  c->add_option("--points", f->mjcf.points, "plant mjcf: grid points")->capture_default_str();
   c->add_option("--out", f->out, "output directory (default runs/gap-PLANT)");
   c->add_flag("--no-plot", f->no_plot, "do not run scripts/plot_gap.py");
   c->add_flag("--quiet", f->quiet, "print nothing on success");

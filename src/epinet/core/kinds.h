@@ -8,7 +8,7 @@
 
 namespace epinet {
 
-// The paper's two plants (docs/method.md §3, §4) and the generic MJCF plant (§8: any model's
+// The paper's two plants (docs/method.md §3, §4) and the generic MJCF plant (§9: any model's
 // slide/hinge joints about an operating point, MuJoCo backend only).
 enum class PlantKind { kPointMass, kCartPole, kMjcf };
 // Where the plant is simulated: the paper's linear Euler model, or a MuJoCo model.

@@ -10,6 +10,7 @@
 #include "epinet/setup/settings.h"
 #include "epinet/core/io.h"
 #include "epinet/core/math.h"
+#include "epinet/backends/mujoco_backend.h"
 #include "epinet/jobs/learn_job.h"
 #include "epinet/mujoco/model.h"
 #include "epinet/mujoco/plant.h"
@@ -132,10 +133,11 @@ Source LoadPolicy(const RenderJobSettings& job) {
   }
   if (c.plant != ParsePlantKind(job.plant))
     throw ConfigError(job.policy + " is a " + ToString(c.plant) + " policy, not " + job.plant);
-  c.backend = BackendKind::kLinear;  // only b and the shapes are needed here
+  if (c.plant != PlantKind::kMjcf) c.backend = BackendKind::kLinear;  // only b and the shapes are needed here
   c.lesion.reset();
   c.W0 = InitialPolicy::kZero;  // the policy is W; W0 is not needed
-  const Settings s = Resolve(c);
+  if (c.plant == PlantKind::kMjcf && !job.model.empty()) c.model = job.model;
+  const Settings s = ResolveSettings(c);
   Rng rng(s.seed);
   src.problem = BuildProblem(s, rng);
   const fs::path prob = dir / "problem.json";
@@ -195,20 +197,28 @@ std::vector<int> ParseUnitList(const std::string& text) {
 RenderJobResult RunRenderJob(const RenderJobSettings& job) {
   const PlantKind kind = ParsePlantKind(job.plant);
   const bool cart = kind == PlantKind::kCartPole;
+  const bool mjcf = kind == PlantKind::kMjcf;
+  if (mjcf && job.policy.empty())
+    throw ConfigError("render --plant mjcf needs --policy result.json (a policy learned with epinet learn --model FILE)");
   if (!(job.theta0_deg > -90 && job.theta0_deg < 90)) throw ConfigError("--theta0 must lie in (-90, 90) degrees");
   if (job.duration_s < 0 || job.duration_s > 3600) throw ConfigError("--duration must lie in [0, 3600] s");
 
   // Everything that can be checked without learning, before any work.
   const Settings learn_settings = job.policy.empty() ? LearningSettings(job) : Settings{};
   CheckOutputs(job.out, job.render.width, job.render.height);
-  const std::string model_path = job.model.empty() ? DefaultModelPath(ParsePlantKind(job.plant)) : job.model;
-  const MjModelPtr model = LoadMujocoModel(model_path);
-  const JointMapping mapping = ResolveMapping(model.get(), {}, {}, 2, cart ? 1 : 2);
+  std::optional<Source> loaded;
+  if (mjcf) loaded = LoadPolicy(job);
+  // The generic plant: its backend knows the mapping and the operating point.
+  std::unique_ptr<MujocoBackend> generic;
+  if (mjcf) generic = std::make_unique<MujocoBackend>(loaded->problem.settings);
+  const std::string model_path =
+      mjcf ? generic->model_path() : job.model.empty() ? DefaultModelPath(ParsePlantKind(job.plant)) : job.model;
+  const MjModelPtr model = mjcf ? generic->model() : LoadMujocoModel(model_path);
+  const JointMapping mapping = mjcf ? generic->mapping() : ResolveMapping(model.get(), {}, {}, 2, cart ? 1 : 2);
   if (job.out.fps * model->opt.timestep > 1.0 + 1e-9)
     throw ConfigError("--fps " + Format("%g", job.out.fps) + " exceeds the model's substep rate " +
                       Format("%g", 1.0 / model->opt.timestep) + "/s");
-  std::optional<Source> loaded;
-  if (!job.policy.empty()) loaded = LoadPolicy(job);
+  if (!job.policy.empty() && !loaded) loaded = LoadPolicy(job);
   const Settings& ps = loaded ? loaded->problem.settings : learn_settings;
   {
     std::set<int> seen;
@@ -221,21 +231,55 @@ RenderJobResult RunRenderJob(const RenderJobSettings& job) {
   RenderSettings rs = job.render;
   rs.target = ps.target;
   rs.target_tolerance = PointMassTaskBound(ps);
+  if (mjcf) {
+    rs.mapped_qpos_adr = mapping.qpos_adr;
+    rs.mapped_names = mapping.joint_names;
+    rs.mapped_origin.resize(mapping.m());
+    for (int i = 0; i < mapping.m(); ++i) {
+      rs.mapped_is_hinge.push_back(model->jnt_type[mapping.joints[i]] == mjJNT_HINGE);
+      rs.mapped_origin(i) = generic->operating_point().qpos(mapping.qpos_adr[i]);
+    }
+  }
   EpisodeRenderer renderer(model.get(), kind, rs);  // checks the size and the camera
 
   Source src = loaded ? std::move(*loaded) : LearnPolicy(learn_settings);
   const Problem& pr = src.problem;
   Eigen::VectorXd origin;
-  if (!cart) origin = pr.settings.target;
-  MujocoPlant plant(model, mapping, pr.b, pr.settings.dt, origin);
-  const double duration = job.duration_s > 0 ? job.duration_s : (cart ? 8.0 : 10.0);
+  if (!cart && !mjcf) origin = pr.settings.target;
+  std::unique_ptr<MujocoPlant> plant_ptr;
+  if (mjcf) {
+    Problem gp = pr;
+    generic->Prepare(gp);
+    gp.b = pr.b;
+    plant_ptr = generic->MakeMujocoPlant(gp);
+  } else {
+    plant_ptr = std::make_unique<MujocoPlant>(model, mapping, pr.b, pr.settings.dt, origin);
+  }
+  MujocoPlant& plant = *plant_ptr;
+  const double duration = job.duration_s > 0 ? job.duration_s : (cart || mjcf ? 8.0 : 10.0);
   const int T = std::max(1, static_cast<int>(std::lround(duration / pr.settings.dt)));
-  const Eigen::VectorXd Omega0 = TaskInitialState(pr, job.theta0_deg);
+  Eigen::VectorXd Omega0 = TaskInitialState(pr, job.theta0_deg);
+  if (mjcf) {
+    // A visible start: the first mapped hinge at --theta0 (else the first slide at 5 cm) from
+    // the operating pose; the learned policy is the linearisation's, so keep it small.
+    Omega0.setZero();
+    int first = -1;
+    for (int i = 0; i < mapping.m() && first < 0; ++i)
+      if (rs.mapped_is_hinge[i]) first = i;
+    if (first >= 0) Omega0(first) = job.theta0_deg * kDeg;
+    else Omega0(0) = 0.05;
+  }
 
   std::vector<RecordedEpisode> episodes;
   std::vector<TitleCard> cards;
   auto quality = [&](const RecordedEpisode& ep, bool fell) {
     if (ep.frames.empty()) return std::string();
+    if (mjcf) {
+      double mx = 0;
+      for (const RecordedFrame& f : ep.frames) mx = std::max(mx, renderer.TaskQuantity(f.qpos));
+      const double last = renderer.TaskQuantity(ep.frames.back().qpos);
+      return "max deviation " + Format("%.3g", mx) + ", final " + Format("%.2g", last);
+    }
     if (cart) {
       double mx = 0;
       for (const RecordedFrame& f : ep.frames) mx = std::max(mx, std::abs(f.qpos(mapping.qpos_adr[1])));

@@ -1,4 +1,4 @@
-// The operating point of a generic MJCF plant (docs/method.md §8): the pose and control about
+// The operating point of a generic MJCF plant (docs/method.md §9): the pose and control about
 // which Ψ = qpos − q* is measured, the model is linearised and the network's output is added to
 // the control. It starts from a keyframe (MJCF's convention for a nominal pose) or qpos0 with
 // zero control, and is refined to the nearest true equilibrium, qacc(q*, qvel = 0, ctrl*) = 0.

@@ -41,7 +41,7 @@ class MujocoPlant final : public Plant {
   const Eigen::VectorXd& state() const override { return Omega_; }
   void SetLesion(const std::vector<int>& units) override;
 
-  // Generic MJCF plant (docs/method.md §8): every episode starts from the full pose qpos (nq)
+  // Generic MJCF plant (docs/method.md §9): every episode starts from the full pose qpos (nq)
   // instead of qpos0, and ctrl = ctrl0 + b x (ctrl0: nu entries, the operating control; the
   // unmapped actuators hold theirs). Call before the first Reset that matters.
   // @throws std::invalid_argument on sizes.

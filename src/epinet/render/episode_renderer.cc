@@ -56,7 +56,14 @@ EpisodeRenderer::EpisodeRenderer(const mjModel* model, PlantKind kind, const Ren
   std::vector<int> slide_ids;
   const std::vector<int> slides = JointsOfType(model, mjJNT_SLIDE, &slide_ids);
   const std::vector<int> hinges = JointsOfType(model, mjJNT_HINGE);
-  if (kind == PlantKind::kCartPole) {
+  if (kind == PlantKind::kMjcf) {
+    // Generic model: nothing to look up; the overlays use settings.mapped_*.
+    if (s.mapped_origin.size() != static_cast<Eigen::Index>(s.mapped_qpos_adr.size()) ||
+        s.mapped_names.size() != s.mapped_qpos_adr.size() || s.mapped_is_hinge.size() != s.mapped_qpos_adr.size())
+      throw std::invalid_argument("EpisodeRenderer: inconsistent mapped joints");
+    for (int adr : s.mapped_qpos_adr)
+      if (adr < 0 || adr >= model->nq) throw std::invalid_argument("EpisodeRenderer: qpos address out of range");
+  } else if (kind == PlantKind::kCartPole) {
     if (slides.empty() || hinges.empty())
       throw ConfigError("a cart-pole model needs a slide joint (cart) and a hinge joint (pole)");
     slide_adr_ = slides[0];
@@ -158,6 +165,12 @@ Eigen::Vector3d EpisodeRenderer::BodyPosition(const Eigen::VectorXd& qpos) {
 double EpisodeRenderer::TaskQuantity(const Eigen::VectorXd& qpos) {
   if (qpos.size() != m_->nq) throw std::invalid_argument("qpos size is not the model's nq");
   if (kind_ == PlantKind::kCartPole) return qpos(hinge_adr_) * kRadToDeg;
+  if (kind_ == PlantKind::kMjcf) {  // largest deviation of a mapped joint from its operating pose
+    double d = 0.0;
+    for (size_t j = 0; j < settings_.mapped_qpos_adr.size(); ++j)
+      d = std::max(d, std::abs(qpos(settings_.mapped_qpos_adr[j]) - settings_.mapped_origin(j)));
+    return d;
+  }
   return (BodyPosition(qpos) - target_world_).norm();
 }
 
@@ -194,8 +207,9 @@ void EpisodeRenderer::FrameEpisodes(const std::vector<RecordedEpisode>& episodes
   const Eigen::Vector3d half = (0.5 * (hi - lo)).cwiseMax(0.25);
   const double tan_half = std::tan(0.5 * m_->vis.global.fovy * M_PI / 180.0);
   const double aspect = double(settings_.width) / settings_.height;
-  // Cart-pole: side view along +y (x to the right, z up). Point mass: top view (x right, y up).
-  const bool side = kind_ == PlantKind::kCartPole;
+  // Cart-pole and generic models: side view along +y (x to the right, z up). Point mass: top
+  // view (x right, y up).
+  const bool side = kind_ != PlantKind::kPointMass;
   const double h_half = half(0), v_half = side ? half(2) : half(1), depth = side ? half(1) : half(2);
   // Leave room for the overlays: the network bars take the bottom ~22 % of the frame, the info
   // block the top ~18 %.
@@ -283,6 +297,12 @@ void EpisodeRenderer::DrawOverlays(const RecordedEpisode& ep, size_t i, double x
   if (kind_ == PlantKind::kCartPole) {
     info.Add("theta", Format("%+.2f deg", f.qpos(hinge_adr_) * kRadToDeg));
     info.Add("cart", Format("%+.3f m", f.qpos(slide_adr_)));
+  } else if (kind_ == PlantKind::kMjcf) {  // each mapped joint's deviation from the operating pose
+    for (size_t j = 0; j < settings_.mapped_qpos_adr.size(); ++j) {
+      const double dq = f.qpos(settings_.mapped_qpos_adr[j]) - settings_.mapped_origin(j);
+      info.Add(settings_.mapped_names[j], settings_.mapped_is_hinge[j] ? Format("%+.3f deg", dq * kRadToDeg)
+                                                                      : Format("%+.4f m", dq));
+    }
   } else {
     info.Add("to target", Format("%.3f", (BodyPosition(f.qpos) - target_world_).norm()));
     info.Add("position", "(" + Format("%+.3f", f.qpos(slide_adr_)) + ", " + Format("%+.3f", f.qpos(slide2_adr_)) + ")");

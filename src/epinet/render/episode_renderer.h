@@ -35,6 +35,12 @@ struct RenderSettings {
   bool overlays = true;
   Eigen::Vector2d target{1.0, 0.0};  // point mass: target p_T in slide-joint coordinates
   double target_tolerance = 0.05;    // point mass: radius of the task's tolerance disc (the task's bound)
+  // Generic MJCF plant: the mapped joints (qpos address, name, hinge or slide) and their
+  // operating pose, for the overlay of each joint's deviation.
+  std::vector<int> mapped_qpos_adr;
+  std::vector<std::string> mapped_names;
+  std::vector<char> mapped_is_hinge;
+  Eigen::VectorXd mapped_origin;
 };
 
 // Limits of the frame size (llvmpipe's renderbuffer limit is far above this).

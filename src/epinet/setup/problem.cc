@@ -99,7 +99,7 @@ Eigen::VectorXd TaskInitialState(const Problem& pr, double theta0_deg) {
 
 namespace {
 
-// The generic MJCF plant's task (docs/method.md §8).
+// The generic MJCF plant's task (docs/method.md §9).
 TaskOutcome RunMjcfTaskCheck(const Problem& pr, Plant& plant, const Eigen::MatrixXd& W) {
   const Settings& s = pr.settings;
   const int m = s.m();

@@ -59,7 +59,7 @@ struct TaskOutcome {
   double max_abs_theta_deg = 0.0;  // cart-pole only
   double cost = 0.0;               // Σ c_t of the noise-free episode
   bool diverged = false;
-  // Generic MJCF plant (docs/method.md §8): final_error is ‖Ψ_T ./ s‖ / ‖Ψ_0 ./ s‖ (s the
+  // Generic MJCF plant (docs/method.md §9): final_error is ‖Ψ_T ./ s‖ / ‖Ψ_0 ./ s‖ (s the
   // initial spread), max_abs_theta_deg the largest hinge deviation; plus:
   bool fell = false;        // a hinge beyond fall_angle
   long limit_steps = 0;     // control steps with a clamped control or an active limit

@@ -266,7 +266,7 @@ Eigen::VectorXd Expand(const std::vector<double>& v, const Eigen::VectorXd& defa
   return Eigen::Map<const Eigen::VectorXd>(v.data(), size);
 }
 
-// The generic MJCF plant (docs/method.md §8): MuJoCo only, discount annealing from W0 = 0 with
+// The generic MJCF plant (docs/method.md §9): MuJoCo only, discount annealing from W0 = 0 with
 // small-signal data by default.
 Settings ResolveMjcf(const Config& c, Settings s, const ResolveOptions& options) {
   if (c.model.empty()) Fail("plant \"mjcf\" needs a model (--model FILE or config key \"model\")");

@@ -33,7 +33,7 @@ constexpr double kMujocoTol = 1e-3;
 constexpr double kMujocoSmallSignalTheta0Deg = 0.01;
 constexpr double kMujocoSmallSignalSigma2 = 1e-6;
 
-// Generic MJCF plant (docs/method.md §8) defaults, per mapped joint type: the half-width of
+// Generic MJCF plant (docs/method.md §9) defaults, per mapped joint type: the half-width of
 // the initial pose spread (rad for a hinge, m for a slide) and the exploration variance are
 // small-signal, so that the data stay in the model's linear regime and off its limits: at a
 // generic operating point the model's second-order terms leave a floor on ‖ΔH‖/‖H‖ that scales
@@ -86,7 +86,7 @@ struct Config {
   std::vector<std::string> joints;     // mapped joints in order; empty = all, in model order
   std::vector<std::string> actuators;  // mapped actuators; empty = all, in model order
   double fall_angle_deg = 90.0;        // cart-pole on MuJoCo: |θ| beyond this ends a run as "fell"
-  // Generic MJCF plant (plant "mjcf", docs/method.md §8).
+  // Generic MJCF plant (plant "mjcf", docs/method.md §9).
   std::string keyframe;                // operating pose: this keyframe, "" = qpos0
   // Cost weights: empty = the per-joint-type default, one value = every entry, else one per
   // entry (m for qpos/qvel, n for x/u). initial_spread: half-width per mapped joint.

@@ -1,0 +1,126 @@
+#include "epinet/jobs/mjcf_gap_job.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <limits>
+#include <sstream>
+
+#include "epinet/backends/mujoco_backend.h"
+#include "epinet/core/io.h"
+#include "epinet/core/math.h"
+#include "epinet/known_model/lqr.h"
+#include "epinet/models/linear_plant.h"
+#include "epinet/setup/problem.h"
+
+namespace epinet {
+
+MjcfGapResult RunMjcfGap(const Config& base, const MjcfGapSettings& g) {
+  Config c = base;
+  c.plant = PlantKind::kMjcf;
+  c.backend = BackendKind::kMujoco;
+  const Settings s = ResolveSettings(c);
+  if (g.points < 1 || g.points > 10000) throw ConfigError("--points must lie in [1, 10000]");
+  if (!(g.max >= 0) || !std::isfinite(g.max)) throw ConfigError("--max must be a non-negative number");
+  MujocoBackend backend(s);
+  const JointMapping& map = backend.mapping();
+  int j = -1;
+  if (!g.joint.empty()) {
+    for (int i = 0; i < map.m(); ++i)
+      if (map.joint_names[i] == g.joint) j = i;
+    if (j < 0) throw ConfigError("joint \"" + g.joint + "\" is not a mapped joint of " + s.model);
+  } else {
+    for (int i = 0; i < map.m() && j < 0; ++i)
+      if (s.joint_is_hinge[i]) j = i;
+    if (j < 0) j = 0;
+  }
+  const bool hinge = s.joint_is_hinge[j];
+  const double unit = hinge ? kDeg : 1.0;  // grid units → rad / m
+  const double max = g.max > 0 ? g.max : (hinge ? 60.0 : 0.5);
+
+  Rng rng(s.seed);
+  Problem pr = BuildProblem(s, rng);
+  backend.Prepare(pr);
+  const AugmentedSystem ref = pr.ReferenceSystem();
+  const Eigen::MatrixXd W = DiscountedDare(ref.A, ref.B, pr.cost.Q, pr.cost.R, s.gamma).W;
+  std::unique_ptr<MujocoPlant> mujoco = backend.MakeMujocoPlant(pr);
+  LinearPlant linear(pr.reference, pr.b, s.dt);
+  const int m = s.m(), steps = std::max(s.T, kMjcfTaskSteps);
+  const double fall = s.fall_angle_deg * kDeg;
+
+  MjcfGapResult res;
+  res.joint = map.joint_names[j];
+  res.unit = hinge ? "deg" : "m";
+  for (int k = 1; k <= g.points; ++k) {
+    const double delta = max * k / g.points;
+    for (int which = 0; which < 2; ++which) {
+      Plant& plant = which == 0 ? static_cast<Plant&>(*mujoco) : static_cast<Plant&>(linear);
+      Eigen::VectorXd Omega = Eigen::VectorXd::Zero(s.state_dim());
+      Omega(j) = delta * unit;
+      plant.Reset(Omega);
+      const LimitCounts l0 = plant.limit_counts();
+      MjcfGapRow row;
+      row.delta = delta;
+      row.plant = which == 0 ? "mujoco" : "linearised";
+      bool bad = false;
+      double dev = 0.0;
+      for (int t = 0; t < steps && !bad; ++t) {
+        Omega = plant.Step(W * Omega);
+        if (!Omega.allFinite() || Omega.norm() > s.divergence_bound) bad = true;
+        for (int i = 0; i < m && !bad; ++i)
+          if (s.joint_is_hinge[i] && std::abs(Omega(i)) > fall) bad = true;
+        if (!bad) dev = std::max(dev, std::abs(Omega(j)));
+      }
+      const LimitCounts l1 = plant.limit_counts();
+      row.limit_steps = (l1.ctrl_clamped - l0.ctrl_clamped) + (l1.joint_limit - l0.joint_limit);
+      row.final_rel = bad ? std::numeric_limits<double>::infinity() : Omega.head(m).norm() / (delta * unit);
+      row.max_abs_dev = bad ? std::numeric_limits<double>::infinity() : std::max(dev, delta * unit) / unit;
+      row.returned = !bad && row.limit_steps == 0 && row.final_rel <= kMjcfTaskFinalFraction;
+      res.rows.push_back(row);
+    }
+  }
+  nlohmann::json basins;
+  for (const char* p : {"mujoco", "linearised"}) {
+    double basin = 0.0;
+    for (const MjcfGapRow& r : res.rows) {
+      if (r.plant != p) continue;
+      if (!r.returned) break;
+      basin = r.delta;
+    }
+    basins[p] = basin;
+  }
+  res.summary = {{"model", s.model},
+                 {"joint", res.joint},
+                 {"unit", res.unit},
+                 {"max", max},
+                 {"points", g.points},
+                 {"steps", steps},
+                 {"controller", "W* of the mujoco_discrete linearisation at the operating point"},
+                 {"operating_point", pr.backend_info["operating_point"]},
+                 {"basin", basins}};
+  return res;
+}
+
+void WriteMjcfGapOutputs(const std::string& dir, const MjcfGapResult& r) {
+  EnsureDirectory(dir);
+  std::ostringstream csv;
+  csv << "delta_" << r.unit << ",plant,returned,final_rel,max_abs_dev_" << r.unit << ",limit_steps\n";
+  for (const MjcfGapRow& row : r.rows)
+    csv << CsvNumber(row.delta) << ',' << row.plant << ',' << (row.returned ? 1 : 0) << ',' << CsvNumber(row.final_rel)
+        << ',' << CsvNumber(row.max_abs_dev) << ',' << row.limit_steps << '\n';
+  WriteFileAtomic(dir + "/gap.csv", csv.str());
+  WriteFileAtomic(dir + "/gap.json", r.summary.dump(2) + "\n");
+}
+
+std::string MjcfGapSummary(const MjcfGapResult& r) {
+  char buf[256];
+  std::snprintf(buf, sizeof buf,
+                "epinet gap: %s, joint %s perturbed up to %g %s; W* of MuJoCo's linearisation returns from up to\n"
+                "  %g %s on MuJoCo, %g %s on the linearisation\n",
+                r.summary["model"].get<std::string>().c_str(), r.joint.c_str(), r.summary["max"].get<double>(),
+                r.unit.c_str(), r.summary["basin"]["mujoco"].get<double>(), r.unit.c_str(),
+                r.summary["basin"]["linearised"].get<double>(), r.unit.c_str());
+  return buf;
+}
+
+}  // namespace epinet
