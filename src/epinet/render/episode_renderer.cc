@@ -207,9 +207,10 @@ void EpisodeRenderer::FrameEpisodes(const std::vector<RecordedEpisode>& episodes
   const Eigen::Vector3d half = (0.5 * (hi - lo)).cwiseMax(0.25);
   const double tan_half = std::tan(0.5 * m_->vis.global.fovy * M_PI / 180.0);
   const double aspect = double(settings_.width) / settings_.height;
-  // Cart-pole and generic models: side view along +y (x to the right, z up). Point mass: top
-  // view (x right, y up).
-  const bool side = kind_ != PlantKind::kPointMass;
+  // Cart-pole: side view along +y (x to the right, z up). Point mass: top view (x right, y up).
+  // A generic model: the side view unless its moving parts spread more in y than in z (a
+  // planar arm or mass moving in the horizontal plane).
+  const bool side = kind_ == PlantKind::kCartPole || (kind_ == PlantKind::kMjcf && (hi - lo)(1) <= (hi - lo)(2));
   const double h_half = half(0), v_half = side ? half(2) : half(1), depth = side ? half(1) : half(2);
   // Leave room for the overlays: the network bars take the bottom ~22 % of the frame, the info
   // block the top ~18 %.
