@@ -37,6 +37,7 @@ void CheckWritableFile(const std::string& path) {
 
 int DoLinearize(const LinearizeFlags& f) {
   RouteMujocoWarningsToStderr();
+  if (f.model.empty() && f.plant == "mjcf") throw ConfigError("linearize --plant mjcf needs --model FILE");
   const std::string model = f.model.empty() ? DefaultModelPath(ParsePlantKind(f.plant)) : f.model;
   const std::string stem = std::filesystem::path(model).stem().string();
   const std::string out = f.out.empty() ? "runs/linearize-" + stem + ".json" : f.out;

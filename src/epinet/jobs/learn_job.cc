@@ -309,6 +309,12 @@ std::string LearnSummary(const LearnReport& rep) {
     const json& op = rep.problem.backend_info["operating_point"];
     o << "  operating  " << op["source"].get<std::string>() << ", refined to qacc = 0 (max |qacc| "
       << op["qacc_residual"].get<double>() << ", was " << op["given_qacc_residual"].get<double>() << ")\n";
+    const json& unmapped = rep.problem.backend_info["unmapped_joints"];
+    if (!unmapped.empty()) {
+      std::string names;
+      for (const auto& n : unmapped) names += (names.empty() ? "" : ", ") + n.get<std::string>();
+      o << "  WARNING    joints not in the state (simulated, not observed): " << names << "\n";
+    }
     if (rep.limits.ctrl_clamped + rep.limits.joint_limit > 0) {
       std::string names;
       for (const auto& [name, c] : rep.clamped_actuators) names += (names.empty() ? "" : ", ") + name + " clamped " + std::to_string(c);
