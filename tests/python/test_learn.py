@@ -192,3 +192,22 @@ def test_help_shows_docstrings():
     assert "Algorithm 1" in epinet.learn.__doc__
     assert "ndarray" in epinet.render_frames.__doc__ if hasattr(epinet, "render_frames") else True
     assert "Omega" in epinet.Plant.step.__doc__
+
+
+def test_model_alone_is_the_generic_mjcf_plant(cli, source_dir, tmp_path):
+    """learn(model=FILE) without plant= is `epinet learn --model FILE`: the generic MJCF plant on
+    MuJoCo, bit for bit the command line's W and operating point."""
+    model = source_dir / "tests" / "data" / "mjcf" / "off_axis_pole.xml"
+    out = tmp_path / "cli"
+    rc, _, err = run_cli(cli, "learn", "--model", model, "--seed", 3, "--out", out, "--quiet")
+    assert rc == 0, err
+    res = load_json(out / "result.json")
+    r = epinet.learn(model=str(model), seed=3)
+    assert r.problem["plant"] == "mjcf" and r.problem["backend"] == "mujoco"
+    assert r.status == res["status"] == "converged"
+    assert r.task_success and res["task_success"]
+    np.testing.assert_array_equal(r.W, matrix(res["W"]))
+    op = r.to_dict()["operating_point"]
+    np.testing.assert_array_equal(op["qpos"], res["operating_point"]["qpos"])
+    with pytest.raises(epinet.ConfigError, match="need --backend mujoco"):
+        epinet.learn(plant="cartpole", backend="linear", model=str(model))

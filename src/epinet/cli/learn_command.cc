@@ -26,19 +26,15 @@ Settings ResolveLearnSettings(const LearnFlags& f) {
   Config s;
   if (!f.config.empty()) s = ConfigFromFile(f.config, s);
   if (!f.plant.empty()) s.plant = ParsePlantKind(f.plant);
-  // --model without a plant (flag or config key) is the generic MJCF plant.
-  if (f.plant.empty() && !s.plant_set && !f.model.empty()) s.plant = PlantKind::kMjcf;
   if (!f.backend.empty()) {
     s.backend = ParseBackendKind(f.backend);
     s.backend_set = true;
   }
   if (!f.model.empty()) s.model = f.model;
   if (!f.keyframe.empty()) s.keyframe = f.keyframe;
-  if (s.plant == PlantKind::kMjcf && !s.backend_set) s.backend = BackendKind::kMujoco;
   if (!f.joints.empty()) s.joints = f.joints;
   if (!f.actuators.empty()) s.actuators = f.actuators;
-  if (s.plant != PlantKind::kMjcf && s.backend != BackendKind::kMujoco && (!s.model.empty() || !s.joints.empty() || !s.actuators.empty()))
-    throw ConfigError("--model, --joints and --actuators need --backend mujoco");
+  ApplyModelRules(s, f.plant.empty() && !f.model.empty());  // --model alone: the MJCF plant
   if (f.seed) {
     if (*f.seed < 0) throw ConfigError("--seed must be non-negative");
     s.seed = static_cast<std::uint64_t>(*f.seed);

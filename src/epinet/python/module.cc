@@ -26,6 +26,7 @@
 #include <vector>
 
 #include "epinet/backends/factory.h"
+#include "epinet/backends/mujoco_backend.h"
 #include "epinet/core/error.h"
 #include "epinet/core/io.h"
 #include "epinet/core/version.h"
@@ -89,11 +90,10 @@ Settings ResolveArgs(const RunArgs& a) {
     flags[key] = ToJson(item.second, key);
   }
   if (!flags.empty()) c = ConfigFromJson(flags, c);
-  // The check `epinet learn` makes on the merged config before Resolve (cli/learn_command.cc),
-  // with its message; tests/python/test_learn.py compares the two.
-  if (c.backend != BackendKind::kMujoco && (!c.model.empty() || !c.joints.empty() || !c.actuators.empty()))
-    throw ConfigError("--model, --joints and --actuators need --backend mujoco");
-  return Resolve(c);
+  // The rules `epinet learn` applies to its merged config (setup/settings.h); model= without
+  // plant= is the generic MJCF plant, as --model without --plant.
+  ApplyModelRules(c, a.plant.is_none() && !a.model.is_none());
+  return ResolveSettings(c);  // an MJCF plant's defaults depend on its model
 }
 
 py::dict ProblemDict(const Problem& pr) {
@@ -211,6 +211,13 @@ struct PyLearnResult {
     d["config"] = FromJson(SettingsToJson(p.problem.settings), true);
     d["problem"] = ProblemDict(p.problem);
     d["iterations"] = Iterations();
+    if (p.problem.settings.plant == PlantKind::kMjcf) {  // as result.json
+      d["operating_point"] = FromJson(p.problem.backend_info["operating_point"], true);
+      py::dict lim;
+      lim["ctrl_clamped_steps"] = p.limits.ctrl_clamped;
+      lim["joint_limit_steps"] = p.limits.joint_limit;
+      d["limits"] = lim;
+    }
     return d;
   }
 };

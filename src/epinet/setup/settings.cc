@@ -330,6 +330,14 @@ Settings ResolveMjcf(const Config& c, Settings s, const ResolveOptions& options)
 
 }  // namespace
 
+void ApplyModelRules(Config& c, bool model_without_plant) {
+  if (model_without_plant && !c.plant_set) c.plant = PlantKind::kMjcf;
+  if (c.plant == PlantKind::kMjcf && !c.backend_set) c.backend = BackendKind::kMujoco;
+  if (c.plant != PlantKind::kMjcf && c.backend != BackendKind::kMujoco &&
+      (!c.model.empty() || !c.joints.empty() || !c.actuators.empty()))
+    throw ConfigError("--model, --joints and --actuators need --backend mujoco");
+}
+
 Settings Resolve(const Config& c, const ResolveOptions& options) {
   Settings s;
   s.plant = c.plant;

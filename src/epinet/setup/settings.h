@@ -156,6 +156,13 @@ Config ConfigFromFile(const std::string& path, Config base = {});
 // Fills the defaults that depend on other keys (T, sigma2, tol, W0, theta0_max) and checks the
 // whole: T ≥ p, shapes, ranges.  @throws ConfigError.
 Settings Resolve(const Config& c, const ResolveOptions& options = {});
+
+// The model-mapping rules of `epinet learn` once its flags are on top of the config, shared with
+// the Python module: a model given without a plant (`model_without_plant`: a --model flag and no
+// --plant) is the generic MJCF plant unless the config names one; the MJCF plant runs on MuJoCo
+// unless a backend was named; a model, joints or actuators need the MuJoCo backend otherwise.
+// @throws ConfigError.
+void ApplyModelRules(Config& c, bool model_without_plant);
 json SettingsToJson(const Settings& s);
 
 }  // namespace epinet
