@@ -1,21 +1,39 @@
 // Time per policy iteration (episode + features + least-squares solve + greedy update) of the
-// point mass at n = 10 (T = 500), 20 (T = 2p = 1980) and 40 (T = 2p = 7140), by solver, and a
-// whole paper-settings `learn` of either plant. Counter H_eval_err: accuracy of the learned
-// H_{W} against the known-model one, so speed is compared at equal accuracy.
+// point mass at n = 10 (T = 500), 20, 30 and 40 (T = 2p), by solver, as the learner runs it: one
+// LeastSquares workspace per run, reserved before the first episode (docs/method.md §2). Counters:
+//   first_ms    the first iteration of a fresh workspace (after Reserve), timed on its own;
+//   solve_ms    the least-squares solve alone (minimum over the iterations);
+//   GFLOPs      the solve's flops over solve_ms, counting what the method used needs:
+//               Tp² + p³/3 for the Gram-matrix methods, 2Tp² − 2p³/3 for Householder QR;
+//   cond        the condition estimate, used_csne 1 if `auto` kept the fast path;
+//   H_eval_err  accuracy of the learned H_W against the known-model one (equal-accuracy
+//               comparison).
+// And the DGEMM rate of Eigen at 2000 × 2000 on 1 and 2 threads, and a whole paper-settings
+// `learn` of either plant.
 #include <benchmark/benchmark.h>
 
-#include "epinet/learning/greedy_policy.h"
-#include "epinet/setup/settings.h"
+#include <chrono>
+#include <thread>
+
 #include "epinet/jobs/learn_job.h"
 #include "epinet/known_model/lqr.h"
+#include "epinet/learning/greedy_policy.h"
+#include "epinet/learning/least_squares.h"
 #include "epinet/learning/policy_iteration.h"
-#include "epinet/setup/problem.h"
 #include "epinet/learning/quadratic_features.h"
+#include "epinet/setup/problem.h"
+#include "epinet/setup/settings.h"
 
 namespace epinet {
 namespace {
 
+using Clock = std::chrono::steady_clock;
+
 int PaperT(int n) { return n == 10 ? 500 : 2 * FeatureCount(2 * 2 + n + n); }
+
+double SolveFlops(double T, double p, LstsqSolver used) {
+  return used == LstsqSolver::kCSNE ? T * p * p + p * p * p / 3 : 2 * T * p * p - 2 * p * p * p / 3;
+}
 
 void BM_PolicyIteration(benchmark::State& state) {
   const int n = static_cast<int>(state.range(0));
@@ -37,25 +55,70 @@ void BM_PolicyIteration(benchmark::State& state) {
   ps.T = s.T;
   ps.solver = solver;
   EpisodeData data;
-  double err = 0.0;
-  for (auto _ : state) {
+  LeastSquares lstsq;
+  lstsq.Reserve(s.T, s.feature_count(), solver);
+  double err = 0.0, solve_s = 1e300, cond = 0.0;
+  LstsqSolver used = solver;
+  auto iteration = [&] {
     CollectEpisode(*plant, pr.cost, pr.D, W, ps, rng, data);
-    const LstsqResult ls = SolveLeastSquares(data.Phi, data.y, solver);
+    const auto t0 = Clock::now();
+    const LstsqResult& ls = lstsq.Solve(data.Phi, data.y, solver);
+    solve_s = std::min(solve_s, std::chrono::duration<double>(Clock::now() - t0).count());
     const Eigen::MatrixXd H = UnpackSymmetric(ls.theta, s.state_dim() + n);
     const Eigen::MatrixXd W_next = GreedyPolicy(H, n);
     benchmark::DoNotOptimize(W_next.data());
     err = (H - HW).norm() / HW.norm();
-  }
+    cond = ls.cond_estimate;
+    used = ls.used;
+  };
+  const auto t_first = Clock::now();
+  iteration();
+  const double first_s = std::chrono::duration<double>(Clock::now() - t_first).count();
+  solve_s = 1e300;
+  for (auto _ : state) iteration();
   state.counters["T"] = s.T;
   state.counters["p"] = s.feature_count();
   state.counters["H_eval_err"] = err;
+  state.counters["first_ms"] = first_s * 1e3;
+  state.counters["solve_ms"] = solve_s * 1e3;
+  state.counters["GFLOPs"] = SolveFlops(s.T, s.feature_count(), used) / solve_s / 1e9;
+  state.counters["cond"] = cond;
+  state.counters["used_csne"] = used == LstsqSolver::kCSNE ? 1 : 0;
+  state.counters["threads"] = lstsq.threads();
   state.SetLabel(ToString(solver));
 }
+constexpr long kAuto = static_cast<long>(LstsqSolver::kAuto), kQR = static_cast<long>(LstsqSolver::kQR),
+               kColPiv = static_cast<long>(LstsqSolver::kColPivQR), kNormal = static_cast<long>(LstsqSolver::kNormal),
+               kCholQR2 = static_cast<long>(LstsqSolver::kCholQR2);
 BENCHMARK(BM_PolicyIteration)
-    ->ArgsProduct({{10, 20}, {static_cast<long>(LstsqSolver::kQR), static_cast<long>(LstsqSolver::kColPivQR),
-                              static_cast<long>(LstsqSolver::kNormal)}})
-    ->Unit(benchmark::kMillisecond);
-BENCHMARK(BM_PolicyIteration)->Args({40, static_cast<long>(LstsqSolver::kQR)})->Unit(benchmark::kMillisecond)->Iterations(2);
+    ->ArgsProduct({{10, 20}, {kAuto, kQR, kColPiv, kNormal, kCholQR2}})
+    ->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_PolicyIteration)->ArgsProduct({{30}, {kAuto, kQR}})->Unit(benchmark::kMillisecond)->Iterations(3)->UseRealTime();
+BENCHMARK(BM_PolicyIteration)->Args({40, kAuto})->Unit(benchmark::kMillisecond)->Iterations(3)->UseRealTime();
+BENCHMARK(BM_PolicyIteration)->Args({40, kQR})->Unit(benchmark::kMillisecond)->Iterations(1)->UseRealTime();
+
+// C = A B at 2000 × 2000 with Eigen, the columns of C split over `threads` std::threads: the
+// matrix-multiply rate the Gram-matrix kernels can reach on this machine.
+void BM_Dgemm(benchmark::State& state) {
+  const int threads = static_cast<int>(state.range(0));
+  const Eigen::Index m = 2000;
+  const Eigen::MatrixXd A = Eigen::MatrixXd::Random(m, m), B = Eigen::MatrixXd::Random(m, m);
+  Eigen::MatrixXd C(m, m);
+  for (auto _ : state) {
+    std::vector<std::thread> pool;
+    for (int t = 1; t < threads; ++t)
+      pool.emplace_back([&, t] {
+        const Eigen::Index b = m * t / threads, e = m * (t + 1) / threads;
+        C.middleCols(b, e - b).noalias() = A * B.middleCols(b, e - b);
+      });
+    C.leftCols(m / threads).noalias() = A * B.leftCols(m / threads);
+    for (auto& th : pool) th.join();
+    benchmark::DoNotOptimize(C.data());
+  }
+  state.counters["GFLOPs"] =
+      benchmark::Counter(2.0 * m * m * m * static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
+}
+BENCHMARK(BM_Dgemm)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 void BM_Learn(benchmark::State& state) {
   Config s;
@@ -71,7 +134,7 @@ void BM_Learn(benchmark::State& state) {
   state.counters["episodes"] = episodes;
   state.SetLabel(ToString(s.plant));
 }
-BENCHMARK(BM_Learn)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Learn)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 }  // namespace
 }  // namespace epinet

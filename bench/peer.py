@@ -1,15 +1,28 @@
 #!/usr/bin/python3
-"""NumPy peer of one epinet policy iteration (point mass, docs/method.md §2–3).
+"""NumPy / SciPy peers of one epinet policy iteration (point mass, docs/method.md §2–3).
 
 Same problem as bench_learner's BM_PolicyIteration: an episode of T steps under W = W*/2 with
-exploration, the quadratic Bellman features, numpy.linalg.lstsq (LAPACK gelsd), the greedy
-update. Prints one JSON line per n: seconds per iteration and H_eval_err against the known H_W.
+exploration, the quadratic Bellman features, a least-squares solve, the greedy update. Methods:
+
+  numpy_lstsq   the whole iteration with numpy.linalg.lstsq (LAPACK gelsd, SVD based);
+  qr_multiply   the solve alone: column equilibration A = Φ D⁻¹, scipy.linalg.qr_multiply
+                (dgeqrf + dormqr: Qᵀy without forming Q), solve_triangular, θ = D⁻¹x — the
+                algorithm of epinet's `qr` solver on LAPACK;
+  gelsy         the solve alone: scipy.linalg.lstsq(lapack_driver='gelsy').
+
+Prints a JSON line with the BLAS in use and the DGEMM rate of numpy.matmul at 2000 × 2000, then
+one JSON line per (n, method): minimum seconds over the repetitions and H_eval_err against the
+known H_W.   Usage: peer.py [--methods a,b] [--reps k] n...
 """
+import argparse
+import ctypes
 import json
-import sys
+import os
 import time
 
 import numpy as np
+import scipy
+import scipy.linalg as sla
 
 
 def point_mass(n, rng):
@@ -64,7 +77,8 @@ def features(Z, iu, scale):
     return Z[:, iu[0]] * Z[:, iu[1]] * scale
 
 
-def one_iteration(A, B, Q, R, W, gamma, sigma2, T, rng):
+def episode(A, B, Q, R, W, gamma, sigma2, T, rng):
+    """The Bellman regression (Φ, c) of one episode under W with exploration."""
     ns, n = B.shape
     N = ns + n
     iu = np.triu_indices(N)
@@ -82,33 +96,104 @@ def one_iteration(A, B, Q, R, W, gamma, sigma2, T, rng):
         Zn[t, :ns], Zn[t, ns:] = nxt, W @ nxt
         Om = nxt
     Phi = features(Z, iu, scale) - gamma * features(Zn, iu, scale)
-    theta = np.linalg.lstsq(Phi, c, rcond=None)[0]
+    return Phi, c
+
+
+def unpack(theta, N):
+    iu = np.triu_indices(N)
     H = np.zeros((N, N))
     H[iu] = theta
-    H = H + H.T - np.diag(np.diag(H))
-    W_next = -np.linalg.solve(H[ns:, ns:], H[ns:, :ns])
-    return H, W_next
+    return H + H.T - np.diag(np.diag(H))
+
+
+def greedy(H, ns):
+    return -np.linalg.solve(H[ns:, ns:], H[ns:, :ns])
+
+
+def solve_numpy(Phi, c):
+    return np.linalg.lstsq(Phi, c, rcond=None)[0]
+
+
+def solve_qr_multiply(A, c):
+    """A is a Fortran-ordered copy of Φ and is overwritten."""
+    scale = np.linalg.norm(A, axis=0)
+    scale[~(scale > 0) | ~np.isfinite(scale)] = 1.0
+    A /= scale
+    qtc, R = sla.qr_multiply(A, c, mode="right", overwrite_a=True)
+    x = sla.solve_triangular(R, qtc, lower=False, check_finite=False)
+    return x / scale
+
+
+def solve_gelsy(A, c):
+    return sla.lstsq(A, c, lapack_driver="gelsy", overwrite_a=True, check_finite=False)[0]
+
+
+def blas_info():
+    try:
+        lib = ctypes.CDLL("libopenblas.so.0")
+        lib.openblas_get_corename.restype = ctypes.c_char_p
+        return "OpenBLAS %s core, %d threads" % (lib.openblas_get_corename().decode(), lib.openblas_get_num_threads())
+    except (OSError, AttributeError):
+        return "not OpenBLAS"
+
+
+def dgemm_rate(m=2000, reps=5):
+    rng = np.random.default_rng(0)
+    a, b = rng.standard_normal((m, m)), rng.standard_normal((m, m))
+    best = float("inf")
+    for _ in range(reps):
+        t0 = time.perf_counter()
+        a @ b
+        best = min(best, time.perf_counter() - t0)
+    return 2.0 * m ** 3 / best / 1e9
 
 
 def main():
-    sizes = [int(a) for a in sys.argv[1:]] or [10, 20]
+    ap = argparse.ArgumentParser()
+    ap.add_argument("sizes", nargs="*", type=int, default=[10, 20])
+    ap.add_argument("--methods", default="numpy_lstsq,qr_multiply,gelsy")
+    ap.add_argument("--reps", type=int, default=0, help="repetitions (default: 5 for p < 1000, else 2)")
+    ap.add_argument("--max-numpy-n", type=int, default=20, help="numpy_lstsq only up to this n")
+    args = ap.parse_args()
+    methods = args.methods.split(",")
+    print(json.dumps({"peer": "numpy %s, scipy %s" % (np.__version__, scipy.__version__), "blas": blas_info(),
+                      "OPENBLAS_CORETYPE": os.environ.get("OPENBLAS_CORETYPE", "(unset)"),
+                      "dgemm_gflops": dgemm_rate()}), flush=True)
     rng = np.random.default_rng(1)
-    for n in sizes:
+    for n in args.sizes:
         A, B, Q, R = point_mass(n, rng)
         gamma, sigma2 = 0.99, 0.01
-        N = 4 + 2 * n
+        ns, N = 4 + n, 4 + 2 * n
         p = N * (N + 1) // 2
         T = 500 if n == 10 else 2 * p
         W = 0.5 * dare(A, B, Q, R, gamma)
         HW = q_function(A, B, Q, R, W, gamma)
-        reps = 5 if n <= 10 else 2
-        times, err = [], 0.0
-        for _ in range(reps):
-            t0 = time.perf_counter()
-            H, _ = one_iteration(A, B, Q, R, W, gamma, sigma2, T, rng)
-            times.append(time.perf_counter() - t0)
-            err = np.linalg.norm(H - HW) / np.linalg.norm(HW)
-        print(json.dumps({"n": n, "T": T, "p": p, "seconds": min(times), "H_eval_err": err}), flush=True)
+        reps = args.reps or (5 if p < 1000 else 2)
+        err = lambda theta: float(np.linalg.norm(unpack(theta, N) - HW) / np.linalg.norm(HW))
+        if "numpy_lstsq" in methods and n <= args.max_numpy_n:
+            best, e = float("inf"), 0.0
+            for _ in range(reps):  # the whole iteration, as bench_learner times it
+                t0 = time.perf_counter()
+                Phi, c = episode(A, B, Q, R, W, gamma, sigma2, T, rng)
+                theta = solve_numpy(Phi, c)
+                greedy(unpack(theta, N), ns)
+                best = min(best, time.perf_counter() - t0)
+                e = err(theta)
+            print(json.dumps({"n": n, "T": T, "p": p, "method": "numpy_lstsq", "what": "iteration",
+                              "seconds": best, "H_eval_err": e}), flush=True)
+        Phi, c = episode(A, B, Q, R, W, gamma, sigma2, T, rng)
+        for name, fn in (("qr_multiply", solve_qr_multiply), ("gelsy", solve_gelsy)):
+            if name not in methods:
+                continue
+            best, e = float("inf"), 0.0
+            for _ in range(1 if (name == "gelsy" and p > 3000) else reps):
+                Af = np.array(Phi, order="F", copy=True)  # a fresh copy, untimed (the solvers overwrite it)
+                t0 = time.perf_counter()
+                theta = fn(Af, c)
+                best = min(best, time.perf_counter() - t0)
+                e = err(theta)
+            print(json.dumps({"n": n, "T": T, "p": p, "method": name, "what": "solve",
+                              "seconds": best, "H_eval_err": e}), flush=True)
 
 
 if __name__ == "__main__":

@@ -1,41 +1,81 @@
 #!/usr/bin/env bash
-# bench/run.sh [BUILD_DIR] — learner benchmarks side by side with the NumPy peer.
-# Prints per-iteration times at n = 10, 20 (and 40 for the C++ side), the ratio against
-# numpy.linalg.lstsq on the same regression, the accuracy (H_eval_err) of both, and the
-# paper-settings learn times. Needs a Release build (cmake --workflow --preset release).
+# bench/run.sh [BUILD_DIR] — the learner's per-iteration benchmark side by side with the
+# NumPy/SciPy peer (bench/peer.py), in one run. Prints, at n = 10, 20, 30, 40 (point mass,
+# T = 500 at n = 10, else 2p):
+#   * epinet's whole policy iteration with `auto` and with `qr` (bench_learner), its first
+#     iteration against the later ones, the solve alone and its GFLOP/s against the machine's
+#     measured DGEMM rate (the better of Eigen on 2 threads and numpy.matmul on OpenBLAS);
+#   * SciPy's solve alone, qr_multiply + solve_triangular and lstsq(gelsy), on Debian's OpenBLAS,
+#     and the ratios of their times to epinet's whole iteration;
+#   * the accuracy H_eval_err of every method against the known H_W;
+#   * the paper-settings learn times.
+# The peer runs with OPENBLAS_CORETYPE unset for its command alone (OpenBLAS then picks its
+# kernel for the CPU); tests and the C++ side never depend on it. Both run under `nice`, as the
+# machine may be shared: compare minima, and see the load printed first.
+# Needs a Release build (cmake --workflow --preset release) and Debian's python3-numpy,
+# python3-scipy and libopenblas0-pthread (./setup.sh installs them).
 set -euo pipefail
 here=$(cd "$(dirname "$0")" && pwd)
 build=${1:-$here/../build/release}
 bin=$build/bench_learner
 [ -x "$bin" ] || { echo "bench/run.sh: $bin not found; build first: cmake --workflow --preset release" >&2; exit 2; }
 py=/usr/bin/python3
-$py -c 'import numpy' 2>/dev/null || { echo "bench/run.sh: Debian's python3-numpy is missing (./setup.sh installs it)" >&2; exit 2; }
+$py -c 'import numpy, scipy' 2>/dev/null ||
+  { echo "bench/run.sh: Debian's python3-numpy / python3-scipy is missing (./setup.sh installs them)" >&2; exit 2; }
+sizes=${EPINET_BENCH_SIZES:-"10 20 30 40"}
 
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
-"$bin" --benchmark_format=json --benchmark_out="$tmp/cpp.json" --benchmark_out_format=json \
-  --benchmark_filter='BM_PolicyIteration/(10|20)/0|BM_PolicyIteration/40|BM_Learn' > /dev/null
-"$py" "$here/peer.py" 10 20 > "$tmp/peer.jsonl"
-blas=$(readlink -f /usr/lib/x86_64-linux-gnu/libblas.so.3 2>/dev/null || echo unknown)
-"$py" - "$tmp/cpp.json" "$tmp/peer.jsonl" "$blas" <<'PY'
+echo "load before: $(cut -d' ' -f1-3 /proc/loadavg) on $(nproc) cores"
+filter="BM_PolicyIteration/($(echo $sizes | tr ' ' '|'))/[01]/|BM_Dgemm|BM_Learn"
+nice -n 5 "$bin" --benchmark_format=json --benchmark_out="$tmp/cpp.json" --benchmark_out_format=json \
+  --benchmark_filter="$filter" > /dev/null
+env -u OPENBLAS_CORETYPE nice -n 5 "$py" "$here/peer.py" $sizes > "$tmp/peer.jsonl"
+echo "load after:  $(cut -d' ' -f1-3 /proc/loadavg)"
+"$py" - "$tmp/cpp.json" "$tmp/peer.jsonl" <<'PY'
 import json, sys
 cpp = json.load(open(sys.argv[1]))["benchmarks"]
-peer = {d["n"]: d for d in map(json.loads, open(sys.argv[2]))}
-print(f"NumPy peer BLAS: {sys.argv[3]}")
-print(f"{'case':<34}{'epinet ms':>11}{'numpy ms':>11}{'ratio':>8}{'H_err epinet':>14}{'H_err numpy':>13}")
+lines = [json.loads(l) for l in open(sys.argv[2])]
+info, peer = lines[0], {(d["n"], d["method"]): d for d in lines[1:]}
+ms = lambda b: b["real_time"] if b["time_unit"] == "ms" else b["real_time"] / 1e6
+pi = {}
 for b in cpp:
-    name = b["name"]
-    ms = b["real_time"] if b["time_unit"] == "ms" else b["real_time"] / 1e6
-    if name.startswith("BM_PolicyIteration"):
-        n = int(name.split("/")[1])
-        label = f"policy iteration n={n} T={int(b['T'])}"
-        if n in peer:
-            p = peer[n]
-            print(f"{label:<34}{ms:>11.2f}{p['seconds']*1e3:>11.1f}{p['seconds']*1e3/ms:>7.1f}x"
-                  f"{b['H_eval_err']:>14.2e}{p['H_eval_err']:>13.2e}")
-        else:
-            print(f"{label:<34}{ms:>11.2f}{'-':>11}{'-':>8}{b['H_eval_err']:>14.2e}{'-':>13}")
-    elif name.startswith("BM_Learn"):
-        print(f"{'learn ' + b['label'] + ' (paper settings)':<34}{ms:>11.2f}{'':>11}{'':>8}"
-              f"{'W_rel_err ' + format(b['W_rel_err'], '.1e'):>27}")
+    if b["name"].startswith("BM_PolicyIteration"):
+        n = int(b["name"].split("/")[1])
+        pi[(n, b["label"])] = b
+eigen = {int(b["name"].split("/")[1]): b["GFLOPs"] / 1e9 for b in cpp if b["name"].startswith("BM_Dgemm")}
+dgemm = max([info["dgemm_gflops"]] + list(eigen.values()))
+print(f"peer: {info['peer']}, BLAS {info['blas']}, OPENBLAS_CORETYPE {info['OPENBLAS_CORETYPE']}")
+print("DGEMM 2000x2000 GFLOP/s: Eigen " + ", ".join(f"{t} thread(s) {g:.1f}" for t, g in sorted(eigen.items())) +
+      f"; numpy.matmul (OpenBLAS) {info['dgemm_gflops']:.1f}; machine rate used below: {dgemm:.1f}")
+print()
+print("one policy iteration, point mass (ms; ratios = peer solve time / epinet auto whole iteration)")
+hdr = (f"{'n':>3}{'T':>6}{'p':>6} | {'auto':>8}{'first/x':>8}{'solve':>8}{'GF/s':>7}{'%DGEMM':>7}{'qr':>9} |"
+       f"{'qr_mult':>9}{'gelsy':>9}{'x qr_m':>7}{'x gelsy':>8} | {'H_err auto':>10}{'qr':>9}{'qr_mult':>9}{'gelsy':>9}")
+print(hdr)
+for n in sorted({k[0] for k in pi}):
+    a, q = pi.get((n, "auto")), pi.get((n, "qr"))
+    if a is None:
+        continue
+    qm, gy = peer.get((n, "qr_multiply")), peer.get((n, "gelsy"))
+    t = ms(a)
+    f = lambda d: f"{d['seconds'] * 1e3:>9.1f}" if d else f"{'-':>9}"
+    r = lambda d, w: f"{d['seconds'] * 1e3 / t:>{w}.2f}" if d else f"{'-':>{w}}"
+    e = lambda d, k="H_eval_err": f"{d[k]:>9.1e}" if d else f"{'-':>9}"
+    print(f"{n:>3}{int(a['T']):>6}{int(a['p']):>6} | {t:>8.1f}{a['first_ms'] / t:>8.2f}{a['solve_ms']:>8.1f}"
+          f"{a['GFLOPs']:>7.1f}{100 * a['GFLOPs'] / dgemm:>6.0f}%{ms(q) if q else float('nan'):>9.1f} |"
+          f"{f(qm)}{f(gy)}{r(qm, 7)}{r(gy, 8)} | {a['H_eval_err']:>10.1e}{e(q)}{e(qm)}{e(gy)}")
+    if not a["used_csne"]:
+        print(f"    (n = {n}: auto fell back to qr)")
+for n in sorted({k[0] for k in peer if k[1] == "numpy_lstsq"}):
+    d = peer[(n, "numpy_lstsq")]
+    print(f"numpy.linalg.lstsq whole iteration n = {n}: {d['seconds'] * 1e3:.1f} ms, H_eval_err {d['H_eval_err']:.1e}")
+other = sorted(k for k in pi if k[1] not in ("auto", "qr"))
+if other:
+    print("other solvers (whole iteration ms, H_eval_err): " +
+          "; ".join(f"n={n} {s} {ms(pi[(n, s)]):.1f} {pi[(n, s)]['H_eval_err']:.0e}" for n, s in other))
+for b in cpp:
+    if b["name"].startswith("BM_Learn"):
+        print(f"whole learn, {b['label']}, paper settings: {ms(b):.1f} ms, {int(b['episodes'])} episodes, "
+              f"W_rel_err {b['W_rel_err']:.1e}")
 PY

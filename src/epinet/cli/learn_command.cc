@@ -61,8 +61,8 @@ Subcommand AddLearnCommand(CLI::App& app) {
   learn->add_option("--config", flags->config,
                     "JSON config; every key optional, defaults = the paper's values. Keys: plant, "
                     "backend, n, dt, gamma, T, sigma2, seed, tol, max_iter, W0 (\"zero\" | \"nominal\" | "
-                    "\"paper\" | matrix), lesion {units: [...], at: k | \"converged\"}, solver (qr | "
-                    "colpiv_qr | normal), divergence_bound, theta0_max (deg), target, physics; MuJoCo backend: model, "
+                    "\"paper\" | matrix), lesion {units: [...], at: k | \"converged\"}, solver (auto | qr | "
+                    "colpiv_qr | csne | cholqr2 | normal), divergence_bound, theta0_max (deg), target, physics; MuJoCo backend: model, "
                     "joints, actuators, fall_angle (deg, default 90); learner strategy: strategy (paper = "
                     "Algorithm 1 | anneal = discount annealing, learns from W0 = \"zero\" | reuse = "
                     "off-policy sample reuse), recover (fall back to annealing when the data show the "

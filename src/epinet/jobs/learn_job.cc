@@ -177,14 +177,14 @@ void WriteLearnOutputs(const std::string& dir, const LearnReport& rep) {
   WriteFileAtomic(d + "problem.json", prob.dump(2) + "\n");
 
   std::ostringstream csv;
-  csv << "k,gamma,samples,W_rel_err,dH_rel,H_eval_err,J_ratio,episode_cost,lesioned,rank,cond_estimate,seconds\n";
+  csv << "k,gamma,samples,W_rel_err,dH_rel,H_eval_err,J_ratio,episode_cost,lesioned,rank,cond_estimate,seconds,solver\n";
   for (size_t i = 0; i < rep.learn.history.size(); ++i) {
     const IterationRecord& r = rep.learn.history[i];
     const IterationMetrics& m = rep.metrics[i];
     csv << r.k << ',' << CsvNumber(r.gamma) << ',' << r.samples << ',' << CsvNumber(m.W_rel_err) << ','
         << CsvNumber(r.dH_rel) << ',' << CsvNumber(m.H_eval_err) << ',' << CsvNumber(m.J_ratio) << ','
         << CsvNumber(r.episode_cost) << ',' << (r.lesioned ? 1 : 0) << ',' << r.rank << ','
-        << CsvNumber(r.cond_estimate) << ',' << CsvNumber(r.seconds) << '\n';
+        << CsvNumber(r.cond_estimate) << ',' << CsvNumber(r.seconds) << ',' << ToString(r.solver_used) << '\n';
   }
   WriteFileAtomic(d + "iterations.csv", csv.str());
 

@@ -2,4 +2,4 @@
 epinet_add_layer(learning
   SOURCES quadratic_features.cc least_squares.cc greedy_policy.cc learn_result.cc policy_iteration.cc
           transitions.cc discount_annealing.cc sample_reuse.cc strategy.cc
-  DEPS epinet_core)
+  DEPS epinet_core Threads::Threads)

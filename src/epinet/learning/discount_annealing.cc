@@ -204,6 +204,7 @@ LearnResult RunDiscountAnnealing(Plant& plant, const CostWeights& cost, const In
     const Evaluation ev = EvaluatePolicy(buf, W, gamma, ps.solver);
     rec.rank = ev.ls.rank;
     rec.cond_estimate = ev.ls.cond_estimate;
+    rec.solver_used = ev.ls.used;
     if (!ev.ls.full_rank) {
       result.status = LearnStatus::kRankDeficient;
       result.message = where + "the regression has rank " + std::to_string(ev.ls.rank) + " < p = " +

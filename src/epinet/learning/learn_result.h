@@ -34,7 +34,7 @@ struct PolicyIterationSettings {
   double tol = 1e-6;     // stop when ‖H_k − H_{k−1}‖_F ≤ tol ‖H_k‖_F
   int max_iter = 50;
   double divergence_bound = 1e8;  // ‖Ω‖ beyond this ends the run as "diverged"
-  LstsqSolver solver = LstsqSolver::kQR;
+  LstsqSolver solver = LstsqSolver::kAuto;
   std::optional<LesionSchedule> lesion;
   // Optional task failure (e.g. the pole past 90° on MuJoCo): ends the run as "fell".
   std::function<bool(const Eigen::VectorXd&)> fell;
@@ -52,6 +52,7 @@ struct IterationRecord {
   bool lesioned = false;
   int rank = 0;                // numerical rank of Φ
   double cond_estimate = 0.0;  // max|R_ii| / min|R_ii| of the equilibrated Φ
+  LstsqSolver solver_used = LstsqSolver::kQR;  // the solver that produced H (auto resolved)
   double seconds = 0.0;
 };
 

@@ -1,69 +1,688 @@
 #include "epinet/learning/least_squares.h"
 
 #include <algorithm>
+#include <atomic>
+#include <chrono>
 #include <cmath>
+#include <condition_variable>
+#include <cstdint>
+#include <cstdlib>
+#include <exception>
 #include <limits>
+#include <mutex>
 #include <stdexcept>
+#include <thread>
 
 namespace epinet {
 
 const char* ToString(LstsqSolver s) {
   switch (s) {
+    case LstsqSolver::kAuto: return "auto";
     case LstsqSolver::kQR: return "qr";
     case LstsqSolver::kColPivQR: return "colpiv_qr";
+    case LstsqSolver::kCSNE: return "csne";
+    case LstsqSolver::kCholQR2: return "cholqr2";
     case LstsqSolver::kNormal: return "normal";
   }
   return "unknown";
 }
 
 LstsqSolver ParseLstsqSolver(const std::string& name) {
+  if (name == "auto") return LstsqSolver::kAuto;
   if (name == "qr") return LstsqSolver::kQR;
   if (name == "colpiv_qr") return LstsqSolver::kColPivQR;
+  if (name == "csne") return LstsqSolver::kCSNE;
+  if (name == "cholqr2") return LstsqSolver::kCholQR2;
   if (name == "normal") return LstsqSolver::kNormal;
-  throw std::invalid_argument("unknown solver \"" + name + "\" (expected qr, colpiv_qr or normal)");
+  throw std::invalid_argument("unknown solver \"" + name + "\" (expected one of " + LstsqSolverNames() + ")");
 }
 
-LstsqResult SolveLeastSquares(Eigen::MatrixXd& Phi, const Eigen::VectorXd& y, LstsqSolver solver) {
-  const Eigen::Index T = Phi.rows(), p = Phi.cols();
-  const double eps = std::numeric_limits<double>::epsilon();
-  LstsqResult out;
-  // Column equilibration: the features of Ψ, ν, x and u differ by orders of magnitude.
-  Eigen::VectorXd scale = Phi.colwise().norm().transpose();
-  for (Eigen::Index j = 0; j < p; ++j) {
-    if (!(scale(j) > 0.0) || !std::isfinite(scale(j))) scale(j) = 1.0;
-    Phi.col(j) /= scale(j);
+const char* LstsqSolverNames() { return "auto, qr, colpiv_qr, csne, cholqr2, normal"; }
+
+namespace {
+thread_local int t_default_threads = 0;  // ScopedLstsqThreads
+}  // namespace
+
+ScopedLstsqThreads::ScopedLstsqThreads(int threads) : previous_(t_default_threads) {
+  if (threads < 0) throw std::invalid_argument("ScopedLstsqThreads: threads must be >= 0");
+  t_default_threads = threads;
+}
+ScopedLstsqThreads::~ScopedLstsqThreads() { t_default_threads = previous_; }
+
+namespace lstsq_internal {
+
+// A fixed set of helper threads that run the tasks of one job together with the calling thread.
+//
+// Run(n, task, ctx) calls task(ctx, i) for every i in [0, n) exactly once and returns when all
+// calls have returned. Tasks are handed out one at a time from a ticket that packs the job's
+// generation with the next index, so a helper that wakes up late can neither take a task of a
+// later job nor delay the caller: the caller runs every task no helper has taken and then waits
+// only for tasks that are actually running. An exception thrown by a task is rethrown by Run
+// (the remaining tasks still run).
+class TaskTeam {
+ public:
+  using Task = void (*)(void* ctx, Eigen::Index i);
+
+  explicit TaskTeam(int threads) {
+    for (int k = 1; k < threads; ++k) helpers_.emplace_back([this] { HelperLoop(); });
   }
-  auto finish_from_diag = [&](const Eigen::VectorXd& d) {
-    const double dmax = d.size() ? d.maxCoeff() : 0.0;
-    const double thresh = dmax * static_cast<double>(std::max(T, p)) * eps;
-    out.rank = static_cast<int>((d.array() > thresh).count());
-    out.cond_estimate = (d.size() && d.minCoeff() > 0.0) ? dmax / d.minCoeff()
-                                                         : std::numeric_limits<double>::infinity();
-    out.full_rank = (T >= p) && out.rank == p;
-  };
+  ~TaskTeam() {
+    {
+      std::lock_guard<std::mutex> lock(mu_);
+      stop_ = true;
+    }
+    wake_.notify_all();
+    for (std::thread& t : helpers_) t.join();
+  }
+  TaskTeam(const TaskTeam&) = delete;
+  TaskTeam& operator=(const TaskTeam&) = delete;
+
+  int size() const { return static_cast<int>(helpers_.size()) + 1; }
+
+  void Run(Eigen::Index n, Task task, void* ctx) {
+    if (n <= 0) return;
+    std::uint32_t gen;
+    {
+      std::lock_guard<std::mutex> lock(mu_);
+      gen = ++generation_;
+      task_ = task;
+      ctx_ = ctx;
+      n_ = static_cast<std::uint32_t>(n);
+      done_.store(0, std::memory_order_relaxed);
+      error_ = nullptr;
+      ticket_.store(static_cast<std::uint64_t>(gen) << 32, std::memory_order_release);
+    }
+    wake_.notify_all();
+    Work(gen, task, ctx, static_cast<std::uint32_t>(n));
+    // Wait for the tasks still running on helpers: spin briefly, then sleep.
+    for (int spin = 0; spin < 4000; ++spin)
+      if (done_.load(std::memory_order_acquire) == n) break;
+    std::unique_lock<std::mutex> lock(mu_);
+    finished_.wait(lock, [&] { return done_.load(std::memory_order_acquire) == n; });
+    if (error_) {
+      std::exception_ptr e = error_;
+      error_ = nullptr;
+      std::rethrow_exception(e);
+    }
+  }
+
+ private:
+  // Takes tasks of job `gen` until none is left.
+  void Work(std::uint32_t gen, Task task, void* ctx, std::uint32_t n) {
+    std::uint64_t t = ticket_.load(std::memory_order_acquire);
+    while (static_cast<std::uint32_t>(t >> 32) == gen && static_cast<std::uint32_t>(t) < n) {
+      if (!ticket_.compare_exchange_weak(t, t + 1, std::memory_order_acq_rel)) continue;
+      try {
+        task(ctx, static_cast<Eigen::Index>(static_cast<std::uint32_t>(t)));
+      } catch (...) {
+        std::lock_guard<std::mutex> lock(mu_);
+        if (!error_) error_ = std::current_exception();
+      }
+      if (done_.fetch_add(1, std::memory_order_acq_rel) + 1 == n) {
+        std::lock_guard<std::mutex> lock(mu_);
+        finished_.notify_one();
+      }
+      t = ticket_.load(std::memory_order_acquire);
+    }
+  }
+
+  void HelperLoop() {
+    std::uint32_t seen = 0;
+    for (;;) {
+      Task task;
+      void* ctx;
+      std::uint32_t gen, n;
+      {
+        std::unique_lock<std::mutex> lock(mu_);
+        wake_.wait(lock, [&] { return stop_ || generation_ != seen; });
+        if (stop_) return;
+        gen = seen = generation_;
+        task = task_;
+        ctx = ctx_;
+        n = n_;
+      }
+      Work(gen, task, ctx, n);
+    }
+  }
+
+  std::vector<std::thread> helpers_;
+  std::mutex mu_;
+  std::condition_variable wake_;      // helpers: a new job or stop
+  std::condition_variable finished_;  // caller: the last task returned
+  bool stop_ = false;
+  std::uint32_t generation_ = 0;  // the current job (guarded by mu_, like the next three)
+  Task task_ = nullptr;
+  void* ctx_ = nullptr;
+  std::uint32_t n_ = 0;
+  std::atomic<std::uint64_t> ticket_{0};  // generation << 32 | next task index
+  std::atomic<std::uint32_t> done_{0};    // tasks of the current job that have returned
+  std::exception_ptr error_;              // guarded by mu_
+};
+
+}  // namespace lstsq_internal
+
+namespace {
+
+using Eigen::Index;
+using Eigen::MatrixXd;
+using Eigen::VectorXd;
+using lstsq_internal::TaskTeam;
+using lstsq_internal::Tile;
+
+constexpr double kEps = std::numeric_limits<double>::epsilon();
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+constexpr double kInf = std::numeric_limits<double>::infinity();
+constexpr int kMaxCorrections = 5;
+
+// ---------------------------------------------------------------------------------------------
+// Deterministic parallel kernels.
+//
+// Every kernel splits its result into blocks ("tiles", row or column chunks) whose layout is a
+// function of the problem's dimensions only. Each block is computed by one sequential Eigen (or
+// BLAS) call, so every entry sees the same sequence of floating-point operations whichever
+// thread runs it and however many threads there are.
+// ---------------------------------------------------------------------------------------------
+
+// Sizes of the decomposition. Any values give correct results, but θ's last bits depend on them
+// (not on the thread count). Chosen on this machine's AVX-512 cores, where the time of the Gram
+// matrix was flat within the noise for diagonal tiles of 48…192 and rectangles of 256…1024.
+constexpr Index kDiagonalTile = 96;    // diagonal blocks of a symmetric product: one GEMM
+constexpr Index kMaxRectTile = 512;    // off-diagonal blocks are cut to at most this
+constexpr Index kCholeskyLeaf = 128;   // recursive Cholesky: sequential below this size
+constexpr Index kMinRowChunk = 256;    // row chunks of Φ (matrix-vector, triangular solves)
+constexpr Index kMinColChunk = 64;     // column chunks of Φ (Φᵀv)
+constexpr int kMaxChunks = 16;
+// Below these sizes a step runs on the calling thread alone (same decomposition, same bits).
+// The Cholesky factorisation is a chain of short dependent steps, each of which must wait for
+// the blocks a helper holds (a whole time slice if other load preempts it): a second thread
+// gains nothing below p ≈ 512 (measured). The passes over Φ are bound by memory bandwidth:
+// nothing to gain at n = 20 (T·p = 2e6, measured), some at n = 40 (2.5e7).
+constexpr Index kParallelCholesky = 512;   // p: the recursive Cholesky's parallel steps
+constexpr double kParallelPass = 8e6;      // T·p: matrix-vector passes over Φ
+
+// [begin, end) of chunk i of n items cut into `count` nearly equal chunks.
+inline Index ChunkBegin(Index n, Index count, Index i) { return (n * i) / count; }
+
+Index ChunkCount(Index n, Index min_chunk) {
+  return std::clamp<Index>(n / min_chunk, 1, kMaxChunks);
+}
+
+// The split of a diagonal block of size n: the first part rounded to a multiple of 8.
+Index SplitPoint(Index n) {
+  const Index h = ((n / 2 + 7) / 8) * 8;
+  return std::clamp<Index>(h, 1, n - 1);
+}
+
+void AppendRect(Index r0, Index c0, Index rows, Index cols, std::vector<Tile>& tiles) {
+  const Index nr = (rows + kMaxRectTile - 1) / kMaxRectTile;
+  const Index nc = (cols + kMaxRectTile - 1) / kMaxRectTile;
+  for (Index i = 0; i < nr; ++i)
+    for (Index j = 0; j < nc; ++j) {
+      const Index rb = ChunkBegin(rows, nr, i), re = ChunkBegin(rows, nr, i + 1);
+      const Index cb = ChunkBegin(cols, nc, j), ce = ChunkBegin(cols, nc, j + 1);
+      tiles.push_back({r0 + rb, c0 + cb, re - rb, ce - cb});
+    }
+}
+
+// Tiles covering the lower triangle of the n × n diagonal block at (off, off): recursive
+// halving, the off-diagonal rectangle of each level cut by AppendRect, diagonal leaves of at
+// most kDiagonalTile computed as full squares (their strict upper part is never read).
+void AppendLowerTiles(Index off, Index n, std::vector<Tile>& tiles) {
+  if (n <= kDiagonalTile) {
+    tiles.push_back({off, off, n, n});
+    return;
+  }
+  const Index n1 = SplitPoint(n), n2 = n - n1;
+  AppendRect(off + n1, off, n2, n1, tiles);
+  AppendLowerTiles(off, n1, tiles);
+  AppendLowerTiles(off + n1, n2, tiles);
+}
+
+// Largest tiles first, for the dynamic schedule (the order does not affect the result).
+void SortTiles(std::vector<Tile>& tiles) {
+  std::sort(tiles.begin(), tiles.end(), [](const Tile& a, const Tile& b) {
+    const Index ca = a.rows * a.cols, cb = b.rows * b.cols;
+    if (ca != cb) return ca > cb;
+    return a.r0 != b.r0 ? a.r0 < b.r0 : a.c0 < b.c0;
+  });
+}
+
+// Runs f(0), …, f(n − 1) on the team (or inline when there is none).
+template <class F>
+void ParallelFor(TaskTeam* team, Index n, const F& f) {
+  if (team == nullptr || team->size() < 2 || n < 2) {
+    for (Index i = 0; i < n; ++i) f(i);
+    return;
+  }
+  team->Run(n, [](void* ctx, Index i) { (*static_cast<const F*>(ctx))(i); },
+            const_cast<void*>(static_cast<const void*>(&f)));
+}
+
+bool LargePass(const MatrixXd& Phi) {
+  return static_cast<double>(Phi.rows()) * static_cast<double>(Phi.cols()) >= kParallelPass;
+}
+
+// out = Φᵀ v (column chunks).
+void MultiplyTransposed(const MatrixXd& Phi, const VectorXd& v, VectorXd& out, TaskTeam* team) {
+  if (!LargePass(Phi)) team = nullptr;
+  const Index p = Phi.cols(), nc = ChunkCount(p, kMinColChunk);
+  ParallelFor(team, nc, [&](Index i) {
+    const Index b = ChunkBegin(p, nc, i), e = ChunkBegin(p, nc, i + 1);
+    out.segment(b, e - b).noalias() = Phi.middleCols(b, e - b).transpose() * v;
+  });
+}
+
+// r = y − Φ θ (row chunks).
+void Residual(const MatrixXd& Phi, const VectorXd& theta, const VectorXd& y, VectorXd& r,
+              TaskTeam* team) {
+  if (!LargePass(Phi)) team = nullptr;
+  const Index T = Phi.rows(), nc = ChunkCount(T, kMinRowChunk);
+  ParallelFor(team, nc, [&](Index i) {
+    const Index b = ChunkBegin(T, nc, i), e = ChunkBegin(T, nc, i + 1);
+    r.segment(b, e - b) = y.segment(b, e - b);
+    r.segment(b, e - b).noalias() -= Phi.middleRows(b, e - b) * theta;
+  });
+}
+
+// Lower triangle of G = XᵀX (X: T × p).
+void GramLower(const MatrixXd& X, MatrixXd& G, std::vector<Tile>& tiles, TaskTeam* team) {
+  tiles.clear();
+  AppendLowerTiles(0, X.cols(), tiles);
+  SortTiles(tiles);
+  ParallelFor(team, static_cast<Index>(tiles.size()), [&](Index i) {
+    const Tile& t = tiles[i];
+    G.block(t.r0, t.c0, t.rows, t.cols).noalias() =
+        X.middleCols(t.r0, t.rows).transpose() * X.middleCols(t.c0, t.cols);
+  });
+}
+
+// X := X L⁻ᵀ (row chunks), L lower triangular (the leading n × n block of `L`).
+template <class LType, class XType>
+void SolveRightLowerTransposed(const LType& L, XType&& X, TaskTeam* team) {
+  const Index m = X.rows(), nc = ChunkCount(m, kMinRowChunk);
+  ParallelFor(team, nc, [&](Index i) {
+    const Index b = ChunkBegin(m, nc, i), e = ChunkBegin(m, nc, i + 1);
+    auto Xi = X.middleRows(b, e - b);
+    L.template triangularView<Eigen::Lower>().transpose().template solveInPlace<Eigen::OnTheRight>(Xi);
+  });
+}
+
+// In-place lower Cholesky of the n × n diagonal block of G at (off, off), right-looking and
+// recursive: L11 = chol(G11), L21 = G21 L11⁻ᵀ, G22 −= L21 L21ᵀ, L22 = chol(G22). Returns −1, or
+// the index (relative to off) of the first pivot that is not positive.
+Index CholeskyRecursive(MatrixXd& G, Index off, Index n, std::vector<Tile>& tiles, TaskTeam* team) {
+  if (n <= kCholeskyLeaf) {
+    auto block = G.block(off, off, n, n);
+    return Eigen::internal::llt_inplace<double, Eigen::Lower>::blocked(block);
+  }
+  const Index n1 = SplitPoint(n), n2 = n - n1;
+  const Index info = CholeskyRecursive(G, off, n1, tiles, team);
+  if (info >= 0) return info;
+  SolveRightLowerTransposed(G.block(off, off, n1, n1), G.block(off + n1, off, n2, n1), team);
+  tiles.clear();
+  AppendLowerTiles(0, n2, tiles);
+  SortTiles(tiles);
+  const auto L21 = G.block(off + n1, off, n2, n1);
+  ParallelFor(team, static_cast<Index>(tiles.size()), [&](Index i) {
+    const Tile& t = tiles[i];
+    G.block(off + n1 + t.r0, off + n1 + t.c0, t.rows, t.cols).noalias() -=
+        L21.middleRows(t.r0, t.rows) * L21.middleRows(t.c0, t.cols).transpose();
+  });
+  const Index info2 = CholeskyRecursive(G, off + n1, n2, tiles, team);
+  return info2 >= 0 ? n1 + info2 : -1;
+}
+
+// Lower Cholesky factor of G in place; −1 on success, else the first non-positive pivot.
+Index CholeskyLower(MatrixXd& G, std::vector<Tile>& tiles, TaskTeam* team) {
+  return CholeskyRecursive(G, 0, G.rows(), tiles, G.rows() >= kParallelCholesky ? team : nullptr);
+}
+
+// v := (L Lᵀ)⁻¹ v.
+void CholeskySolveInPlace(const MatrixXd& L, VectorXd& v) {
+  L.triangularView<Eigen::Lower>().solveInPlace(v);
+  L.triangularView<Eigen::Lower>().adjoint().solveInPlace(v);
+}
+
+}  // namespace
+
+// ---------------------------------------------------------------------------------------------
+
+namespace {
+// Threads of the team: the option, else this thread's default (ScopedLstsqThreads), else
+// $OMP_NUM_THREADS, else the number of cores. Builds in which Eigen (OpenMP) or a BLAS
+// parallelises the products themselves use one.
+int TeamSize(int requested) {
+#if (defined(_OPENMP) && !defined(EIGEN_DONT_PARALLELIZE)) || defined(EIGEN_USE_BLAS)
+  (void)requested;
+  return 1;
+#else
+  if (requested > 0) return requested;
+  if (t_default_threads > 0) return t_default_threads;
+  if (const char* env = std::getenv("OMP_NUM_THREADS")) {
+    char* end = nullptr;
+    const long v = std::strtol(env, &end, 10);
+    if (end != env && v > 0) return static_cast<int>(std::min<long>(v, 256));
+  }
+  return static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+#endif
+}
+}  // namespace
+
+LeastSquares::LeastSquares(LstsqOptions options) : options_(options) {
+  if (!(options_.auto_cond_limit > 0.0))
+    throw std::invalid_argument("LstsqOptions::auto_cond_limit must be positive");
+  if (options_.threads < 0) throw std::invalid_argument("LstsqOptions::threads must be ≥ 0");
+  threads_ = TeamSize(options_.threads);
+}
+
+LeastSquares::~LeastSquares() = default;
+LeastSquares::LeastSquares(LeastSquares&&) noexcept = default;
+LeastSquares& LeastSquares::operator=(LeastSquares&&) noexcept = default;
+
+TaskTeam* LeastSquares::Team() {
+  if (threads_ < 2) return nullptr;
+  if (!team_) team_ = std::make_unique<TaskTeam>(threads_);
+  return team_.get();
+}
+
+void LeastSquares::Reserve(Index T, Index p, LstsqSolver solver) {
+  if (T < 0 || p < 0) throw std::invalid_argument("LeastSquares::Reserve: negative size");
+  Team();
+  gram_.setZero(p, p);
+  scale_.setZero(p);
+  diag_r_.setZero(p);
+  hcoeffs_.setZero(std::min(T, p));
+  qr_temp_.setZero(p);
+  rhs_.setZero(T);
+  vec_p_.setZero(p);
+  vec_p2_.setZero(p);
+  out_.theta.setZero(p);
+  if (solver == LstsqSolver::kCholQR2) gram2_.setZero(p, p);
+  tiles_.clear();
+  AppendLowerTiles(0, p, tiles_);  // the longest task list of a solve
+  tiles_.clear();
+}
+
+const LstsqResult& LeastSquares::Solve(MatrixXd& Phi, const VectorXd& y, LstsqSolver solver) {
+  const Index T = Phi.rows(), p = Phi.cols();
+  if (y.size() != T)
+    throw std::invalid_argument("least squares: y has " + std::to_string(y.size()) +
+                                " entries, Φ has " + std::to_string(T) + " rows");
+  diag_ = LstsqDiagnostics{};
+  out_.rank = 0;
+  out_.cond_estimate = 0.0;
+  out_.full_rank = false;
+  out_.used = solver;
+  out_.theta.resize(p);
+  scale_.resize(p);
+  diag_r_.resize(p);
+
   switch (solver) {
-    case LstsqSolver::kQR: {
-      Eigen::HouseholderQR<Eigen::Ref<Eigen::MatrixXd>> qr(Phi);  // in place
-      finish_from_diag(qr.matrixQR().diagonal().cwiseAbs());
-      if (out.full_rank) out.theta = qr.solve(y);
+    case LstsqSolver::kQR:
+      Equilibrate(Phi);
+      SolveQR(Phi, y);
       break;
-    }
-    case LstsqSolver::kColPivQR: {
-      Eigen::ColPivHouseholderQR<Eigen::Ref<Eigen::MatrixXd>> qr(Phi);
-      finish_from_diag(qr.matrixQR().diagonal().cwiseAbs());
-      if (out.full_rank) out.theta = qr.solve(y);
+    case LstsqSolver::kColPivQR:
+      Equilibrate(Phi);
+      SolveColPivQR(Phi, y);
       break;
-    }
-    case LstsqSolver::kNormal: {
-      Eigen::MatrixXd G = Eigen::MatrixXd::Zero(p, p);
-      G.selfadjointView<Eigen::Lower>().rankUpdate(Phi.transpose());
-      Eigen::LDLT<Eigen::MatrixXd> ldlt(G.selfadjointView<Eigen::Lower>());
-      finish_from_diag(ldlt.vectorD().cwiseAbs().cwiseSqrt());
-      if (out.full_rank) out.theta = ldlt.solve(Phi.transpose() * y);
+    case LstsqSolver::kNormal:
+      Equilibrate(Phi);
+      SolveNormal(Phi, y);
       break;
-    }
+    case LstsqSolver::kCSNE:
+    case LstsqSolver::kCholQR2:
+    case LstsqSolver::kAuto:
+      // The Gram matrix of a wide (or empty) Φ is singular: QR determines the rank.
+      if (T < p || p == 0) {
+        diag_.fallback = "T < p: the Gram matrix is singular";
+      } else if (SolveGram(Phi, y, /*cholqr2=*/solver == LstsqSolver::kCholQR2,
+                           /*automatic=*/solver == LstsqSolver::kAuto)) {
+        out_.used = solver == LstsqSolver::kCholQR2 ? LstsqSolver::kCholQR2 : LstsqSolver::kCSNE;
+        break;
+      }
+      out_.used = LstsqSolver::kQR;
+      Equilibrate(Phi);
+      SolveQR(Phi, y);
+      break;
   }
-  if (out.full_rank) out.theta.array() /= scale.array();
+  if (!out_.full_rank) out_.theta.setConstant(kNaN);
+  return out_;
+}
+
+// D = diag(‖φ_j‖), Φ := Φ D⁻¹ (the learner's original equilibration, bit for bit).
+void LeastSquares::Equilibrate(MatrixXd& Phi) {
+  const Index p = Phi.cols();
+  scale_ = Phi.colwise().norm().transpose();
+  for (Index j = 0; j < p; ++j) {
+    if (!(scale_(j) > 0.0) || !std::isfinite(scale_(j))) scale_(j) = 1.0;
+    Phi.col(j) /= scale_(j);
+  }
+}
+
+void LeastSquares::FinishFromDiagonal(Index T, Index p) {
+  const double dmax = diag_r_.size() ? diag_r_.maxCoeff() : 0.0;
+  const double thresh = dmax * static_cast<double>(std::max(T, p)) * kEps;
+  out_.rank = static_cast<int>((diag_r_.array() > thresh).count());
+  out_.cond_estimate = (diag_r_.size() && diag_r_.minCoeff() > 0.0) ? dmax / diag_r_.minCoeff() : kInf;
+  out_.full_rank = (T >= p) && out_.rank == p;
+}
+
+// Householder QR in place; the same Eigen kernels and operation order as
+// Eigen::HouseholderQR<Eigen::Ref<Eigen::MatrixXd>>(Φ).solve(y), without its allocations.
+void LeastSquares::SolveQR(MatrixXd& Phi, const VectorXd& y) {
+  using QRMatrix = Eigen::Ref<MatrixXd>;
+  const Index T = Phi.rows(), p = Phi.cols(), size = std::min(T, p);
+  hcoeffs_.resize(size);
+  qr_temp_.resize(p);
+  QRMatrix qr(Phi);
+  Eigen::internal::householder_qr_inplace_blocked<QRMatrix, VectorXd>::run(qr, hcoeffs_, 48,
+                                                                          qr_temp_.data());
+  diag_r_ = qr.diagonal().cwiseAbs();
+  FinishFromDiagonal(T, p);
+  if (!out_.full_rank) return;
+  rhs_ = y;
+  rhs_.applyOnTheLeft(Eigen::HouseholderSequence<QRMatrix, VectorXd>(qr, hcoeffs_).setLength(size).adjoint());
+  qr.topLeftCorner(size, size).triangularView<Eigen::Upper>().solveInPlace(rhs_.topRows(size));
+  out_.theta = rhs_.topRows(size);
+  out_.theta.array() /= scale_.array();
+}
+
+// Column-pivoting QR in place: Eigen::ColPivHouseholderQR<Eigen::Ref<Eigen::MatrixXd>>, as in
+// the learner's original solver (a ColPivHouseholderQR<MatrixXd> would factorise a copy, and
+// with EIGEN_USE_LAPACKE through a different LAPACK routine). It allocates O(p) vectors per
+// solve; the solve below is the arithmetic of its solve() without the O(T) temporary.
+void LeastSquares::SolveColPivQR(MatrixXd& Phi, const VectorXd& y) {
+  const Index T = Phi.rows(), p = Phi.cols();
+  Eigen::ColPivHouseholderQR<Eigen::Ref<MatrixXd>> colpiv(Phi);
+  diag_r_ = colpiv.matrixQR().diagonal().cwiseAbs();
+  FinishFromDiagonal(T, p);
+  if (!out_.full_rank) return;
+  const Index nz = colpiv.nonzeroPivots();
+  if (nz == 0) {
+    out_.theta.setZero();
+  } else {
+    rhs_ = y;
+    rhs_.applyOnTheLeft(colpiv.householderQ().setLength(nz).adjoint());
+    colpiv.matrixQR().topLeftCorner(nz, nz).triangularView<Eigen::Upper>().solveInPlace(rhs_.topRows(nz));
+    const auto& perm = colpiv.colsPermutation().indices();
+    for (Index i = 0; i < nz; ++i) out_.theta.row(perm.coeff(i)) = rhs_.row(i);
+    for (Index i = nz; i < p; ++i) out_.theta.row(perm.coeff(i)).setZero();
+  }
+  out_.theta.array() /= scale_.array();
+}
+
+// Normal equations by LDLᵀ of G = AᵀA (comparison only: the error grows like κ²).
+void LeastSquares::SolveNormal(MatrixXd& Phi, const VectorXd& y) {
+  const Index T = Phi.rows(), p = Phi.cols();
+  gram_.resize(p, p);
+  gram_.setZero();
+  gram_.selfadjointView<Eigen::Lower>().rankUpdate(Phi.transpose());
+  ldlt_.compute(gram_.selfadjointView<Eigen::Lower>());
+  diag_r_ = ldlt_.vectorD().cwiseAbs().cwiseSqrt();
+  FinishFromDiagonal(T, p);
+  if (!out_.full_rank) return;
+  vec_p_.resize(p);
+  vec_p_.noalias() = Phi.transpose() * y;
+  out_.theta = ldlt_.solve(vec_p_);
+  out_.theta.array() /= scale_.array();
+}
+
+bool LeastSquares::FactorGram(Index T, Index p, bool automatic) {
+  TaskTeam* const team = Team();
+  const Index info = CholeskyLower(gram_, tiles_, team);
+  const Index good = info < 0 ? p : info;  // pivots computed before any breakdown
+  diag_r_.head(good) = gram_.diagonal().head(good);
+  diag_r_.tail(p - good).setZero();
+  const bool finite = diag_r_.allFinite();
+  const double rmax = good > 0 && finite ? diag_r_.head(good).maxCoeff() : 0.0;
+  const double thresh = rmax * std::sqrt(static_cast<double>(std::max(T, p)) * kEps);
+  out_.rank = finite ? static_cast<int>((diag_r_.array() > thresh).count()) : 0;
+  const double rmin = diag_r_.minCoeff();
+  out_.cond_estimate = (finite && rmin > 0.0) ? rmax / rmin : kInf;
+  out_.full_rank = (T >= p) && finite && info < 0 && out_.rank == p;
+  if (!automatic) return out_.full_rank;
+  if (!finite || info >= 0) {
+    diag_.fallback = "the Cholesky factorisation of the Gram matrix broke down";
+    return false;
+  }
+  if (!out_.full_rank) {
+    diag_.fallback = "the Gram matrix does not resolve every pivot";
+    return false;
+  }
+  if (!(out_.cond_estimate <= options_.auto_cond_limit)) {
+    diag_.fallback = "cond_estimate above auto_cond_limit";
+    return false;
+  }
+  return true;
+}
+
+// G = ΦᵀΦ, D² = diag(G), G_s = D⁻¹GD⁻¹ = RᵀR, then the semi-normal equations or CholeskyQR2.
+bool LeastSquares::SolveGram(MatrixXd& Phi, const VectorXd& y, bool cholqr2, bool automatic) {
+  using Clock = std::chrono::steady_clock;
+  const Index T = Phi.rows(), p = Phi.cols();
+  TaskTeam* const team = Team();
+  const auto t0 = Clock::now();
+  gram_.resize(p, p);
+  GramLower(Phi, gram_, tiles_, team);
+  // scale_ temporarily holds 1/D; the equilibration rule is the one of Equilibrate().
+  for (Index j = 0; j < p; ++j) {
+    const double s = std::sqrt(gram_(j, j));
+    scale_(j) = (s > 0.0 && std::isfinite(s)) ? 1.0 / s : 1.0;
+  }
+  for (Index j = 0; j < p; ++j)
+    gram_.col(j).tail(p - j).array() *= scale_.tail(p - j).array() * scale_(j);
+  const auto t1 = Clock::now();
+  diag_.gram_s = std::chrono::duration<double>(t1 - t0).count();
+  const bool factored = FactorGram(T, p, automatic);
+  const auto t2 = Clock::now();
+  diag_.factor_s = std::chrono::duration<double>(t2 - t1).count();
+  if (!factored) return !automatic;
+  bool ok = true;
+  if (cholqr2)
+    SolveCholQR2(Phi, y);
+  else
+    ok = SolveSemiNormal(Phi, y, automatic);
+  diag_.solve_s = std::chrono::duration<double>(Clock::now() - t2).count();
+  return ok;
+}
+
+bool LeastSquares::SolveSemiNormal(const MatrixXd& Phi, const VectorXd& y, bool automatic) {
+  const Index p = Phi.cols();
+  TaskTeam* const team = Team();
+  const VectorXd& inv_d = scale_;
+  VectorXd& x = out_.theta;  // scaled solution until the end
+  vec_p_.resize(p);
+  vec_p2_.resize(p);
+  rhs_.resize(Phi.rows());
+  // x₀ = (RᵀR)⁻¹ D⁻¹ Φᵀ y.
+  MultiplyTransposed(Phi, y, x, team);
+  x.array() *= inv_d.array();
+  CholeskySolveInPlace(gram_, x);
+  // Corrections until the predicted size of the next one, ρ̂ ε_k with ρ̂ = ε_k / ε_{k−1} the
+  // measured contraction, is below kConvergedCorrection (at least two corrections unless the
+  // first is already that small), or until they stop contracting.
+  double previous = kInf;
+  bool converged = false;
+  for (int k = 0; k < kMaxCorrections; ++k) {
+    // r = y − Φ D⁻¹ x,  δ = (RᵀR)⁻¹ D⁻¹ Φᵀ r,  x += δ.
+    vec_p_ = x.cwiseProduct(inv_d);
+    Residual(Phi, vec_p_, y, rhs_, team);
+    MultiplyTransposed(Phi, rhs_, vec_p2_, team);
+    vec_p2_.array() *= inv_d.array();
+    CholeskySolveInPlace(gram_, vec_p2_);
+    x += vec_p2_;
+    const double xn = x.norm(), dn = vec_p2_.norm();
+    const double eps_k = xn > 0.0 ? dn / xn : (dn > 0.0 ? kInf : 0.0);
+    diag_.correction = eps_k;
+    diag_.corrections = k + 1;
+    if (k == 0) diag_.first_correction = eps_k;
+    if (!std::isfinite(eps_k)) break;
+    const double contraction = k == 0 ? 1.0 : std::min(1.0, eps_k / previous);
+    if (contraction * eps_k <= kConvergedCorrection) {
+      converged = true;
+      break;
+    }
+    if (k > 0 && contraction > kMaxContraction) break;  // stagnating or diverging
+    previous = eps_k;
+  }
+  if (automatic && !converged) {
+    diag_.fallback = "the semi-normal corrections did not converge";
+    return false;
+  }
+  if (!x.allFinite()) {
+    out_.full_rank = false;
+    return true;
+  }
+  x.array() *= inv_d.array();  // θ = D⁻¹ x
+  return true;
+}
+
+// Past FactorGram there is no way back: Φ is overwritten (never reached by kAuto).
+void LeastSquares::SolveCholQR2(MatrixXd& Phi, const VectorXd& y) {
+  const Index p = Phi.cols();
+  TaskTeam* const team = Team();
+  const VectorXd& inv_d = scale_;
+  // A = Φ D⁻¹, Q₁ = A R₁⁻¹ = A L₁⁻ᵀ, in place.
+  {
+    const Index nc = ChunkCount(p, kMinColChunk);
+    ParallelFor(team, nc, [&](Index i) {
+      const Index b = ChunkBegin(p, nc, i), e = ChunkBegin(p, nc, i + 1);
+      Phi.middleCols(b, e - b).array().rowwise() *= inv_d.segment(b, e - b).transpose().array();
+    });
+  }
+  SolveRightLowerTransposed(gram_, Phi, team);
+  // Q₁ᵀQ₁ = R₂ᵀR₂.
+  gram2_.resize(p, p);
+  GramLower(Phi, gram2_, tiles_, team);
+  const Index info = CholeskyLower(gram2_, tiles_, team);
+  if (info >= 0 || !gram2_.diagonal().allFinite()) {
+    out_.full_rank = false;  // cannot happen for cond(R₁) ≲ u^{-1/2}
+    return;
+  }
+  // diag(R) = diag(R₂) ∘ diag(R₁); the rank stays the one certified by R₁.
+  diag_r_.array() *= gram2_.diagonal().array();
+  out_.cond_estimate = diag_r_.maxCoeff() / diag_r_.minCoeff();
+  // x = R₁⁻¹ (R₂ᵀR₂)⁻¹ Q₁ᵀ y.
+  VectorXd& x = out_.theta;
+  MultiplyTransposed(Phi, y, x, team);
+  CholeskySolveInPlace(gram2_, x);
+  gram_.triangularView<Eigen::Lower>().adjoint().solveInPlace(x);
+  if (!x.allFinite()) {
+    out_.full_rank = false;
+    return;
+  }
+  x.array() *= inv_d.array();
+}
+
+LstsqResult SolveLeastSquares(MatrixXd& Phi, const VectorXd& y, LstsqSolver solver) {
+  const double flops = static_cast<double>(Phi.rows()) * static_cast<double>(Phi.cols()) *
+                       static_cast<double>(Phi.cols());
+  LstsqOptions options;
+  if (flops < 1e9) options.threads = 1;  // θ is the same for any team size
+  LeastSquares ls(options);
+  LstsqResult out = ls.Solve(Phi, y, solver);
+  if (!out.full_rank) out.theta.resize(0);
   return out;
 }
 

@@ -1,28 +1,187 @@
 // The least-squares solve of the Bellman regression Φθ ≈ c (paper §II; docs/method.md §2):
-// T × p, p = (n'+n)(n'+n+1)/2, solved after column equilibration with a rank check.
+//
+//     θ = argmin ‖Φθ − y‖₂,   Φ ∈ R^{T×p} (T ≥ p for a full-rank problem),  y ∈ R^T,
+//     p = (n'+n)(n'+n+1)/2.
+//
+// Every solver first equilibrates the columns, A = Φ D⁻¹, D = diag(‖φ_j‖₂) (a zero or
+// non-finite norm is replaced by 1), solves min ‖A x − y‖ and returns θ = D⁻¹ x. The features
+// of positions, velocities, network states and inputs differ by orders of magnitude; after
+// equilibration the regressions of the paper's plants have condition estimates of a few hundred.
+//
+// Solvers (names as parsed by ParseLstsqSolver; docs/method.md §2, "Solving it"):
+//
+//  "qr"        Householder QR, A = QR, x = R⁻¹Qᵀy (Eigen's blocked HouseholderQR, in place).
+//              Backward stable; 2Tp² − 2p³/3 flops, half of them in matrix-vector panel work.
+//  "colpiv_qr" Householder QR with column pivoting (rank revealing), AΠ = QR.
+//  "normal"    Normal equations through LDLᵀ of AᵀA. Error ≈ u κ(A)²: for comparison only.
+//  "csne"      Corrected semi-normal equations (Björck 1987) on the Cholesky factor of the
+//              Gram matrix (below): Tp² + p³/3 flops, almost all of them in a symmetric rank-k
+//              update and a Cholesky factorisation (matrix-matrix work) on the object's thread
+//              team. Φ is only read.
+//  "cholqr2"   CholeskyQR2 (Fukaya, Nakatsukasa et al. 2014) from the same first factor:
+//              Q₁ = A R₁⁻¹, Q₁ᵀQ₁ = R₂ᵀR₂, R = R₂R₁; 3Tp² + 2p³/3 flops, Φ is overwritten.
+//  "auto"      "csne" when its factor and its corrections certify the result (below),
+//              otherwise "qr" on the same Φ, bit for bit.
+//
+// The Gram-matrix methods. With G = ΦᵀΦ (one symmetric rank-k update) and D² = diag(G):
+//
+//     G_s = D⁻¹ G D⁻¹ = AᵀA = RᵀR     (Cholesky; R upper triangular, R_ii > 0).
+//
+// In exact arithmetic R is the R factor of the Householder QR of A up to the signs of its rows,
+// so rank and condition come from diag(R) as for "qr". The semi-normal equations are
+//     x₀ = R⁻¹R⁻ᵀ D⁻¹Φᵀy,   r = y − ΦD⁻¹x_{k−1},   δ_k = R⁻¹R⁻ᵀ D⁻¹Φᵀr,   x_k = x_{k−1} + δ_k.
+// x₀ has error ≈ c u κ², each correction contracts it by ρ ≈ c u κ² down to the level c u κ of
+// a backward-stable method (the rounding error of r). The corrections measure themselves:
+// ε_k = ‖δ_k‖/‖x_k‖ estimates the error of x_{k−1} and ρ̂ = ε_k/ε_{k−1} the contraction; the
+// iteration has converged once ρ̂ ε_k ≤ kConvergedCorrection (ρ̂ := 1 for k = 1) and has failed
+// once ρ̂ > kMaxContraction. The paper's plants give ε₁ ≈ 1e-7…1e-6, ε₂ ≈ 1e-14…1e-12.
+//
+// Rank and condition. "qr", "colpiv_qr", "normal": rank = #{i : |R_ii| > max|R_jj| · max(T,p) ε}
+// (ε = 2⁻⁵²), cond_estimate = max|R_ii| / min|R_ii|, full_rank = (T ≥ p) ∧ (rank = p). A Cholesky
+// factor of the Gram matrix resolves R_ii only down to ≈ max R_jj · √(max(T,p) ε), so "csne" and
+// "cholqr2" count a pivot towards the rank only above that level (pivots after a breakdown count
+// as 0). A rank-deficient Φ (T < p, a zero column, an input that is a linear function of the
+// state as with exploration σ² = 0) gives a breakdown or an unresolved pivot: full_rank = false.
+// The Gram-matrix solvers need T ≥ p; for T < p (or p = 0) they run "qr" (used = kQR).
+//
+// "auto" keeps the semi-normal result only if T ≥ p, the Cholesky factorisation succeeds with
+// finite pivots that are all resolved, cond_estimate ≤ LstsqOptions::auto_cond_limit (1e5:
+// u κ² ≈ 1e-6, well inside the method's domain) and the corrections converge; otherwise it runs
+// "qr" on the untouched Φ. The diagonal ratio can underestimate κ, but then the corrections do
+// not contract and the fallback is taken: digits are never lost silently.
+//
+// Threads. The Gram-matrix kernels run on a small team of threads owned by the LeastSquares
+// object. Every kernel splits its result into blocks whose layout depends only on (T, p) and
+// computes each block with one sequential Eigen call, so θ is bit-identical for any number of
+// threads. The calling thread takes part and never waits for a helper that has not started a
+// block (a helper descheduled by other load costs only its help). Eigen itself stays sequential.
 #pragma once
 
 #include <Eigen/Dense>
+#include <memory>
 #include <string>
+#include <vector>
 
 namespace epinet {
 
-// How the regression Φθ ≈ c is solved.
-//  kQR:      Householder QR (blocked, fast) of the column-equilibrated Φ, rank checked on diag(R);
-//  kColPivQR: column-pivoting (rank-revealing) Householder QR;
-//  kNormal:  normal equations (squares cond(Φ); for comparison only).
-enum class LstsqSolver { kQR, kColPivQR, kNormal };
+namespace lstsq_internal {
+// A block of a symmetric result computed by one sequential matrix-product call.
+struct Tile {
+  Eigen::Index r0, c0, rows, cols;
+};
+class TaskTeam;
+}  // namespace lstsq_internal
+
+enum class LstsqSolver { kAuto, kQR, kColPivQR, kCSNE, kCholQR2, kNormal };
 const char* ToString(LstsqSolver s);
-// @throws std::invalid_argument for an unknown name.
+// @throws std::invalid_argument naming the value and the accepted names.
 LstsqSolver ParseLstsqSolver(const std::string& name);
+// "auto, qr, colpiv_qr, csne, cholqr2, normal" (for messages and docs).
+const char* LstsqSolverNames();
 
 struct LstsqResult {
-  Eigen::VectorXd theta;
-  int rank = 0;
-  double cond_estimate = 0.0;
-  bool full_rank = false;
+  Eigen::VectorXd theta;       // p (LeastSquares::Solve: NaN when !full_rank)
+  int rank = 0;                // numerical rank (see above for each solver)
+  double cond_estimate = 0.0;  // max R_ii / min R_ii of the equilibrated Φ (inf if min = 0)
+  bool full_rank = false;      // T ≥ p and rank = p: θ is the unique solution
+  LstsqSolver used = LstsqSolver::kQR;  // the solver that produced θ (kAuto resolves to one)
 };
-// Solves Φθ ≈ y; Φ is overwritten (factorised in place).
+
+struct LstsqOptions {
+  // kAuto keeps the semi-normal result only while max R_ii / min R_ii ≤ this.
+  double auto_cond_limit = 1e5;
+  // Threads of the team, the caller included; 0 = the calling thread's default
+  // (ScopedLstsqThreads), else $OMP_NUM_THREADS if set, else the number of cores.
+  // θ does not depend on it.
+  int threads = 0;
+};
+
+// Sets the default of LstsqOptions::threads for LeastSquares objects created on this thread
+// while it lives (0 restores the automatic choice). For callers that already run several solves
+// in parallel, e.g. one learner run per worker thread: ScopedLstsqThreads one(1).
+class ScopedLstsqThreads {
+ public:
+  explicit ScopedLstsqThreads(int threads);
+  ~ScopedLstsqThreads();
+  ScopedLstsqThreads(const ScopedLstsqThreads&) = delete;
+  ScopedLstsqThreads& operator=(const ScopedLstsqThreads&) = delete;
+
+ private:
+  int previous_;
+};
+
+// Convergence of the semi-normal corrections (see above).
+inline constexpr double kConvergedCorrection = 1e-14;
+inline constexpr double kMaxContraction = 0.25;
+
+// What the last Solve did, for logs, tests and benchmarks.
+struct LstsqDiagnostics {
+  int corrections = 0;             // semi-normal correction steps applied
+  double first_correction = -1.0;  // ‖δ₁‖/‖x₁‖ (≈ error of the normal equations); −1: none
+  double correction = -1.0;        // ‖δ‖/‖x‖ of the last correction; −1 if none was applied
+  const char* fallback = "";       // why kAuto fell back to QR ("" if it did not)
+  // Wall time of the phases of a Gram-matrix solve (s): G = ΦᵀΦ and its scaling, the Cholesky
+  // factorisation, the solves and corrections (or CholeskyQR2's second pass).
+  double gram_s = 0.0, factor_s = 0.0, solve_s = 0.0;
+};
+
+// A least-squares solver that owns its workspace: after the first solve of a given (T, p) (or
+// after Reserve) it allocates no O(Tp) or O(p²) storage again. (Eigen's product kernels still
+// take cache-sized packing buffers from malloc, and colpiv_qr allocates O(p) vectors.)
+class LeastSquares {
+ public:
+  explicit LeastSquares(LstsqOptions options = {});
+  ~LeastSquares();
+  LeastSquares(LeastSquares&&) noexcept;
+  LeastSquares& operator=(LeastSquares&&) noexcept;
+
+  // Solves Φθ ≈ y. Φ (T × p) may be overwritten: qr, colpiv_qr and normal equilibrate it in
+  // place (qr also factorises it), cholqr2 turns it into Q₁; csne only reads it (so auto leaves
+  // it intact unless it falls back to qr). The reference stays valid until the next Solve.
+  // @throws std::invalid_argument if y.size() != Φ.rows().
+  const LstsqResult& Solve(Eigen::MatrixXd& Phi, const Eigen::VectorXd& y, LstsqSolver solver);
+
+  // Sizes and touches the workspace for T × p problems of `solver` and starts the thread team,
+  // so that the first Solve costs what later ones do. Optional.
+  void Reserve(Eigen::Index T, Eigen::Index p, LstsqSolver solver = LstsqSolver::kAuto);
+
+  const LstsqOptions& options() const { return options_; }
+  int threads() const { return threads_; }  // size of the thread team (1: none)
+  const LstsqDiagnostics& diagnostics() const { return diag_; }
+
+ private:
+  void Equilibrate(Eigen::MatrixXd& Phi);
+  void SolveQR(Eigen::MatrixXd& Phi, const Eigen::VectorXd& y);
+  void SolveColPivQR(Eigen::MatrixXd& Phi, const Eigen::VectorXd& y);
+  void SolveNormal(Eigen::MatrixXd& Phi, const Eigen::VectorXd& y);
+  // Gram-matrix method; returns false (leaving Φ intact) where kAuto must fall back.
+  bool SolveGram(Eigen::MatrixXd& Phi, const Eigen::VectorXd& y, bool cholqr2, bool automatic);
+  bool SolveSemiNormal(const Eigen::MatrixXd& Phi, const Eigen::VectorXd& y, bool automatic);
+  void SolveCholQR2(Eigen::MatrixXd& Phi, const Eigen::VectorXd& y);
+  void FinishFromDiagonal(Eigen::Index T, Eigen::Index p);
+  bool FactorGram(Eigen::Index T, Eigen::Index p, bool automatic);
+  lstsq_internal::TaskTeam* Team();  // nullptr when one thread
+
+  LstsqOptions options_;
+  int threads_ = 1;
+  std::unique_ptr<lstsq_internal::TaskTeam> team_;  // created on the first parallel solve
+  LstsqResult out_;
+  LstsqDiagnostics diag_;
+  Eigen::VectorXd scale_;       // D (p); 1/D on the Gram-matrix path
+  Eigen::VectorXd diag_r_;      // |R_ii| (p)
+  Eigen::VectorXd hcoeffs_;     // Householder coefficients (p)
+  Eigen::RowVectorXd qr_temp_;  // QR work row (p)
+  Eigen::VectorXd rhs_;         // T: Qᵀy, residual r
+  Eigen::VectorXd vec_p_;       // p: right-hand sides and corrections
+  Eigen::VectorXd vec_p2_;      // p
+  Eigen::MatrixXd gram_;        // p × p: G, its Cholesky factor (lower); normal: G
+  Eigen::MatrixXd gram2_;       // p × p: CholeskyQR2's second Gram matrix
+  std::vector<lstsq_internal::Tile> tiles_;  // task list of the current parallel step
+  Eigen::LDLT<Eigen::MatrixXd> ldlt_;
+};
+
+// A one-off solve with a fresh workspace and the original semantics (θ is empty when
+// !full_rank). Runs on one thread below ~1e9 flops, where starting a team does not pay.
 LstsqResult SolveLeastSquares(Eigen::MatrixXd& Phi, const Eigen::VectorXd& y, LstsqSolver solver);
 
 }  // namespace epinet

@@ -68,6 +68,9 @@ LearnResult RunPolicyIteration(Plant& plant, const CostWeights& cost,
   LearnResult result;
   Eigen::MatrixXd W = W0, H_prev;
   EpisodeData data;
+  // One workspace for the whole run: after Reserve no solve allocates O(Tp) or O(p²) storage.
+  LeastSquares lstsq;
+  lstsq.Reserve(s.T, FeatureCount(N), s.solver);
   bool lesion_applied = !s.lesion.has_value();
   plant.SetLesion({});
   result.status = LearnStatus::kMaxIter;
@@ -87,7 +90,7 @@ LearnResult RunPolicyIteration(Plant& plant, const CostWeights& cost,
       result.message = "episode " + std::to_string(k) + ": " + data.message;
       break;
     }
-    const LstsqResult ls = SolveLeastSquares(data.Phi, data.y, s.solver);
+    const LstsqResult& ls = lstsq.Solve(data.Phi, data.y, s.solver);
     IterationRecord rec;
     rec.k = k;
     rec.gamma = s.gamma;
@@ -97,6 +100,7 @@ LearnResult RunPolicyIteration(Plant& plant, const CostWeights& cost,
     rec.lesioned = lesion_applied && s.lesion.has_value();
     rec.rank = ls.rank;
     rec.cond_estimate = ls.cond_estimate;
+    rec.solver_used = ls.used;
     if (!ls.full_rank) {
       result.status = LearnStatus::kRankDeficient;
       result.message = "episode " + std::to_string(k) + ": the regression has rank " +

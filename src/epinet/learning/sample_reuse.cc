@@ -82,6 +82,7 @@ LearnResult RunSampleReuse(Plant& plant, const CostWeights& cost, const InitialS
     const Evaluation ev = EvaluatePolicy(buf, W, ps.gamma, ps.solver);
     rec.rank = ev.ls.rank;
     rec.cond_estimate = ev.ls.cond_estimate;
+    rec.solver_used = ev.ls.used;
     if (!ev.ls.full_rank) {
       if (stored < rs.max_episodes) {  // more excitation, same policy
         want_episodes = 1;

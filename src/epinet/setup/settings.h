@@ -57,7 +57,7 @@ struct Config {
   std::optional<InitialPolicy> W0;
   Eigen::MatrixXd W0_matrix;        // n × n', with W0 = kMatrix
   std::optional<LesionSchedule> lesion;
-  LstsqSolver solver = LstsqSolver::kQR;
+  LstsqSolver solver = LstsqSolver::kAuto;
   double divergence_bound = 1e8;
   std::optional<double> theta0_max_deg;  // cart-pole D: θ0 ~ U(−θmax, θmax); default 10 (see kMujocoSmallSignalTheta0Deg)
   PointMassParams pointmass;
@@ -90,7 +90,7 @@ struct Settings {
   InitialPolicy W0 = InitialPolicy::kZero;
   Eigen::MatrixXd W0_matrix;
   std::optional<LesionSchedule> lesion;
-  LstsqSolver solver = LstsqSolver::kQR;
+  LstsqSolver solver = LstsqSolver::kAuto;
   double divergence_bound = 1e8;
   double theta0_max_deg = 10.0;
   PointMassParams pointmass;

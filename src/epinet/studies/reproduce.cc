@@ -17,6 +17,7 @@
 #include <sstream>
 #include <thread>
 
+#include "epinet/learning/least_squares.h"
 #include "epinet/learning/quadratic_features.h"
 #include "epinet/backends/factory.h"
 #include "epinet/studies/beyond_paper.h"
@@ -447,6 +448,8 @@ int RunReproduce(const ReproduceOptions& opt) {
     std::fflush(stderr);
   };
   auto worker = [&] {
+    // Runs already fill the cores: one thread per least-squares solve (θ does not change).
+    const ScopedLstsqThreads lstsq_threads(jobs > 1 ? 1 : 0);
     for (;;) {
       const size_t j = next.fetch_add(1);
       if (j >= mine.size()) return;
