@@ -202,6 +202,34 @@ VectorXd Oracle(const MatrixXd& Phi, const VectorXd& y) {
 const LstsqSolver kAll[] = {LstsqSolver::kAuto, LstsqSolver::kQR,      LstsqSolver::kColPivQR,
                             LstsqSolver::kCSNE, LstsqSolver::kCholQR2, LstsqSolver::kNormal};
 
+// CollectEpisode assembles Φ column by column; it is bit for bit the matrix of the rows
+// BellmanFeatures(z_t, z'_t) (docs/method.md §2).
+TEST(LstsqData, EpisodeMatrixEqualsItsRowFeatures) {
+  for (PlantKind plant : {PlantKind::kPointMass, PlantKind::kCartPole}) {
+    Config c;
+    c.plant = plant;
+    const Settings s = Resolve(c);
+    Rng rng(s.seed);
+    const Problem pr = BuildProblem(s, rng);
+    auto lin = MakeLinearPlant(pr);
+    PolicyIterationSettings ps;
+    ps.T = s.T;
+    EpisodeData data;
+    CollectEpisode(*lin, pr.cost, pr.D, pr.W0, ps, rng, data);
+    ASSERT_EQ(data.steps, s.T);
+    VectorXd row(data.Phi.cols());
+    bool same = true;
+    for (int t = 0; t < s.T; ++t) {
+      BellmanFeatures(data.Z.row(t).transpose(), data.Z_next.row(t).transpose(), ps.gamma, row);
+      const VectorXd phi_t = data.Phi.row(t).transpose();
+      same = same && SameBits(phi_t, row);
+    }
+    EXPECT_TRUE(same) << plant;
+    // z'_t's state part is the next z's state part.
+    EXPECT_TRUE(data.Z_next.topLeftCorner(s.T - 1, s.state_dim()) == data.Z.block(1, 0, s.T - 1, s.state_dim()));
+  }
+}
+
 TEST(LstsqNames, RoundTripAndOneLineError) {
   for (LstsqSolver s : kAll) EXPECT_EQ(ParseLstsqSolver(ToString(s)), s);
   try {

@@ -11,6 +11,37 @@
 
 namespace epinet {
 
+namespace {
+
+// Φ_t = φ(z_t) − γ φ(z'_t) for t < steps, built column by column (contiguous writes into the
+// column-major T × p matrix) with the arithmetic of BellmanFeatures, so Φ is bit for bit the
+// matrix of its rows.
+void AssembleBellmanFeatures(const Eigen::MatrixXd& Z, const Eigen::MatrixXd& Zn, double gamma, int steps,
+                             Eigen::MatrixXd& Phi) {
+  const Eigen::Index N = Z.cols();
+  Eigen::Index k = 0;
+  for (Eigen::Index i = 0; i < N; ++i) {
+    const double* zi = Z.col(i).data();
+    const double* wi = Zn.col(i).data();
+    double* out = Phi.col(k++).data();
+    for (int t = 0; t < steps; ++t) {
+      const double gwi = gamma * wi[t];
+      out[t] = zi[t] * zi[t] - gwi * wi[t];
+    }
+    for (Eigen::Index j = i + 1; j < N; ++j) {
+      const double* zj = Z.col(j).data();
+      const double* wj = Zn.col(j).data();
+      out = Phi.col(k++).data();
+      for (int t = 0; t < steps; ++t) {
+        const double two_zi = 2.0 * zi[t], two_gwi = 2.0 * (gamma * wi[t]);
+        out[t] = two_zi * zj[t] - two_gwi * wj[t];
+      }
+    }
+  }
+}
+
+}  // namespace
+
 void CollectEpisode(Plant& plant, const CostWeights& cost, const InitialStateDistribution& D,
                     const Eigen::MatrixXd& W, const PolicyIterationSettings& s, Rng& rng,
                     EpisodeData& data) {
@@ -18,6 +49,8 @@ void CollectEpisode(Plant& plant, const CostWeights& cost, const InitialStateDis
   const int p = FeatureCount(N);
   data.Phi.resize(s.T, p);  // Φ: T × p
   data.y.resize(s.T);
+  data.Z.resize(s.T, N);
+  data.Z_next.resize(s.T, N);
   data.cost = 0.0;
   data.steps = 0;
   data.status = LearnStatus::kConverged;
@@ -26,12 +59,13 @@ void CollectEpisode(Plant& plant, const CostWeights& cost, const InitialStateDis
   std::normal_distribution<double> noise(0.0, std::sqrt(s.sigma2));
   Eigen::VectorXd Omega = D.Sample(rng);
   plant.Reset(Omega);
-  Eigen::VectorXd z(N), z_next(N), u(n), row(p);
+  Eigen::VectorXd u(n), u_next(n);
   for (int t = 0; t < s.T; ++t) {
     u.noalias() = W * Omega;
     for (int i = 0; i < n; ++i) u(i) += noise(rng);
     const double c = Omega.dot(cost.Q * Omega) + u.dot(cost.R * u);
-    z << Omega, u;
+    data.Z.row(t).head(ns) = Omega.transpose();
+    data.Z.row(t).tail(n) = u.transpose();
     const Eigen::VectorXd& next = plant.Step(u);
     const double norm = next.norm();
     if (!std::isfinite(norm) || norm > s.divergence_bound) {
@@ -39,22 +73,22 @@ void CollectEpisode(Plant& plant, const CostWeights& cost, const InitialStateDis
       std::ostringstream msg;
       msg << "state norm " << norm << " exceeded the bound " << s.divergence_bound << " at step " << t;
       data.message = msg.str();
-      return;
+      break;
     }
     if (s.fell && s.fell(next)) {
       data.status = LearnStatus::kFell;
       data.message = "the task failed (fell) at step " + std::to_string(t);
-      return;
+      break;
     }
-    z_next.head(ns) = next;
-    z_next.tail(n).noalias() = W * next;  // the policy's action, without exploration noise
-    BellmanFeatures(z, z_next, s.gamma, row);
-    data.Phi.row(t) = row.transpose();
+    data.Z_next.row(t).head(ns) = next.transpose();
+    u_next.noalias() = W * next;  // the policy's action, without exploration noise
+    data.Z_next.row(t).tail(n) = u_next.transpose();
     data.y(t) = c;
     data.cost += c;
     Omega = next;
     data.steps = t + 1;
   }
+  AssembleBellmanFeatures(data.Z, data.Z_next, s.gamma, data.steps, data.Phi);
 }
 
 LearnResult RunPolicyIteration(Plant& plant, const CostWeights& cost,
@@ -71,6 +105,8 @@ LearnResult RunPolicyIteration(Plant& plant, const CostWeights& cost,
   // One workspace for the whole run: after Reserve no solve allocates O(Tp) or O(p²) storage.
   LeastSquares lstsq;
   lstsq.Reserve(s.T, FeatureCount(N), s.solver);
+  data.Phi.setZero(s.T, FeatureCount(N));  // touched once here, not in the first episode
+  data.y.setZero(s.T);
   bool lesion_applied = !s.lesion.has_value();
   plant.SetLesion({});
   result.status = LearnStatus::kMaxIter;

@@ -22,6 +22,9 @@ struct EpisodeData {
   int steps = 0;        // steps completed (< T if the episode was cut short)
   LearnStatus status = LearnStatus::kConverged;  // kDiverged / kFell if cut short
   std::string message;
+  // The visited z_t = (Ω_t, u_t) and z'_t = (Ω_{t+1}, W Ω_{t+1}), one row per step (T × N):
+  // Φ is assembled from them column by column once the episode is over.
+  Eigen::MatrixXd Z, Z_next;
 };
 void CollectEpisode(Plant& plant, const CostWeights& cost, const InitialStateDistribution& D,
                     const Eigen::MatrixXd& W, const PolicyIterationSettings& s, Rng& rng,
