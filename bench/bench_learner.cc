@@ -1,7 +1,7 @@
 // Time per policy iteration (episode + features + least-squares solve + greedy update) of the
 // point mass at n = 10 (T = 500), 20, 30 and 40 (T = 2p), by solver, as the learner runs it: one
 // LeastSquares workspace per run, reserved before the first episode (docs/method.md §2). Counters:
-//   first_ms    the first iteration of a fresh workspace (after Reserve), timed on its own;
+//   first_ms    the first iteration of a run (after Reserve, as in the learner), timed on its own;
 //   solve_ms    the least-squares solve alone (minimum over the iterations);
 //   GFLOPs      the solve's flops over solve_ms, counting what the method used needs:
 //               Tp² + p³/3 for the Gram-matrix methods, 2Tp² − 2p³/3 for Householder QR;
@@ -55,8 +55,11 @@ void BM_PolicyIteration(benchmark::State& state) {
   ps.T = s.T;
   ps.solver = solver;
   EpisodeData data;
+  // As RunPolicyIteration does: the workspace and Φ sized and touched before the first episode.
   LeastSquares lstsq;
   lstsq.Reserve(s.T, s.feature_count(), solver);
+  data.Phi.setZero(s.T, s.feature_count());
+  data.y.setZero(s.T);
   double err = 0.0, solve_s = 1e300, cond = 0.0;
   LstsqSolver used = solver;
   auto iteration = [&] {

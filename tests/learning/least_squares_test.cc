@@ -458,7 +458,7 @@ TEST(LstsqAccuracy, AutoMatchesQROnPaperProblems) {
     const VectorXd qr = ls.Solve(a, c.r->y, LstsqSolver::kQR).theta;
     const LstsqResult& au = ls.Solve(b, c.r->y, LstsqSolver::kAuto);
     EXPECT_EQ(au.used, LstsqSolver::kCSNE);
-    EXPECT_LT(RelErr(au.theta, qr), 1e-11);
+    EXPECT_LT(RelErr(au.theta, qr), 2e-12);  // measured 1e-13…8e-13
     EXPECT_LT(HEvalErr(au.theta, *c.r), c.h_tol);
     EXPECT_LT(HEvalErr(qr, *c.r), c.h_tol);
   }

@@ -34,7 +34,7 @@
 // a backward-stable method (the rounding error of r). The corrections measure themselves:
 // ε_k = ‖δ_k‖/‖x_k‖ estimates the error of x_{k−1} and ρ̂ = ε_k/ε_{k−1} the contraction; the
 // iteration has converged once ρ̂ ε_k ≤ kConvergedCorrection (ρ̂ := 1 for k = 1) and has failed
-// once ρ̂ > kMaxContraction. The paper's plants give ε₁ ≈ 1e-7…1e-6, ε₂ ≈ 1e-14…1e-12.
+// once ρ̂ > kMaxContraction. The paper's regressions give ε₁ ≈ 1e-8…1e-6, ε₂ ≈ 1e-14…1e-12.
 //
 // Rank and condition. "qr", "colpiv_qr", "normal": rank = #{i : |R_ii| > max|R_jj| · max(T,p) ε}
 // (ε = 2⁻⁵²), cond_estimate = max|R_ii| / min|R_ii|, full_rank = (T ≥ p) ∧ (rank = p). A Cholesky
