@@ -15,6 +15,7 @@ PACKAGES=(
   libpng-dev             # PNG frames
   ffmpeg                 # MP4 video
   python3 python3-numpy python3-matplotlib   # plots and the NumPy benchmark peer
+  python3-scipy libopenblas0-pthread   # bench/peer.py: the SciPy peer (qr_multiply, gelsy) on an optimised BLAS
 )
 
 missing=()

@@ -32,6 +32,8 @@ nice -n 5 "$bin" --benchmark_format=json --benchmark_out="$tmp/cpp.json" --bench
   --benchmark_filter="$filter" > /dev/null
 env -u OPENBLAS_CORETYPE nice -n 5 "$py" "$here/peer.py" $sizes > "$tmp/peer.jsonl"
 echo "load after:  $(cut -d' ' -f1-3 /proc/loadavg)"
+# EPINET_BENCH_KEEP=DIR keeps the raw results (cpp.json, peer.jsonl).
+if [ -n "${EPINET_BENCH_KEEP:-}" ]; then mkdir -p "$EPINET_BENCH_KEEP" && cp "$tmp/cpp.json" "$tmp/peer.jsonl" "$EPINET_BENCH_KEEP/"; fi
 "$py" - "$tmp/cpp.json" "$tmp/peer.jsonl" <<'PY'
 import json, sys
 cpp = json.load(open(sys.argv[1]))["benchmarks"]

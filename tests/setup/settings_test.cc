@@ -70,6 +70,11 @@ TEST(Config, BadInputIsNamed) {
   EXPECT_NE(ErrorOf({{"lesion", {{"units", {1}}, {"at", "later"}}}}).find("lesion.at"), std::string::npos);
   EXPECT_NE(ErrorOf({{"sigma2", -1}}).find("sigma2"), std::string::npos);
   EXPECT_NE(ErrorOf({{"solver", "svd"}}).find("unknown solver"), std::string::npos);
+  EXPECT_NE(ErrorOf({{"solver", "svd"}}).find("config key \"solver\": unknown solver \"svd\" (expected one of auto, qr, "
+                                             "colpiv_qr, csne, cholqr2, normal)"),
+            std::string::npos);
+  EXPECT_EQ(Resolve(ConfigFromJson({{"solver", "cholqr2"}})).solver, LstsqSolver::kCholQR2);
+  EXPECT_EQ(Resolve(Config{}).solver, LstsqSolver::kAuto);
   EXPECT_NE(ErrorOf({{"physics", {{"mass", 0}}}}).find("physics.mass"), std::string::npos);
   EXPECT_NE(ErrorOf({{"W0", "nominal"}}).find("cart-pole only"), std::string::npos);
   EXPECT_NE(ErrorOf(json::array()).find("JSON object"), std::string::npos);
