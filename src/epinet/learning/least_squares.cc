@@ -387,8 +387,12 @@ TaskTeam* LeastSquares::Team() {
 
 void LeastSquares::Reserve(Index T, Index p, LstsqSolver solver) {
   if (T < 0 || p < 0) throw std::invalid_argument("LeastSquares::Reserve: negative size");
-  Team();
-  gram_.setZero(p, p);
+  // qr and colpiv_qr need no Gram matrix (and never fall back to one).
+  const bool gram = solver != LstsqSolver::kQR && solver != LstsqSolver::kColPivQR;
+  if (gram) {
+    Team();
+    gram_.setZero(p, p);
+  }
   scale_.setZero(p);
   diag_r_.setZero(p);
   hcoeffs_.setZero(std::min(T, p));
