@@ -49,6 +49,9 @@ def test_W_bit_identical_to_cli(cli, tmp_path, plant, backend, seed, config):
         assert len(values) == len(rows)
         if col == "seconds":
             continue
+        if col == "solver":
+            assert list(values) == [row[col] for row in rows]
+            continue
         np.testing.assert_array_equal(values.astype(np.float64), [float(row[col]) for row in rows], err_msg=col)
 
 

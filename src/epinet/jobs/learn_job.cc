@@ -198,7 +198,7 @@ void WriteLearnOutputs(const std::string& dir, const LearnReport& rep) {
 
   const bool mjcf = s.plant == PlantKind::kMjcf;
   std::ostringstream csv;
-  csv << "k,gamma,samples,W_rel_err,dH_rel,H_eval_err,J_ratio,episode_cost,lesioned,rank,cond_estimate,seconds"
+  csv << "k,gamma,samples,W_rel_err,dH_rel,H_eval_err,J_ratio,episode_cost,lesioned,rank,cond_estimate,seconds,solver"
       << (mjcf ? ",ctrl_clamped,joint_limit\n" : "\n");
   for (size_t i = 0; i < rep.learn.history.size(); ++i) {
     const IterationRecord& r = rep.learn.history[i];
@@ -206,7 +206,7 @@ void WriteLearnOutputs(const std::string& dir, const LearnReport& rep) {
     csv << r.k << ',' << CsvNumber(r.gamma) << ',' << r.samples << ',' << CsvNumber(m.W_rel_err) << ','
         << CsvNumber(r.dH_rel) << ',' << CsvNumber(m.H_eval_err) << ',' << CsvNumber(m.J_ratio) << ','
         << CsvNumber(r.episode_cost) << ',' << (r.lesioned ? 1 : 0) << ',' << r.rank << ','
-        << CsvNumber(r.cond_estimate) << ',' << CsvNumber(r.seconds);
+        << CsvNumber(r.cond_estimate) << ',' << CsvNumber(r.seconds) << ',' << ToString(r.solver_used);
     if (mjcf) csv << ',' << rep.limits_per_iteration[i].ctrl_clamped << ',' << rep.limits_per_iteration[i].joint_limit;
     csv << '\n';
   }

@@ -167,6 +167,19 @@ struct PyLearnResult {
     d["rank"] = rank;
     d["cond_estimate"] = cond;
     d["seconds"] = secs;
+    py::list solver;  // the solver each iteration's regression used (auto: csne or its qr fallback)
+    for (size_t i = 0; i < N; ++i) solver.append(ToString(h[i].solver_used));
+    d["solver"] = py::module_::import("numpy").attr("array")(solver);
+    if (r().problem.settings.plant == PlantKind::kMjcf) {  // limit activity per iteration
+      const auto& lim = r().limits_per_iteration;
+      py::array_t<long long> clamped(N), joint_limit(N);
+      for (size_t i = 0; i < N; ++i) {
+        clamped.mutable_at(i) = i < lim.size() ? lim[i].ctrl_clamped : 0;
+        joint_limit.mutable_at(i) = i < lim.size() ? lim[i].joint_limit : 0;
+      }
+      d["ctrl_clamped"] = clamped;
+      d["joint_limit"] = joint_limit;
+    }
     return d;
   }
 
