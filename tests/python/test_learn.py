@@ -65,7 +65,10 @@ def test_save_writes_the_files_of_cli(cli, tmp_path):
     assert names == ["config.json", "iterations.csv", "problem.json", "result.json"]
     for name in ("config.json", "problem.json"):
         assert (tmp_path / "py" / name).read_text() == (out / name).read_text(), name
-    drop_time = lambda text: [line.rsplit(",", 1)[0] for line in text.splitlines()]
+    def drop_time(text):  # every column but the timing one
+        rows = [line.split(",") for line in text.splitlines()]
+        i = rows[0].index("seconds")
+        return [row[:i] + row[i + 1:] for row in rows]
     assert drop_time((tmp_path / "py" / "iterations.csv").read_text()) == drop_time((out / "iterations.csv").read_text())
     a, b = load_json(tmp_path / "py" / "result.json"), load_json(out / "result.json")
     for d in (a, b):
