@@ -14,6 +14,7 @@ function(epinet_add_test name)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
 endfunction()
 
+epinet_add_test(test_core_io core/io_test.cc LIBS epinet_core)
 epinet_add_test(test_lqr known_model/lqr_test.cc LIBS epinet_known_model epinet_learning epinet_setup)
 epinet_add_test(test_models models/linear_model_test.cc LIBS epinet_setup)
 epinet_add_test(test_learner learning/policy_iteration_test.cc LIBS epinet_jobs)
@@ -36,4 +37,20 @@ if(NOT EPINET_SANITIZE)  # a consumer would need the sanitizer runtime too
 add_test(NAME install.ConsumerAndRelocatedBinary
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/install/install_test.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
 set_tests_properties(install.ConsumerAndRelocatedBinary PROPERTIES TIMEOUT 600)
+endif()
+
+# The command line's promises (README "What is promised"): every bad input of the table is a
+# clean exit 2 with one line and nothing written; output sets survive SIGKILL whole.
+find_program(EPINET_TEST_PYTHON NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)
+if(NOT EPINET_TEST_PYTHON)
+  find_program(EPINET_TEST_PYTHON NAMES python3)
+endif()
+if(EPINET_TEST_PYTHON)
+  add_test(NAME cli.BadInputTable
+           COMMAND ${EPINET_TEST_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/cli/bad_input_test.py $<TARGET_FILE:epinet>
+                   ${CMAKE_CURRENT_SOURCE_DIR}/cli/bad_inputs.txt)
+  set_tests_properties(cli.BadInputTable PROPERTIES TIMEOUT 600 ENVIRONMENT "EPINET_DATA_DIR=${PROJECT_BINARY_DIR}/share/epinet")
+  add_test(NAME cli.KillLeavesWholeSets
+           COMMAND ${EPINET_TEST_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/cli/kill_test.py $<TARGET_FILE:epinet> 12)
+  set_tests_properties(cli.KillLeavesWholeSets PROPERTIES TIMEOUT 300 ENVIRONMENT "EPINET_DATA_DIR=${PROJECT_BINARY_DIR}/share/epinet")
 endif()

@@ -13,6 +13,7 @@ MujocoBackend::MujocoBackend(const Settings& s)
     : path_(s.model.empty() ? DefaultModelPath(s.plant) : s.model), plant_(s.plant) {
   model_ = LoadMujocoModel(path_);
   map_ = ResolveMapping(model_.get(), s.joints, s.actuators, s.m(), s.plant == PlantKind::kCartPole ? 1 : 2);
+  CheckPlantJoints(model_.get(), map_, s.plant);
   lin_ = Linearize(model_.get(), map_, s.dt);
 }
 

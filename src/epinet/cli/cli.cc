@@ -1,14 +1,81 @@
 #include "epinet/core/version.h"
 #include "epinet/cli/cli.h"
 
+#include <algorithm>
 #include <iostream>
+#include <new>
 #include <string>
 #include <vector>
 
 #include "epinet/cli/commands.h"
+#include "epinet/core/strict.h"
 #include "epinet/setup/settings.h"
 
 namespace epinet {
+namespace {
+
+// Every option that takes a value is checked the same way, before CLI11 converts it: no empty
+// strings (an empty --out or --seed must not mean "the default"), and numbers strictly — the
+// whole text a number, integers within 64 bits (CLI11 itself refuses narrowing to int), reals
+// finite. Range checks specific to a flag follow in the subcommands.
+void AddStrictChecks(CLI::App* app) {
+  for (CLI::Option* o : app->get_options()) {
+    if (o->get_type_size() == 0) continue;  // a flag without a value
+    const std::string flag = o->get_name();
+    const std::string type = o->get_type_name();
+    const bool integer = type.rfind("INT", 0) == 0 || type.rfind("UINT", 0) == 0;
+    const bool real = type.rfind("FLOAT", 0) == 0;
+    o->check(CLI::Validator(
+        [flag, integer, real](std::string& v) -> std::string {
+          try {
+            if (v.empty()) return "must not be an empty string";
+            if (integer) ParseInteger(v, flag, -9223372036854775807LL, 9223372036854775807LL);
+            if (real) ParseReal(v, flag);
+          } catch (const ConfigError& e) {
+            const std::string m = e.what();
+            return m.rfind(flag + " ", 0) == 0 ? m.substr(flag.size() + 1) : m;
+          }
+          return std::string();
+        },
+        "", "strict"));
+  }
+  for (CLI::App* sub : app->get_subcommands({})) AddStrictChecks(sub);
+}
+
+// CLI11 drops empty items of comma-separated values ("1,,2" becomes 1, 2; "," nothing), so
+// lists are checked on the raw arguments: for every option with a delimiter, the message for
+// its first value with an empty item, or "".
+std::string EmptyListItem(CLI::App& app, int argc, char** argv) {
+  if (argc < 2) return "";
+  CLI::App* sub = nullptr;
+  try {
+    sub = app.get_subcommand(argv[1]);
+  } catch (const CLI::OptionNotFound&) {
+    return "";
+  }
+  for (int i = 2; i < argc; ++i) {
+    std::string name = argv[i], value;
+    if (name.rfind("--", 0) != 0) continue;
+    const size_t eq = name.find('=');
+    if (eq != std::string::npos) {
+      value = name.substr(eq + 1);
+      name.erase(eq);
+    } else if (i + 1 < argc) {
+      value = argv[i + 1];
+    } else {
+      continue;
+    }
+    const CLI::Option* o = sub->get_option_no_throw(name);
+    if (!o || o->get_delimiter() == '\0') continue;
+    const char d = o->get_delimiter();
+    const std::string dd(2, d);
+    if (value.empty() || value.front() == d || value.back() == d || value.find(dd) != std::string::npos)
+      return name + " has an empty item in \"" + value + "\"";
+  }
+  return "";
+}
+
+}  // namespace
 
 int RunCli(int argc, char** argv) {
   CLI::App app{
@@ -29,6 +96,31 @@ int RunCli(int argc, char** argv) {
   commands.push_back(AddReproduceCommand(app));
   commands.push_back(AddMergeCommand(app));
 
+  AddStrictChecks(&app);
+  if (argc >= 2 && argv[1][0] == '-') {
+    const std::string a = argv[1];
+    if (a != "-h" && a != "--help" && a != "--help-all" && a != "--version") {
+      std::cerr << "epinet: error: unknown option \"" << a << "\" before the subcommand (run 'epinet --help')\n";
+      return 2;
+    }
+  }
+  if (argc >= 2 && argv[1][0] != '-') {
+    std::vector<std::string> names;
+    for (const Subcommand& c : commands) names.push_back(c.app->get_name());
+    const std::string word = argv[1];
+    if (std::find(names.begin(), names.end(), word) == names.end()) {
+      const std::string near = ClosestName(word, names);
+      std::string list;
+      for (const auto& n : names) list += (list.empty() ? "" : ", ") + n;
+      std::cerr << "epinet: error: unknown subcommand \"" << word << "\""
+                << (near.empty() ? "" : " (did you mean \"" + near + "\"?)") << "; subcommands: " << list << "\n";
+      return 2;
+    }
+  }
+  if (const std::string bad = EmptyListItem(app, argc, argv); !bad.empty()) {
+    std::cerr << "epinet: error: " << bad << "\n";
+    return 2;
+  }
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
@@ -38,7 +130,10 @@ int RunCli(int argc, char** argv) {
   } catch (const CLI::CallForVersion& e) {
     return app.exit(e);
   } catch (const CLI::ParseError& e) {
-    std::cerr << "epinet: error: " << e.what() << " (run 'epinet --help')\n";
+    std::string what = e.what();
+    for (char& ch : what)
+      if (ch == '\n') ch = ' ';
+    std::cerr << "epinet: error: " << what << " (run 'epinet --help')\n";
     return 2;
   }
 
@@ -46,8 +141,14 @@ int RunCli(int argc, char** argv) {
     for (const Subcommand& c : commands)
       if (c.app->parsed()) return c.run();
   } catch (const ConfigError& e) {
-    std::cerr << "epinet: error: " << e.what() << "\n";
+    std::string what = e.what();
+    for (char& ch : what)
+      if (ch == '\n') ch = ' ';
+    std::cerr << "epinet: error: " << what << "\n";
     return 2;
+  } catch (const std::bad_alloc&) {
+    std::cerr << "epinet: failed: out of memory\n";
+    return 1;
   } catch (const std::exception& e) {
     std::cerr << "epinet: failed: " << e.what() << "\n";
     return 1;

@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "epinet/cli/commands.h"
+#include "epinet/core/output_set.h"
 #include "epinet/setup/settings.h"
 #include "epinet/backends/factory.h"
 #include "epinet/jobs/learn_job.h"
@@ -41,11 +42,12 @@ Settings ResolveLearnSettings(const LearnFlags& f) {
 int DoLearn(const LearnFlags& f) {
   const Settings s = ResolveLearnSettings(f);
   const std::string out = f.out.empty() ? std::string("runs/learn-") + ToString(s.plant) + "-" + ToString(s.backend) : f.out;
-  CheckWritableOutput(out);
+  OutputSet set(out, "--out");  // locked, proved writable; the files appear together at Commit
   if (s.backend == BackendKind::kMujoco) RouteMujocoWarningsToStderr();
   const std::unique_ptr<PlantBackend> backend = MakeBackend(s);  // loads and checks a MuJoCo model
   const LearnReport rep = RunLearn(s, *backend);
-  WriteLearnOutputs(out, rep);
+  WriteLearnOutputs(set.staging(), rep);
+  set.Commit();
   if (!f.quiet) std::cout << LearnSummary(rep) << "  output     " << out << "/\n";
   return 0;
 }

@@ -9,6 +9,7 @@
 #include "epinet/cli/commands.h"
 #include "epinet/setup/settings.h"
 #include "epinet/core/io.h"
+#include "epinet/core/output_set.h"
 #include "epinet/jobs/learn_job.h"
 #include "epinet/jobs/gap_job.h"
 #include "epinet/jobs/linearize_job.h"
@@ -24,27 +25,22 @@ struct LinearizeFlags {
   bool quiet = false;
 };
 
-// @throws ConfigError if `path`'s directory cannot be created or written.
-void CheckWritableFile(const std::string& path) {
-  namespace fs = std::filesystem;
-  fs::path p = fs::absolute(path);
-  std::error_code ec;
-  if (fs::is_directory(p, ec)) throw ConfigError("output " + path + " is a directory, expected a file name");
-  CheckWritableOutput(p.parent_path().string());
-}
-
 int DoLinearize(const LinearizeFlags& f) {
   RouteMujocoWarningsToStderr();
   const std::string model = f.model.empty() ? DefaultModelPath(ParsePlantKind(f.plant)) : f.model;
   const std::string stem = std::filesystem::path(model).stem().string();
   const std::string out = f.out.empty() ? "runs/linearize-" + stem + ".json" : f.out;
-  CheckWritableFile(out);
+  if (!(f.dt > 0) || f.dt > 3600) throw ConfigError("--dt must lie in (0, 3600] seconds, got " + std::to_string(f.dt));
+  if (!(f.eps > 0) || f.eps > 1) throw ConfigError("--eps must lie in (0, 1], got " + std::to_string(f.eps));
+  OutputFile file(out, "--out");  // locked and proved writable before the work
   const LinearizeReport r = RunLinearize(model, f.joints, f.actuators, f.dt, f.eps);
-  EnsureDirectory(std::filesystem::absolute(out).parent_path().string());
   WriteFileAtomic(out, LinearizeReportJson(r).dump(2) + "\n");
+  file.Commit();
   if (!f.quiet) std::cout << LinearizeReportTable(r) << "  output " << out << "\n";
   return 0;
 }
+
+constexpr int kMaxGapGrid = 100000;  // initial angles of the gap grid
 
 struct GapFlags {
   std::string plant = "cartpole", config, out, model;
@@ -65,14 +61,21 @@ int DoGap(const GapFlags& f) {
     s.seed = static_cast<std::uint64_t>(*f.seed);
   }
   const Settings resolved = Resolve(s);  // checks the config before any work
+  (void)resolved;
   for (double r : f.gap.train_theta0_max_deg)
     if (!(r >= 0 && r < 180)) throw ConfigError("--train-theta0-max values must lie in [0, 180) degrees");
+  if (!(f.gap.theta0_max_deg > 0 && f.gap.theta0_max_deg < 180))
+    throw ConfigError("--theta0-max must lie in (0, 180) degrees");
+  if (!(f.gap.theta0_step_deg > 0) || f.gap.theta0_max_deg / f.gap.theta0_step_deg > kMaxGapGrid)
+    throw ConfigError("--theta0-step must be positive and give at most " + std::to_string(kMaxGapGrid) +
+                      " grid angles up to --theta0-max");
   const std::string out = f.out.empty() ? std::string("runs/gap-") + ToString(s.plant) : f.out;
-  CheckWritableOutput(out);
+  OutputSet set(out, "--out");
   const GapResult r = RunGapStudy(s, f.gap);
-  WriteGapOutputs(out, r);
+  WriteGapOutputs(set.staging(), r);
   std::string plot_note;
-  if (s.plant == PlantKind::kCartPole && !f.no_plot) plot_note = PlotGap(out);
+  if (s.plant == PlantKind::kCartPole && !f.no_plot) plot_note = PlotGap(set.staging());
+  set.Commit();
   if (!f.quiet) std::cout << GapSummary(r) << "  output     " << out << "/\n";
   if (!plot_note.empty()) std::cerr << "epinet gap: " << plot_note << "\n";
   return 0;

@@ -98,7 +98,10 @@ Subcommand AddRenderCommand(CLI::App& app) {
       ->capture_default_str();
   c->add_flag("--no-skybox", f->no_skybox, "black background instead of the model's skybox (faster)");
   c->add_flag("--no-overlays", f->no_overlays, "the scene only: no text, bars, target or path");
-  c->add_option("--preset", f->job.out.video.preset, "libx264 preset")->capture_default_str();
+  c->add_option("--preset", f->job.out.video.preset, "libx264 preset")
+      ->check(CLI::IsMember({"ultrafast", "superfast", "veryfast", "faster", "fast", "medium", "slow", "slower",
+                             "veryslow", "placebo"}))
+      ->capture_default_str();
   c->add_option("--crf", f->job.out.video.crf, "libx264 quality (0 lossless ... 51)")
       ->check(CLI::Range(0, 51))
       ->capture_default_str();

@@ -1,5 +1,7 @@
 // `epinet reproduce` and `epinet merge`.
+#include <algorithm>
 #include <chrono>
+#include <filesystem>
 #include <iostream>
 #include <memory>
 #include <sstream>
@@ -9,6 +11,8 @@
 #include "epinet/cli/commands.h"
 #include "epinet/setup/settings.h"
 #include "epinet/core/io.h"
+#include "epinet/core/output_set.h"
+#include "epinet/core/strict.h"
 #include "epinet/jobs/learn_job.h"
 #include "epinet/studies/reproduce.h"
 
@@ -22,7 +26,7 @@ namespace {
 
 struct ReproduceFlags {
   std::string out = "runs/reproduce", only, shard, backends = "linear,mujoco";
-  bool quick = false, no_report = false, video = false;
+  bool quick = false, no_report = false, video = false, only_given = false;
   int jobs = 0;
 };
 
@@ -62,46 +66,25 @@ void RenderVideos(const std::string& dir, bool quick) {
 }
 #endif
 
-std::vector<std::string> SplitList(const std::string& s) {
-  std::vector<std::string> v;
-  std::stringstream ss(s);
-  std::string item;
-  while (std::getline(ss, item, ','))
-    if (!item.empty()) v.push_back(item);
-  return v;
-}
-
 int DoReproduce(const ReproduceFlags& f) {
   ReproduceOptions o;
-  o.out = f.out;
   o.quick = f.quick;
-  if (f.jobs < 0) throw ConfigError("--jobs must be positive");
+  if (f.jobs < 0 || f.jobs > 4096) throw ConfigError("--jobs must lie in [0, 4096] (0 = all cores), got " + std::to_string(f.jobs));
   o.jobs = f.jobs;
-  o.only = SplitList(f.only);
+  if (f.only_given) o.only = ParseNameList(f.only, "--only");
   o.backends.clear();
-  for (const auto& b : SplitList(f.backends)) {
-    BackendKind kind;
+  for (const auto& b : ParseNameList(f.backends, "--backends")) {
     try {
-      kind = ParseBackendKind(b);
+      o.backends.push_back(ParseBackendKind(b));
     } catch (const ConfigError&) {
       throw ConfigError("unknown backend \"" + b + "\" in --backends (expected linear or mujoco)");
     }
-    if (std::find(o.backends.begin(), o.backends.end(), kind) != o.backends.end())
-      throw ConfigError("--backends lists \"" + b + "\" twice");
-    o.backends.push_back(kind);
   }
-  if (o.backends.empty()) throw ConfigError("--backends must name at least one backend");
   if (!f.shard.empty()) {
-    const auto slash = f.shard.find('/');
-    try {
-      if (slash == std::string::npos) throw std::invalid_argument("");
-      o.shard_index = std::stoi(f.shard.substr(0, slash)) - 1;
-      o.shard_count = std::stoi(f.shard.substr(slash + 1));
-    } catch (const std::exception&) {
-      throw ConfigError("--shard must be K/N with 1 <= K <= N, got \"" + f.shard + "\"");
-    }
-    if (o.shard_count < 1 || o.shard_index < 0 || o.shard_index >= o.shard_count)
-      throw ConfigError("--shard must be K/N with 1 <= K <= N, got \"" + f.shard + "\"");
+    int k = 1, n = 1;
+    ParseShard(f.shard, "--shard", k, n);
+    o.shard_index = k - 1;
+    o.shard_count = n;
   }
 #ifdef EPINET_WITH_RENDER
   if (f.video && render::FindExecutable("ffmpeg").empty())
@@ -110,16 +93,20 @@ int DoReproduce(const ReproduceFlags& f) {
   if (f.video) throw ConfigError("--video needs the rendering library: rebuild with -DEPINET_RENDER=ON");
 #endif
   PlanRuns(o);  // validates --only before any work
-  CheckWritableOutput(o.out);
+  // The whole set (CSVs, manifest, videos, figures, report) is built in a staging directory and
+  // moved into place at the end: the directory holds the old set or the new one.
+  OutputSet set(f.out, "--out");
+  o.out = set.staging();
   const auto t0 = std::chrono::steady_clock::now();
   const int n = RunReproduce(o);
   const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  std::cout << "epinet reproduce: " << n << " runs in " << s << " s; CSVs in " << o.out << "/\n";
 #ifdef EPINET_WITH_RENDER
   if (f.video) RenderVideos(o.out, o.quick);
 #endif
-  if (o.shard_count == 1 && !f.no_report && MakeReport(o.out))
-    std::cout << "  report: " << o.out << "/report.md\n";
+  const bool report = o.shard_count == 1 && !f.no_report && MakeReport(o.out);
+  set.Commit();
+  std::cout << "epinet reproduce: " << n << " runs in " << s << " s; CSVs in " << f.out << "/\n";
+  if (report) std::cout << "  report: " << f.out << "/report.md\n";
   return 0;
 }
 
@@ -134,7 +121,7 @@ Subcommand AddReproduceCommand(CLI::App& app) {
   c->add_option("--jobs", f->jobs, "parallel runs (default: all cores); results do not depend on it");
   std::string names;
   for (const auto& n : ExperimentNames()) names += (names.empty() ? "" : ", ") + n;
-  c->add_option("--only", f->only, "comma-separated experiments: " + names);
+  c->add_option("--only", f->only, "comma-separated experiments: " + names)->each([f](const std::string&) { f->only_given = true; });
   c->add_option("--shard", f->shard, "K/N: run the K-th of N disjoint slices (join them with epinet merge)");
   c->add_option("--backends", f->backends, "comma-separated: linear, mujoco (default both)");
   c->add_flag("--no-report", f->no_report, "write the CSVs only");
@@ -147,15 +134,25 @@ Subcommand AddMergeCommand(CLI::App& app) {
   auto dirs = std::make_shared<std::vector<std::string>>();
   auto out = std::make_shared<std::string>("runs/reproduce");
   auto no_report = std::make_shared<bool>(false);
+  auto allow_partial = std::make_shared<bool>(false);
   CLI::App* c = app.add_subcommand("merge", "Join the shards of a reproduce run and make its report.");
   c->add_option("dirs", *dirs, "shard directories")->required();
   c->add_option("--out", *out, "merged output directory (default runs/reproduce)");
   c->add_flag("--no-report", *no_report, "write the CSVs only");
-  return {c, [dirs, out, no_report] {
-            CheckWritableOutput(*out);
-            MergeShards(*dirs, *out);
+  c->add_flag("--allow-partial", *allow_partial,
+              "merge fewer shards than the run had (the manifest then says \"partial\": true)");
+  return {c, [dirs, out, no_report, allow_partial] {
+            for (const std::string& d : *dirs) {
+              std::error_code ec;
+              if (std::filesystem::equivalent(d, *out, ec))
+                throw ConfigError("--out " + *out + " is one of the shards being merged");
+            }
+            OutputSet set(*out, "--out");
+            MergeShards(*dirs, set.staging(), *allow_partial);
+            const bool report = !*no_report && MakeReport(set.staging());
+            set.Commit();
             std::cout << "epinet merge: " << dirs->size() << " shards into " << *out << "/\n";
-            if (!*no_report && MakeReport(*out)) std::cout << "  report: " << *out << "/report.md\n";
+            if (report) std::cout << "  report: " << *out << "/report.md\n";
             return 0;
           }};
 }

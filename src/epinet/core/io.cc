@@ -1,6 +1,10 @@
 #include "epinet/core/io.h"
 
+#include <sys/stat.h>
 #include <unistd.h>
+
+#include <cerrno>
+#include <cstring>
 
 #include <cmath>
 #include <cstdio>
@@ -9,23 +13,79 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "epinet/core/error.h"
+
 namespace epinet {
 
 void WriteFileAtomic(const std::string& path, const std::string& contents) {
-  const std::string tmp = path + ".tmp." + std::to_string(::getpid());
-  {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    if (!out) throw std::runtime_error("cannot write " + path);
-    out << contents;
-    out.flush();
-    if (!out) {
-      std::remove(tmp.c_str());
-      throw std::runtime_error("cannot write " + path);
+  // A new inode, never the old one: a hard link to the previous file keeps the previous
+  // contents, and a symbolic link or a device node at `path` is refused, not written through
+  // or replaced.
+  struct stat st {};
+  if (::lstat(path.c_str(), &st) == 0 && !S_ISREG(st.st_mode))
+    throw std::runtime_error("refusing to replace " + path + ": it is not a regular file");
+  std::string tmp = path + ".tmp.XXXXXX";
+  const int fd = ::mkstemp(tmp.data());
+  if (fd < 0) throw std::runtime_error("cannot write " + path + ": " + std::strerror(errno));
+  ::fchmod(fd, 0644);
+  size_t done = 0;
+  while (done < contents.size()) {
+    const ssize_t k = ::write(fd, contents.data() + done, contents.size() - done);
+    if (k < 0 && errno == EINTR) continue;
+    if (k <= 0) {
+      const int err = errno;
+      ::close(fd);
+      ::unlink(tmp.c_str());
+      throw std::runtime_error("cannot write " + path + ": " + std::strerror(err));
     }
+    done += static_cast<size_t>(k);
+  }
+  if (::close(fd) != 0) {
+    ::unlink(tmp.c_str());
+    throw std::runtime_error("cannot write " + path);
   }
   if (std::rename(tmp.c_str(), path.c_str()) != 0) {
-    std::remove(tmp.c_str());
+    ::unlink(tmp.c_str());
     throw std::runtime_error("cannot move the finished file into place at " + path);
+  }
+}
+
+nlohmann::json ReadJsonFile(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw ConfigError("cannot read " + path);
+  std::stringstream buf;
+  buf << in.rdbuf();
+  const std::string text = buf.str();
+  std::string last_key;
+  const nlohmann::json::parser_callback_t track = [&](int, nlohmann::json::parse_event_t ev, nlohmann::json& v) {
+    if (ev == nlohmann::json::parse_event_t::key && v.is_string()) last_key = v.get<std::string>();
+    return true;
+  };
+  auto where = [&](size_t byte) {
+    size_t line = 1, col = 1;
+    for (size_t i = 0; i < byte && i < text.size(); ++i) {
+      if (text[i] == '\n') {
+        ++line;
+        col = 1;
+      } else {
+        ++col;
+      }
+    }
+    return path + ":" + std::to_string(line) + ":" + std::to_string(col);
+  };
+  try {
+    return nlohmann::json::parse(text, track);
+  } catch (const nlohmann::json::parse_error& e) {
+    std::string what = e.what();
+    const size_t colon = what.rfind(": ");
+    throw ConfigError("malformed JSON at " + where(e.byte > 0 ? e.byte - 1 : 0) + ": " +
+                      (colon == std::string::npos ? what : what.substr(colon + 2)));
+  } catch (const nlohmann::json::exception& e) {
+    // A number too large for a double (1e400) and similar: name the key it belongs to.
+    std::string what = e.what();
+    const size_t bracket = what.find("] ");
+    throw ConfigError(path + ": " + (last_key.empty() ? std::string("value") : "key \"" + last_key + "\"") + ": " +
+                      (bracket == std::string::npos ? what : what.substr(bracket + 2)));
   }
 }
 

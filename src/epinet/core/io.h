@@ -9,7 +9,13 @@ namespace epinet {
 
 // Writes `contents` to `path` atomically: a temporary file in the same directory, flushed,
 // then renamed over the target.  @throws std::runtime_error if it cannot be written.
+// The old file is never written to (a hard link to it keeps the old contents); a path that
+// exists and is not a regular file (a symbolic link, a device) is refused.
 void WriteFileAtomic(const std::string& path, const std::string& contents);
+
+// Reads and parses a JSON file.  @throws ConfigError naming the file and line:column of a
+// syntax error, or the key of a value it cannot hold (a number beyond a double's range).
+nlohmann::json ReadJsonFile(const std::string& path);
 
 // Creates `dir` (and parents).  @throws std::runtime_error naming the directory on failure.
 void EnsureDirectory(const std::string& dir);

@@ -10,6 +10,7 @@
 #include "epinet/setup/settings.h"
 #include "epinet/core/io.h"
 #include "epinet/core/math.h"
+#include "epinet/core/output_set.h"
 #include "epinet/jobs/learn_job.h"
 #include "epinet/mujoco/model.h"
 #include "epinet/mujoco/plant.h"
@@ -21,15 +22,7 @@ namespace {
 
 namespace fs = std::filesystem;
 
-json ReadJson(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw ConfigError("cannot read " + path);
-  try {
-    return json::parse(in);
-  } catch (const json::parse_error& e) {
-    throw ConfigError("malformed JSON in " + path + ": " + e.what());
-  }
-}
+json ReadJson(const std::string& path) { return ReadJsonFile(path); }
 
 Eigen::MatrixXd MatrixField(const json& j, const char* key, const std::string& path) {
   if (!j.contains(key)) throw ConfigError(path + " has no \"" + key + "\"");
@@ -125,11 +118,11 @@ Source LoadPolicy(const RenderJobSettings& job) {
   src.W = MatrixField(res, "W", job.policy);
   Config c;
   const fs::path cfg = dir / "config.json";
-  if (fs::exists(cfg)) {
-    c = ConfigFromFile(cfg.string(), c);
-  } else if (!job.config.empty()) {
-    c = ConfigFromFile(job.config, c);
-  }
+  // The policy's own settings give n, the seed and so b: without them the readout would be
+  // rebuilt from defaults and the rendered network would not be the one that learned W.
+  if (!fs::exists(cfg))
+    throw ConfigError("--policy " + job.policy + ": no config.json beside it (the settings that give n and b)");
+  c = ConfigFromFile(cfg.string(), c);
   if (c.plant != ParsePlantKind(job.plant))
     throw ConfigError(job.policy + " is a " + ToString(c.plant) + " policy, not " + job.plant);
   c.backend = BackendKind::kLinear;  // only b and the shapes are needed here
@@ -201,9 +194,15 @@ RenderJobResult RunRenderJob(const RenderJobSettings& job) {
   // Everything that can be checked without learning, before any work.
   const Settings learn_settings = job.policy.empty() ? LearningSettings(job) : Settings{};
   CheckOutputs(job.out, job.render.width, job.render.height);
+  // Locked and proved writable before the work; frames are staged and appear together.
+  std::optional<OutputFile> video_file;
+  std::optional<OutputSet> frames_set;
+  if (!job.out.video_path.empty()) video_file.emplace(job.out.video_path, "--out");
+  if (!job.out.frames_dir.empty()) frames_set.emplace(job.out.frames_dir, "--frames");
   const std::string model_path = job.model.empty() ? DefaultModelPath(ParsePlantKind(job.plant)) : job.model;
   const MjModelPtr model = LoadMujocoModel(model_path);
   const JointMapping mapping = ResolveMapping(model.get(), {}, {}, 2, cart ? 1 : 2);
+  CheckPlantJoints(model.get(), mapping, kind);
   if (job.out.fps * model->opt.timestep > 1.0 + 1e-9)
     throw ConfigError("--fps " + Format("%g", job.out.fps) + " exceeds the model's substep rate " +
                       Format("%g", 1.0 / model->opt.timestep) + "/s");
@@ -296,7 +295,10 @@ RenderJobResult RunRenderJob(const RenderJobSettings& job) {
   RenderJobResult res;
   OutputSettings out = job.out;
   out.title_cards = out.title_cards || job.learning;
+  if (frames_set) out.frames_dir = frames_set->staging();
   res.stats = RenderEpisodes(renderer, episodes, out, cards);
+  if (frames_set) frames_set->Commit();
+  if (video_file) video_file->Commit();
   res.episodes = static_cast<int>(episodes.size());
   for (const RecordedEpisode& ep : episodes)
     if (!ep.frames.empty()) res.simulated_s += ep.frames.back().time;

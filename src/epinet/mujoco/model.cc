@@ -15,6 +15,9 @@
 
 namespace epinet {
 namespace {
+// While a model is loaded its warnings are held back here (a model refused by the checks after
+// loading then gives one error line, not a warning line too) and replayed once it is accepted.
+thread_local std::vector<std::string>* g_held_warnings = nullptr;
 std::string Num(double v) {
   char buf[32];
   std::snprintf(buf, sizeof buf, "%.10g", v);
@@ -28,11 +31,14 @@ MjModelPtr LoadMujocoModel(const std::string& path) {
     throw ConfigError("model file " + path + " does not exist or is not a regular file");
   char err[1024] = "";
   mjModel* m = nullptr;
+  std::vector<std::string> held;
   {
     // The MJCF parser keeps global state; epinet reproduce loads models from several threads.
     static std::mutex load_mutex;
     std::lock_guard<std::mutex> lock(load_mutex);
+    g_held_warnings = &held;
     m = mj_loadXML(path.c_str(), nullptr, err, sizeof err);
+    g_held_warnings = nullptr;
   }
   if (!m) {
     std::string msg = err;
@@ -41,7 +47,22 @@ MjModelPtr LoadMujocoModel(const std::string& path) {
     while (!msg.empty() && msg.back() == ' ') msg.pop_back();
     throw ConfigError("MuJoCo rejected " + path + ": " + (msg.empty() ? "unknown error" : msg));
   }
-  return MjModelPtr(m, [](const mjModel* p) { mj_deleteModel(const_cast<mjModel*>(p)); });
+  MjModelPtr model(m, [](const mjModel* p) { mj_deleteModel(const_cast<mjModel*>(p)); });
+  // Options MuJoCo accepts but cannot simulate with: refused here, before any stepping (each
+  // step would otherwise warn about an unstable simulation).
+  const mjOption& o = m->opt;
+  if (!(o.timestep > 0) || !std::isfinite(o.timestep))
+    throw ConfigError("model " + path + ": timestep must be a positive number, got " + Num(o.timestep));
+  for (int i = 0; i < 3; ++i)
+    if (!std::isfinite(o.gravity[i]) || !std::isfinite(o.wind[i]) || !std::isfinite(o.magnetic[i]))
+      throw ConfigError("model " + path + ": gravity, wind and magnetic must be finite vectors");
+  if (!std::isfinite(o.density) || !std::isfinite(o.viscosity))
+    throw ConfigError("model " + path + ": density and viscosity must be finite");
+  for (int i = 0; i < m->nbody; ++i)
+    if (!std::isfinite(m->body_mass[i])) throw ConfigError("model " + path + ": body " + std::to_string(i) + " has a non-finite mass");
+  for (const std::string& w : held)
+    if (mju_user_warning) mju_user_warning(w.c_str());
+  return model;
 }
 
 MjDataPtr MakeMujocoData(const mjModel* m) {
@@ -55,8 +76,10 @@ std::string DefaultModelPath(PlantKind plant) { return ModelFile(std::string(ToS
 namespace {
 
 std::atomic<long> g_warning_count{0};
+std::mutex g_print_mutex;
 
 void PrintLine(const char* prefix, const char* msg) {
+  std::lock_guard<std::mutex> lock(g_print_mutex);
   std::string line = msg;
   for (char& c : line)
     if (c == '\n') c = ' ';
@@ -73,14 +96,55 @@ void RouteMujocoErrors() {
 
 }  // namespace
 
+// Warnings shown on stderr: the first of each kind (its text up to ". Time ="), then at exit a
+// line with how often each kind repeated. A diverging simulation warns at every step.
+std::mutex g_summary_mutex;
+std::map<std::string, long>* g_repeats = nullptr;
+
+void PrintWarningSummary() {
+  std::lock_guard<std::mutex> lock(g_summary_mutex);
+  if (!g_repeats) return;
+  for (const auto& [kind, n] : *g_repeats)
+    if (n > 1) std::fprintf(stderr, "epinet: MuJoCo warning repeated %ld more times: %s\n", n - 1, kind.c_str());
+  std::fflush(stderr);
+}
+
 void RouteMujocoWarningsToStderr() {
   RouteMujocoErrors();
-  mju_user_warning = [](const char* msg) { PrintLine("MuJoCo warning", msg); };
+  {
+    std::lock_guard<std::mutex> lock(g_summary_mutex);
+    if (!g_repeats) {
+      g_repeats = new std::map<std::string, long>;  // lives until exit (read by the atexit handler)
+      std::atexit(PrintWarningSummary);
+    }
+  }
+  mju_user_warning = [](const char* msg) {
+    if (g_held_warnings) {
+      g_held_warnings->push_back(msg);
+      return;
+    }
+    g_warning_count.fetch_add(1, std::memory_order_relaxed);
+    std::string kind = msg;
+    const size_t t = kind.find(" Time =");
+    if (t != std::string::npos) kind.erase(t);
+    bool first = false;
+    {
+      std::lock_guard<std::mutex> lock(g_summary_mutex);
+      first = ++(*g_repeats)[kind] == 1;
+    }
+    if (first) PrintLine("MuJoCo warning", msg);
+  };
 }
 
 void CountMujocoWarnings() {
   RouteMujocoErrors();
-  mju_user_warning = [](const char*) { g_warning_count.fetch_add(1, std::memory_order_relaxed); };
+  mju_user_warning = [](const char* msg) {
+    if (g_held_warnings) {
+      g_held_warnings->push_back(msg);
+      return;
+    }
+    g_warning_count.fetch_add(1, std::memory_order_relaxed);
+  };
 }
 
 long MujocoWarningCount() { return g_warning_count.load(); }
@@ -150,12 +214,28 @@ JointMapping ResolveMapping(const mjModel* m, const std::vector<std::string>& jo
 int SubstepCount(const mjModel* m, double dt) {
   const double h = m->opt.timestep;
   if (!(h > 0)) throw ConfigError("the model's timestep must be positive");
+  if (!(dt > 0) || !std::isfinite(dt)) throw ConfigError("the control period dt must be a positive number, got " + Num(dt));
   const double ratio = dt / h;
+  if (!(ratio <= kMaxSubsteps + 0.5))
+    throw ConfigError("the control period dt = " + Num(dt) + " s is " + Num(ratio) + " model timesteps of " + Num(h) +
+                      " s, more than the limit of " + std::to_string(kMaxSubsteps) + " substeps per period");
   const long long N = std::llround(ratio);
   if (N < 1 || std::abs(ratio - static_cast<double>(N)) > 1e-9 * ratio)
     throw ConfigError("the model's timestep " + Num(h) + " s does not divide the control period dt = " + Num(dt) +
                       " s into a whole number of substeps");
   return static_cast<int>(N);
+}
+
+void CheckPlantJoints(const mjModel* m, const JointMapping& map, PlantKind plant) {
+  for (size_t i = 0; i < map.joints.size() && i < 2; ++i) {
+    const int j = map.joints[i];
+    const bool want_hinge = plant == PlantKind::kCartPole && i == 1;
+    const int want = want_hinge ? mjJNT_HINGE : mjJNT_SLIDE;
+    if (m->jnt_type[j] != want)
+      throw ConfigError(std::string("joint \"") + MujocoName(m, mjOBJ_JOINT, j) + "\" must be a " +
+                        (want_hinge ? "hinge" : "slide") + " joint for the " + ToString(plant) + " (" +
+                        (plant == PlantKind::kCartPole ? "cart: slide, pole: hinge" : "two slides") + ")");
+  }
 }
 
 }  // namespace epinet

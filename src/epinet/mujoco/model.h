@@ -54,7 +54,14 @@ JointMapping ResolveMapping(const mjModel* m, const std::vector<std::string>& jo
 
 // N = dt / timestep, the substeps of one control period.
 // @throws ConfigError if the model's timestep does not divide dt (to 1e-9 relative).
+// At most this many MuJoCo steps per control period (a timestep of 1e-9 s or dt = 1e6 s would
+// otherwise run for hours); SubstepCount refuses more.
+constexpr int kMaxSubsteps = 100000;
 int SubstepCount(const mjModel* m, double dt);
+
+// The joint kinds a paper plant needs in its mapped joints: the cart-pole a slide (cart) then
+// a hinge (pole), the point mass two slides.  @throws ConfigError naming the joint.
+void CheckPlantJoints(const mjModel* m, const JointMapping& map, PlantKind plant);
 
 // Routes MuJoCo's warnings to stderr as one line "epinet: MuJoCo warning: …" instead of its
 // default (stdout plus a MUJOCO_LOG.TXT in the working directory). Process-wide: the command

@@ -25,6 +25,8 @@ namespace fs = std::filesystem;
 // /proc or a read-only mount); `p` itself, if it exists, must be such a directory.
 void CheckCreatableDirectory(const std::string& what, const fs::path& p) {
   std::error_code ec;
+  if (fs::is_symlink(p, ec))
+    throw ConfigError(what + " " + p.string() + " is a symbolic link; refusing to write through it (name its target)");
   const fs::path abs = fs::absolute(p, ec);
   fs::path dir = abs;
   while (!dir.empty() && !fs::exists(dir, ec)) {

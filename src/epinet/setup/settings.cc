@@ -1,6 +1,8 @@
 #include "epinet/setup/settings.h"
 
+#include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <fstream>
 #include <set>
 #include <sstream>
@@ -21,6 +23,8 @@ double GetNumber(const json& j, const std::string& key) {
 }
 
 long long GetInteger(const json& j, const std::string& key) {
+  if (j.is_number_unsigned() && j.get<unsigned long long>() > 9000000000000000000ULL)
+    Fail("config key \"" + key + "\" is out of range, got " + j.dump());
   if (j.is_number_integer()) return j.get<long long>();
   if (j.is_number_float()) {
     const double v = j.get<double>();
@@ -29,8 +33,17 @@ long long GetInteger(const json& j, const std::string& key) {
   Fail("config key \"" + key + "\" must be an integer, got " + j.dump());
 }
 
+// An integer key range-checked before it is narrowed to int (1e12 must not wrap around).
+int GetInt(const json& j, const std::string& key, long long lo, long long hi) {
+  const long long v = GetInteger(j, key);
+  if (v < lo || v > hi)
+    Fail("config key \"" + key + "\" must lie in [" + std::to_string(lo) + ", " + std::to_string(hi) + "], got " + j.dump());
+  return static_cast<int>(v);
+}
+
 std::string GetString(const json& j, const std::string& key) {
   if (!j.is_string()) Fail("config key \"" + key + "\" must be a string, got " + j.dump());
+  if (j.get<std::string>().empty()) Fail("config key \"" + key + "\" must not be an empty string");
   return j.get<std::string>();
 }
 
@@ -47,6 +60,17 @@ void CheckKeys(const json& obj, const std::string& where, const std::set<std::st
 }
 
 }  // namespace
+
+double MemoryLimitBytes() {
+  if (const char* env = std::getenv("EPINET_MAX_MEMORY_GB"); env && *env) {
+    char* end = nullptr;
+    const double gb = std::strtod(env, &end);
+    if (end == env || *end != '\0' || !(gb > 0) || !std::isfinite(gb))
+      Fail(std::string("EPINET_MAX_MEMORY_GB must be a positive number of gigabytes, got \"") + env + "\"");
+    return gb * 1e9;
+  }
+  return kDefaultMemoryLimitGB * 1e9;
+}
 
 int Settings::feature_count() const { return FeatureCount(state_dim() + n); }
 
@@ -121,7 +145,7 @@ Config ConfigFromJson(const json& j, Config s) {
       CheckKeys(l, "lesion", {"units", "at"});
       LesionSchedule ls;
       if (!l.contains("units") || !l["units"].is_array()) Fail("config key \"lesion.units\" must be an array of unit indices");
-      for (const auto& u : l["units"]) ls.units.push_back(static_cast<int>(GetInteger(u, "lesion.units")));
+      for (const auto& u : l["units"]) ls.units.push_back(GetInt(u, "lesion.units", 0, 1000000));
       if (l.contains("at")) {
         const json& at = l["at"];
         if (at.is_string()) {
@@ -129,9 +153,7 @@ Config ConfigFromJson(const json& j, Config s) {
             Fail("config key \"lesion.at\" must be an episode index or \"converged\", got " + at.dump());
           ls.after_convergence = true;
         } else {
-          const long long k = GetInteger(at, "lesion.at");
-          if (k < 0) Fail("config key \"lesion.at\" must be non-negative");
-          ls.at_episode = static_cast<int>(k);
+          ls.at_episode = GetInt(at, "lesion.at", 0, 1000000);
         }
       }
       s.lesion = ls;
@@ -209,17 +231,14 @@ Config ConfigFromJson(const json& j, Config s) {
 }
 
 Config ConfigFromFile(const std::string& path, Config base) {
-  std::ifstream in(path);
-  if (!in) Fail("cannot read config file " + path);
-  std::stringstream buf;
-  buf << in.rdbuf();
-  json j;
+  if (path.empty()) Fail("the config file name must not be empty");
+  if (!std::ifstream(path)) Fail("cannot read config file " + path);
+  const json j = ReadJsonFile(path);  // names the file, line and key of a syntax or range error
   try {
-    j = json::parse(buf.str());
-  } catch (const json::parse_error& e) {
-    Fail("malformed JSON in " + path + ": " + e.what());
+    return ConfigFromJson(j, base);
+  } catch (const ConfigError& e) {
+    Fail(path + ": " + e.what());
   }
-  return ConfigFromJson(j, base);
 }
 
 Settings Resolve(const Config& c, const ResolveOptions& options) {
@@ -287,6 +306,19 @@ Settings Resolve(const Config& c, const ResolveOptions& options) {
     if (s.strategy.reuse.batch > s.strategy.reuse.max_episodes)
       Fail("reuse: batch must not exceed " + std::to_string(s.strategy.reuse.max_episodes) + " episodes");
   }
+  {
+    // The regression is a rows × p matrix, copied once by the QR solve (docs/method.md §2).
+    const int E = s.strategy.kind == Strategy::kReuse && s.strategy.reuse.episode_length > 0
+                      ? s.strategy.reuse.episode_length * s.strategy.reuse.batch
+                      : s.T;
+    const double rows = std::max<double>(s.T, E);
+    const double bytes = 2.0 * rows * p * sizeof(double) + 4.0 * double(p) * p * sizeof(double);
+    const double limit = MemoryLimitBytes();
+    if (bytes > limit)
+      Fail("the regression would need about " + std::to_string(static_cast<long long>(std::ceil(bytes / 1e9))) +
+           " GB (T = " + std::to_string(s.T) + " rows x p = " + std::to_string(p) + " unknowns), above the limit of " +
+           std::to_string(static_cast<long long>(limit / 1e9)) + " GB (set EPINET_MAX_MEMORY_GB to raise it)");
+  }
   if (s.lesion) {
     std::set<int> seen;
     for (int u : s.lesion->units) {
@@ -294,6 +326,10 @@ Settings Resolve(const Config& c, const ResolveOptions& options) {
         Fail("lesion unit " + std::to_string(u) + " is out of range [0, " + std::to_string(s.n) + ")");
       if (!seen.insert(u).second) Fail("lesion unit " + std::to_string(u) + " is listed twice");
     }
+    // With every unit lesioned no input reaches the plant: the cart-pole's open loop is
+    // unstable (docs/method.md §4), so no admissible policy and no W* exist.
+    if (cart && static_cast<int>(seen.size()) == s.n)
+      Fail("lesioning all " + std::to_string(s.n) + " units leaves the cart-pole with no input: it cannot be stabilised");
   }
   return s;
 }

@@ -33,6 +33,11 @@ constexpr double kMujocoTol = 1e-3;
 constexpr double kMujocoSmallSignalTheta0Deg = 0.01;
 constexpr double kMujocoSmallSignalSigma2 = 1e-6;
 
+// Resolve refuses runs whose regression (docs/method.md §2) would need more memory than this,
+// estimated before anything is allocated: $EPINET_MAX_MEMORY_GB, else kDefaultMemoryLimitGB.
+constexpr double kDefaultMemoryLimitGB = 8.0;
+double MemoryLimitBytes();
+
 // The initial policy W0 (docs/method.md §4): "zero", the cart-pole's "nominal" design, "paper"
 // (W* of the paper's Euler model) or a given n × n' matrix.
 enum class InitialPolicy { kZero, kNominal, kPaper, kMatrix };

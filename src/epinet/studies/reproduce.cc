@@ -22,6 +22,7 @@
 #include "epinet/studies/beyond_paper.h"
 #include "epinet/setup/settings.h"
 #include "epinet/core/io.h"
+#include "epinet/core/strict.h"
 #include "epinet/core/paths.h"
 #include "epinet/core/version.h"
 #include "epinet/core/subprocess.h"
@@ -484,49 +485,157 @@ int RunReproduce(const ReproduceOptions& opt) {
   manifest["runs_total"] = runs.size();
   manifest["runs_in_shard"] = mine.size();
   std::vector<std::string> written;
+  json row_counts = json::object();
   for (auto& [table, body] : tables) {
-    WriteFileAtomic(opt.out + "/" + table + ".csv", "run," + TableHeaders().at(table) + "\n" + body.str());
+    const std::string text = body.str();
+    WriteFileAtomic(opt.out + "/" + table + ".csv", "run," + TableHeaders().at(table) + "\n" + text);
     written.push_back(table);
+    row_counts[table] = std::count(text.begin(), text.end(), '\n');
   }
   manifest["tables"] = written;
+  manifest["rows"] = row_counts;
+  {
+    std::set<size_t> with_rows;
+    for (size_t i : mine)
+      for (const auto& [table, rows] : results[i])
+        if (!rows.empty()) with_rows.insert(i);
+    manifest["runs_with_rows"] = with_rows.size();
+  }
   manifest["mujoco_warnings"] = MujocoWarningCount() - warnings_before;
   manifest["wall_s"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   WriteFileAtomic(opt.out + "/manifest.json", manifest.dump(2) + "\n");
   return static_cast<int>(mine.size());
 }
 
-void MergeShards(const std::vector<std::string>& dirs, const std::string& out) {
+namespace {
+
+[[noreturn]] void MergeFail(const std::string& msg) { throw ConfigError(msg); }
+
+// The fields of a manifest that merge relies on, with their types (a shard's manifest.json).
+void CheckManifestSchema(const json& m, const std::string& path) {
+  if (!m.is_object()) MergeFail(path + ": not a JSON object");
+  auto need = [&](const char* key, bool ok, const char* type) {
+    if (!m.contains(key)) MergeFail(path + ": missing key \"" + key + "\"");
+    if (!ok) MergeFail(path + ": key \"" + key + "\" must be " + type + ", got " + m[key].dump());
+  };
+  need("quick", m.contains("quick") && m["quick"].is_boolean(), "true or false");
+  need("backends", m.contains("backends") && m["backends"].is_array(), "an array");
+  need("experiments", m.contains("experiments") && m["experiments"].is_array(), "an array");
+  need("shard_index", m.contains("shard_index") && m["shard_index"].is_number_integer(), "an integer");
+  need("shard_count", m.contains("shard_count") && m["shard_count"].is_number_integer(), "an integer");
+  need("runs_total", m.contains("runs_total") && m["runs_total"].is_number_integer(), "an integer");
+  need("runs_in_shard", m.contains("runs_in_shard") && m["runs_in_shard"].is_number_integer(), "an integer");
+  need("tables", m.contains("tables") && m["tables"].is_array(), "an array of table names");
+  need("rows", m.contains("rows") && m["rows"].is_object(), "an object {table: row count}");
+  need("runs_with_rows", m.contains("runs_with_rows") && m["runs_with_rows"].is_number_unsigned(), "a count");
+  const long long count = m["shard_count"].get<long long>(), index = m["shard_index"].get<long long>();
+  const long long total = m["runs_total"].get<long long>();
+  if (count < 1 || count > 1000000) MergeFail(path + ": shard_count must lie in [1, 1000000], got " + std::to_string(count));
+  if (index < 0 || index >= count)
+    MergeFail(path + ": shard_index " + std::to_string(index) + " is outside [0, " + std::to_string(count) + ")");
+  if (total < 0 || total > 100000000) MergeFail(path + ": runs_total out of range");
+  for (const auto& t : m["tables"]) {
+    if (!t.is_string() || !TableHeaders().count(t.get<std::string>()))
+      MergeFail(path + ": unknown table " + t.dump() + " in \"tables\"");
+    if (!m["rows"].contains(t.get<std::string>()) || !m["rows"][t.get<std::string>()].is_number_unsigned())
+      MergeFail(path + ": \"rows\" has no count for table " + t.dump());
+  }
+}
+
+}  // namespace
+
+void MergeShards(const std::vector<std::string>& dirs, const std::string& out, bool allow_partial) {
   if (dirs.empty()) throw ConfigError("merge needs at least one shard directory");
   json first;
-  std::set<int> shards;
+  std::string first_path;
+  std::set<long long> shards;
+  std::map<long long, std::string> run_owner;  // run id → the file:line that has it
   std::map<std::string, std::vector<std::pair<long long, std::string>>> rows;
+  std::set<std::string> seen_dirs;
+  long long runs_merged = 0;
   for (const auto& d : dirs) {
-    std::ifstream in(d + "/manifest.json");
-    if (!in) throw ConfigError(d + " is not a reproduce output (no manifest.json)");
-    json m;
-    try {
-      m = json::parse(in);
-    } catch (const json::parse_error& e) {
-      throw ConfigError(d + "/manifest.json is malformed: " + e.what());
+    std::error_code ec;
+    const std::string canon = std::filesystem::weakly_canonical(d, ec).string();
+    if (!seen_dirs.insert(ec ? d : canon).second) MergeFail(d + " is given twice");
+    const std::string mpath = d + "/manifest.json";
+    if (!std::filesystem::is_regular_file(mpath, ec)) MergeFail(d + " is not a reproduce output (no manifest.json)");
+    const json m = ReadJsonFile(mpath);
+    CheckManifestSchema(m, mpath);
+    if (first.is_null()) {
+      first = m;
+      first_path = mpath;
     }
-    if (first.is_null()) first = m;
     for (const char* k : {"quick", "backends", "experiments", "shard_count", "runs_total"})
-      if (m[k] != first[k]) throw ConfigError(d + " was made with other settings (" + k + ") than " + dirs[0]);
-    if (!shards.insert(m["shard_index"].get<int>()).second)
-      throw ConfigError(d + " repeats shard " + std::to_string(m["shard_index"].get<int>()));
-    for (const auto& table : m["tables"]) {
-      std::ifstream csv(d + "/" + table.get<std::string>() + ".csv");
-      if (!csv) throw ConfigError("missing " + d + "/" + table.get<std::string>() + ".csv");
+      if (m[k] != first[k])
+        MergeFail(mpath + ": \"" + k + "\" is " + m[k].dump() + ", but " + first_path + " has " + first[k].dump());
+    const long long index = m["shard_index"].get<long long>(), count = m["shard_count"].get<long long>();
+    const long long total = m["runs_total"].get<long long>();
+    if (!shards.insert(index).second) MergeFail(mpath + ": shard " + std::to_string(index + 1) + " is given twice");
+    const long long expected_runs = total / count + (index < total % count ? 1 : 0);
+    if (m["runs_in_shard"].get<long long>() != expected_runs)
+      MergeFail(mpath + ": runs_in_shard is " + m["runs_in_shard"].dump() + ", shard " + std::to_string(index + 1) + "/" +
+                std::to_string(count) + " of " + std::to_string(total) + " runs has " + std::to_string(expected_runs));
+    runs_merged += m["runs_in_shard"].get<long long>();
+    std::set<long long> ids_here;
+    for (const auto& table_j : m["tables"]) {
+      const std::string table = table_j.get<std::string>();
+      const std::string cpath = d + "/" + table + ".csv";
+      std::ifstream csv(cpath, std::ios::binary);
+      if (!csv) MergeFail("missing " + cpath + " (listed in " + mpath + ")");
+      std::string text((std::istreambuf_iterator<char>(csv)), std::istreambuf_iterator<char>());
+      if (text.empty()) MergeFail(cpath + ": empty file (expected the header line)");
+      if (text.back() != '\n') MergeFail(cpath + ": the last line is cut off (no final newline)");
+      std::istringstream lines(text);
       std::string line;
-      std::getline(csv, line);  // header
-      while (std::getline(csv, line))
-        if (!line.empty()) rows[table.get<std::string>()].push_back({std::stoll(line.substr(0, line.find(','))), line});
+      std::getline(lines, line);
+      const std::string header = "run," + TableHeaders().at(table);
+      if (line != header) MergeFail(cpath + ":1: header is \"" + line + "\", expected \"" + header + "\"");
+      const size_t columns = static_cast<size_t>(std::count(header.begin(), header.end(), ',')) + 1;
+      long long n = 0;
+      for (int lineno = 2; std::getline(lines, line); ++lineno) {
+        const std::string at = cpath + ":" + std::to_string(lineno);
+        if (line.empty()) MergeFail(at + ": empty line");
+        const size_t fields = static_cast<size_t>(std::count(line.begin(), line.end(), ',')) + 1;
+        if (fields != columns)
+          MergeFail(at + ": " + std::to_string(fields) + " fields, the header has " + std::to_string(columns));
+        const std::string id_text = line.substr(0, line.find(','));
+        long long id = -1;
+        try {
+          id = ParseInteger(id_text, "run id", 0, total - 1);
+        } catch (const ConfigError&) {
+          MergeFail(at + ": run id \"" + id_text + "\" is not an integer in [0, " + std::to_string(total) + ")");
+        }
+        if (id % count != index)
+          MergeFail(at + ": run " + std::to_string(id) + " does not belong to shard " + std::to_string(index + 1) + "/" +
+                    std::to_string(count));
+        if (ids_here.insert(id).second) {
+          const auto [it, fresh] = run_owner.emplace(id, at);
+          if (!fresh) MergeFail(at + ": run " + std::to_string(id) + " is also in " + it->second);
+        }
+        rows[table].push_back({id, line});
+        ++n;
+      }
+      const long long declared = m["rows"][table].get<long long>();
+      if (n != declared)
+        MergeFail(cpath + ": " + std::to_string(n) + " rows, " + mpath + " records " + std::to_string(declared));
     }
+    if (static_cast<long long>(ids_here.size()) != m["runs_with_rows"].get<long long>())
+      MergeFail(d + ": rows of " + std::to_string(ids_here.size()) + " runs, " + mpath + " records " +
+                m["runs_with_rows"].dump() + " runs with rows");
   }
-  if (static_cast<int>(shards.size()) != first["shard_count"].get<int>())
-    std::cerr << "epinet merge: warning: " << shards.size() << " of " << first["shard_count"] << " shards given\n";
+  const long long count = first["shard_count"].get<long long>();
+  std::vector<long long> missing;
+  for (long long k = 0; k < count; ++k)
+    if (!shards.count(k)) missing.push_back(k + 1);
+  if (!missing.empty() && !allow_partial) {
+    std::string list;
+    for (size_t i = 0; i < missing.size() && i < 10; ++i) list += (i ? ", " : "") + std::to_string(missing[i]);
+    MergeFail(std::to_string(missing.size()) + " of " + std::to_string(count) + " shards missing (shard " + list +
+              (missing.size() > 10 ? ", ..." : "") + "); pass --allow-partial to merge fewer");
+  }
   EnsureDirectory(out);
   std::vector<std::string> written;
+  json row_counts = json::object();
   for (auto& [table, r] : rows) {
     std::stable_sort(r.begin(), r.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
     std::ostringstream body;
@@ -534,12 +643,21 @@ void MergeShards(const std::vector<std::string>& dirs, const std::string& out) {
     for (const auto& x : r) body << x.second << '\n';
     WriteFileAtomic(out + "/" + table + ".csv", body.str());
     written.push_back(table);
+    row_counts[table] = r.size();
   }
   json m = first;
   m["shard_index"] = 0;
   m["merged_from"] = dirs;
   m["shard_count"] = 1;
   m["tables"] = written;
+  m["rows"] = row_counts;
+  m["runs_with_rows"] = run_owner.size();
+  m["runs_in_shard"] = runs_merged;
+  m["partial"] = !missing.empty();
+  if (!missing.empty()) {
+    m["missing_shards"] = missing;
+    m["merged_shard_count"] = count;
+  }
   WriteFileAtomic(out + "/manifest.json", m.dump(2) + "\n");
 }
 

@@ -45,9 +45,13 @@ std::vector<ExperimentRun> PlanRuns(const ReproduceOptions& opt);
 // manifest.json. Returns the number of runs executed.
 int RunReproduce(const ReproduceOptions& opt);
 
-// Joins shard directories into `out`: rows of each table sorted by run id.
-// @throws ConfigError if a directory is not a reproduce output or shards disagree.
-void MergeShards(const std::vector<std::string>& dirs, const std::string& out);
+// Joins shard directories into `out`: rows of each table sorted by run id. Every shard is
+// checked first: its manifest's schema, the CSV headers, every row's field count and run id
+// (an integer of this shard, in no other shard), the row counts against the manifest, the
+// runs against runs_in_shard, and the shard set complete — unless `allow_partial`, which
+// merges fewer and marks the manifest "partial": true with "missing_shards".
+// @throws ConfigError naming the file (and line) of the first fault.
+void MergeShards(const std::vector<std::string>& dirs, const std::string& out, bool allow_partial = false);
 
 // Runs scripts/report.py on `dir` (figures + report.md). Returns false, with a message on
 // stderr, if Python or matplotlib is missing (the CSVs are kept).

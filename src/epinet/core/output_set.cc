@@ -1,0 +1,171 @@
+#include "epinet/core/output_set.h"
+
+#include <fcntl.h>
+#include <stdio.h>
+#include <sys/file.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <climits>
+#include <cstring>
+#include <filesystem>
+#include <stdexcept>
+
+#include "epinet/core/error.h"
+
+namespace epinet {
+namespace {
+
+namespace fs = std::filesystem;
+
+// Room left in a file name for ".NAME.staging.PID" / ".NAME.lock".
+constexpr size_t kNameReserve = 24;
+
+void RemoveTree(const std::string& path) {
+  std::error_code ec;
+  fs::remove_all(path, ec);
+}
+
+}  // namespace
+
+namespace detail {
+
+OutputLock::OutputLock(const std::string& path, const std::string& what, bool want_directory) {
+  const std::string kind = want_directory ? "directory" : "file";
+  if (path.empty()) throw ConfigError(what + " must not be empty");
+  std::error_code ec;
+  fs::path p = fs::path(path).lexically_normal();
+  if (p.has_filename() == false && p.has_parent_path()) p = p.parent_path();  // "dir/" → "dir"
+  const std::string base = p.filename().string();
+  if (base.empty() || base == "." || base == ".." || p == p.root_path())
+    throw ConfigError(what + " " + path + " names no " + kind + " that could be replaced");
+  const fs::path abs = fs::absolute(p, ec);
+  if (ec) throw ConfigError(what + " " + path + ": " + ec.message());
+  target_ = abs.string();
+  parent_ = abs.parent_path().string();
+  name_ = base;
+  if (name_.size() + kNameReserve > NAME_MAX)
+    throw ConfigError(what + " " + path + ": the name is too long (" + std::to_string(name_.size()) +
+                      " characters, at most " + std::to_string(NAME_MAX - kNameReserve) + ")");
+  struct stat st {};
+  if (::lstat(target_.c_str(), &st) == 0) {
+    if (S_ISLNK(st.st_mode))
+      throw ConfigError(what + " " + path + " is a symbolic link; refusing to write through it (name its target)");
+    if (want_directory && !S_ISDIR(st.st_mode))
+      throw ConfigError(what + " " + path + " exists and is not a directory");
+    if (!want_directory && S_ISDIR(st.st_mode)) throw ConfigError(what + " " + path + " is a directory, expected a file");
+    if (!want_directory && !S_ISREG(st.st_mode))
+      throw ConfigError(what + " " + path + " exists and is not a regular file; refusing to replace it");
+  } else if (errno != ENOENT) {
+    throw ConfigError("cannot create output " + kind + " " + path + " (" + what + "): " + std::strerror(errno));
+  }
+  // Create the missing parents, remembering them to undo on failure.
+  {
+    fs::path q = abs.parent_path();
+    std::vector<fs::path> missing;
+    while (!q.empty() && ::lstat(q.c_str(), &st) != 0) {
+      if (errno != ENOENT) throw ConfigError("cannot create output " + kind + " " + path + " (" + what + "): " + q.string() + ": " + std::strerror(errno));
+      missing.push_back(q);
+      if (q == q.parent_path()) break;
+      q = q.parent_path();
+    }
+    if (::stat(q.c_str(), &st) != 0 || !S_ISDIR(st.st_mode))
+      throw ConfigError("cannot create output " + kind + " " + path + " (" + what + "): " + q.string() + " is not a directory");
+    for (auto it = missing.rbegin(); it != missing.rend(); ++it) {
+      if (::mkdir(it->c_str(), 0777) != 0) {
+        const int err = errno;
+        Release(false);
+        throw ConfigError("cannot create output " + kind + " " + path + " (" + what + "): " + it->string() + ": " +
+                          std::strerror(err));
+      }
+      created_.push_back(it->string());
+    }
+  }
+  lock_path_ = parent_ + "/." + name_ + ".lock";
+  for (int attempt = 0; attempt < 100; ++attempt) {
+    fd_ = ::open(lock_path_.c_str(), O_RDWR | O_CREAT | O_CLOEXEC | O_NOFOLLOW, 0644);
+    if (fd_ < 0) {
+      const int err = errno;
+      Release(false);
+      throw ConfigError("cannot create output " + kind + " " + path + " (" + what + "): " + parent_ +
+                        " does not accept new files (" + std::strerror(err) + ")");
+    }
+    if (::flock(fd_, LOCK_EX | LOCK_NB) != 0) {
+      ::close(fd_);
+      fd_ = -1;
+      Release(false);
+      throw ConfigError(what + " " + path + " is being written by another epinet run (lock " + lock_path_ + " is held)");
+    }
+    // The lock file may have been removed by its previous holder between open and flock.
+    struct stat by_fd {}, by_name {};
+    if (::fstat(fd_, &by_fd) == 0 && ::lstat(lock_path_.c_str(), &by_name) == 0 && by_fd.st_ino == by_name.st_ino &&
+        by_fd.st_dev == by_name.st_dev)
+      return;
+    ::close(fd_);
+    fd_ = -1;
+  }
+  Release(false);
+  throw ConfigError("cannot lock " + what + " " + path + " (" + lock_path_ + " keeps changing)");
+}
+
+void OutputLock::Release(bool keep_created_parents) {
+  if (fd_ >= 0) {
+    ::unlink(lock_path_.c_str());  // while still holding the lock (see the inode check above)
+    ::close(fd_);
+    fd_ = -1;
+  }
+  if (!keep_created_parents)
+    for (auto it = created_.rbegin(); it != created_.rend(); ++it) ::rmdir(it->c_str());
+  created_.clear();
+}
+
+OutputLock::~OutputLock() { Release(false); }
+
+}  // namespace detail
+
+OutputSet::OutputSet(const std::string& dir, const std::string& what) : lock_(dir, what, /*want_directory=*/true) {
+  // We hold the lock: staging or aside directories of this name are left over from killed runs.
+  const std::string prefix_staging = "." + lock_.name() + ".staging.", prefix_old = "." + lock_.name() + ".old.";
+  std::error_code ec;
+  for (const auto& e : fs::directory_iterator(lock_.parent(), ec)) {
+    const std::string n = e.path().filename().string();
+    if (n.rfind(prefix_staging, 0) == 0 || n.rfind(prefix_old, 0) == 0) RemoveTree(e.path().string());
+  }
+  staging_ = lock_.parent() + "/" + prefix_staging + std::to_string(::getpid());
+  if (::mkdir(staging_.c_str(), 0777) != 0) {
+    const int err = errno;
+    throw ConfigError("cannot create output directory " + dir + " (" + what + "): " + std::strerror(err));
+  }
+}
+
+OutputSet::~OutputSet() {
+  if (!committed_) RemoveTree(staging_);
+}
+
+void OutputSet::Commit() {
+  const std::string& target = lock_.target();
+  struct stat st {};
+  if (::lstat(target.c_str(), &st) != 0) {
+    if (::rename(staging_.c_str(), target.c_str()) != 0)
+      throw std::runtime_error("cannot move the finished output into place at " + target + ": " + std::strerror(errno));
+  } else {
+    if (!S_ISDIR(st.st_mode)) throw std::runtime_error(target + " was replaced by a non-directory during the run");
+    if (::renameat2(AT_FDCWD, staging_.c_str(), AT_FDCWD, target.c_str(), RENAME_EXCHANGE) == 0) {
+      RemoveTree(staging_);  // now the old set
+    } else if (errno == EINVAL || errno == ENOSYS || errno == ENOTSUP) {
+      const std::string aside = lock_.parent() + "/." + lock_.name() + ".old." + std::to_string(::getpid());
+      if (::rename(target.c_str(), aside.c_str()) != 0 || ::rename(staging_.c_str(), target.c_str()) != 0)
+        throw std::runtime_error("cannot move the finished output into place at " + target + ": " + std::strerror(errno));
+      RemoveTree(aside);
+    } else {
+      throw std::runtime_error("cannot move the finished output into place at " + target + ": " + std::strerror(errno));
+    }
+  }
+  committed_ = true;
+  lock_.Release(true);
+}
+
+OutputFile::OutputFile(const std::string& path, const std::string& what) : lock_(path, what, /*want_directory=*/false) {}
+
+}  // namespace epinet
