@@ -15,6 +15,8 @@ import stat
 import subprocess
 import sys
 import tempfile
+import threading
+import time
 
 
 def snapshot(root):
@@ -38,13 +40,14 @@ def main():
     env.pop("EPINET_MAX_MEMORY_GB", None)
     work = tempfile.mkdtemp(prefix="epinet-bad-input-")
     cases, failures = [], []
-    try:
+
+    def build(root, collect):
         for lineno, raw in enumerate(open(table, encoding="utf-8"), 1):
             line = raw.rstrip("\n")
             if not line.strip() or line.lstrip().startswith("#"):
                 continue
             op, _, rest = line.partition(" ")
-            P = lambda s: os.path.join(work, s.strip())
+            P = lambda s: os.path.join(root, s.strip())
             if op == "file":
                 path, _, text = rest.partition(" = ")
                 os.makedirs(os.path.dirname(P(path)), exist_ok=True)
@@ -59,7 +62,7 @@ def main():
                 with open(P(dst), "w") as f:
                     f.write(text.replace(old, new, 1))
             elif op == "run":
-                r = subprocess.run([epinet] + shlex.split(rest), cwd=work, env=env, capture_output=True, text=True)
+                r = subprocess.run([epinet] + shlex.split(rest), cwd=root, env=env, capture_output=True, text=True)
                 assert r.returncode == 0, f"{table}:{lineno}: fixture run failed: {r.stderr}"
             elif op == "copy":
                 src, dst = shlex.split(rest)
@@ -93,25 +96,41 @@ def main():
                 os.chmod(P(path), int(mode, 8))
             elif op == "case":
                 name, expect, args = (x.strip() for x in rest.split("|", 2))
-                cases.append((lineno, name, expect, args))
+                if collect:
+                    cases.append((lineno, name, expect, args))
             else:
                 raise SystemExit(f"{table}:{lineno}: unknown line {line!r}")
+
+
+    try:
+        build(work, True)
         names = [c[1] for c in cases]
         dup = {n for n in names if names.count(n) > 1}
         assert not dup, f"duplicate case names: {sorted(dup)}"
-        run = 0
-        for lineno, name, expect, args in cases:
-            if only and only not in name:
-                continue
-            run += 1
-            before = snapshot(work)
+        # The cases run on a few workers, each in its own copy of the scratch directory (a case
+        # must not see another's transient lock or staging files).
+        selected = [c for c in cases if not only or only in c[1]]
+        workers = max(1, min(4, len(selected)))
+        copies = [work] + [work + f"-{k}" for k in range(1, workers)]
+        builders = [threading.Thread(target=lambda r=r: (os.makedirs(r), build(r, False))) for r in copies[1:]]
+        for t in builders:
+            t.start()
+        for t in builders:
+            t.join()
+        slow, lock = [], threading.Lock()
+
+        def check(case, root):
+            lineno, name, expect, args = case
+            before = snapshot(root)
+            t0 = time.monotonic()
             try:
-                r = subprocess.run([epinet] + shlex.split(args), cwd=work, env=env, capture_output=True, text=True,
-                                   timeout=60)
+                r = subprocess.run([epinet] + shlex.split(args), cwd=root, env=env, capture_output=True, text=True,
+                                   timeout=120)
                 rc, err = r.returncode, r.stderr
             except subprocess.TimeoutExpired:
                 rc, err = "timeout", ""
-            after = snapshot(work)
+            elapsed = time.monotonic() - t0
+            after = snapshot(root)
             lines = err.splitlines()
             problems = []
             if rc != 2:
@@ -123,14 +142,32 @@ def main():
             if before != after:
                 changed = sorted(set(before) ^ set(after)) + sorted(k for k in before if k in after and before[k] != after[k])
                 problems.append(f"directory changed: {changed[:5]}")
-            if problems:
-                failures.append(f"{table}:{lineno}: {name}: {'; '.join(problems)}; stderr: {err.strip()[:300]!r}")
+            with lock:
+                slow.append((elapsed, name))
+                if problems:
+                    failures.append(f"{table}:{lineno}: {name}: {'; '.join(problems)}; stderr: {err.strip()[:300]!r}")
+
+        def worker(k):
+            for case in selected[k::workers]:
+                check(case, copies[k])
+
+        threads = [threading.Thread(target=worker, args=(k,)) for k in range(workers)]
+        for t in threads:
+            t.start()
+        for t in threads:
+            t.join()
+        run = len(selected)
+        failures.sort()
+        for extra in copies[1:]:
+            shutil.rmtree(extra, ignore_errors=True)
         print(f"bad-input cases: {run} run, {run - len(failures)} clean, {len(failures)} failed")
+        print("slowest: " + ", ".join(f"{n} {t:.2f} s" for t, n in sorted(slow, reverse=True)[:5]))
         for f in failures:
             print("FAIL " + f)
         return 1 if failures or run == 0 else 0
     finally:
-        shutil.rmtree(work, ignore_errors=True)
+        for k in range(0, 5):
+            shutil.rmtree(work + (f"-{k}" if k else ""), ignore_errors=True)
 
 
 if __name__ == "__main__":

@@ -76,10 +76,14 @@ nlohmann::json ReadJsonFile(const std::string& path) {
   try {
     return nlohmann::json::parse(text, track);
   } catch (const nlohmann::json::parse_error& e) {
+    // "[json.exception.parse_error.101] parse error at line 1, column 14: syntax error while
+    // parsing value - invalid literal; last read: '...'" → "syntax error ... invalid literal".
     std::string what = e.what();
-    const size_t colon = what.rfind(": ");
-    throw ConfigError("malformed JSON at " + where(e.byte > 0 ? e.byte - 1 : 0) + ": " +
-                      (colon == std::string::npos ? what : what.substr(colon + 2)));
+    const size_t colon = what.find(": ");
+    if (colon != std::string::npos) what = what.substr(colon + 2);
+    const size_t last = what.find("; last read");
+    if (last != std::string::npos) what.erase(last);
+    throw ConfigError("malformed JSON at " + where(e.byte > 0 ? e.byte - 1 : 0) + ": " + what);
   } catch (const nlohmann::json::exception& e) {
     // A number too large for a double (1e400) and similar: name the key it belongs to.
     std::string what = e.what();
