@@ -8,6 +8,9 @@
 #include <map>
 #include <sstream>
 
+#include <nlohmann/json.hpp>
+
+#include "epinet/core/error.h"
 #include "epinet/studies/reproduce.h"
 
 namespace epinet {
@@ -99,6 +102,23 @@ TEST_F(Reproduce, ResultsDoNotDependOnJobsOrSharding) {
   RunReproduce(s2);
   MergeShards({s1.out, s2.out}, (dir_ / "merged").string());
   EXPECT_EQ(Slurp(dir_ / "j1/threshold.csv"), Slurp(dir_ / "merged/threshold.csv"));
+
+  // One shard of two: refused, unless asked for, and then marked partial in the manifest.
+  EXPECT_THROW(MergeShards({s1.out}, (dir_ / "partial").string()), ConfigError);
+  EXPECT_FALSE(fs::exists(dir_ / "partial"));
+  MergeShards({s1.out}, (dir_ / "partial").string(), /*allow_partial=*/true);
+  const nlohmann::json m = nlohmann::json::parse(Slurp(dir_ / "partial/manifest.json"));
+  EXPECT_EQ(m["partial"], true);
+  EXPECT_EQ(m["missing_shards"], nlohmann::json::array({2}));
+  EXPECT_EQ(nlohmann::json::parse(Slurp(dir_ / "merged/manifest.json"))["partial"], false);
+  // A shard whose rows do not match its manifest is refused, naming the file.
+  std::ofstream(fs::path(s2.out) / "threshold.csv", std::ios::app) << "1,pointmass,2,36,36,0,converged,0\n";
+  try {
+    MergeShards({s1.out, s2.out}, (dir_ / "bad").string());
+    ADD_FAILURE() << "merged a shard with an extra row";
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("threshold.csv"), std::string::npos) << e.what();
+  }
 }
 
 // On MuJoCo: the point mass (linear dynamics) still converges to its W*; the gap study's basins
