@@ -51,6 +51,13 @@ void WriteFileAtomic(const std::string& path, const std::string& contents) {
 }
 
 nlohmann::json ReadJsonFile(const std::string& path) {
+  // Only a regular file of sane size: a FIFO would block the open, /dev/zero never end.
+  struct stat st {};
+  if (::stat(path.c_str(), &st) != 0) throw ConfigError("cannot read " + path + ": " + std::strerror(errno));
+  if (!S_ISREG(st.st_mode)) throw ConfigError("cannot read " + path + ": not a regular file");
+  if (st.st_size > kMaxJsonBytes)
+    throw ConfigError("cannot read " + path + ": " + std::to_string(st.st_size) + " bytes, more than the limit of " +
+                      std::to_string(kMaxJsonBytes));
   std::ifstream in(path, std::ios::binary);
   if (!in) throw ConfigError("cannot read " + path);
   std::stringstream buf;

@@ -15,6 +15,8 @@ void WriteFileAtomic(const std::string& path, const std::string& contents);
 
 // Reads and parses a JSON file.  @throws ConfigError naming the file and line:column of a
 // syntax error, or the key of a value it cannot hold (a number beyond a double's range).
+// Only regular files of at most kMaxJsonBytes are read (a FIFO or /dev/zero is refused).
+constexpr long long kMaxJsonBytes = 256LL << 20;
 nlohmann::json ReadJsonFile(const std::string& path);
 
 // Creates `dir` (and parents).  @throws std::runtime_error naming the directory on failure.

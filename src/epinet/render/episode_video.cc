@@ -56,8 +56,8 @@ std::string FrameName(long long i) {
 }  // namespace
 
 void CheckOutputs(const OutputSettings& out, int width, int height) {
-  if (!(out.fps > 0) || !std::isfinite(out.fps) || out.fps > 1000)
-    throw ConfigError("--fps must lie in (0, 1000], got " + Format("%g", out.fps));
+  if (!(out.fps >= 1) || !std::isfinite(out.fps) || out.fps > 1000)
+    throw ConfigError("--fps must lie in [1, 1000], got " + Format("%g", out.fps));
   if (out.video_path.empty() && out.frames_dir.empty())
     throw ConfigError("nothing to write: give an MP4 path (--out) or a frames directory (--frames)");
   if (!out.video_path.empty()) {

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>
+#include <filesystem>
 #include <fstream>
 #include <set>
 #include <sstream>
@@ -232,7 +233,8 @@ Config ConfigFromJson(const json& j, Config s) {
 
 Config ConfigFromFile(const std::string& path, Config base) {
   if (path.empty()) Fail("the config file name must not be empty");
-  if (!std::ifstream(path)) Fail("cannot read config file " + path);
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(path, ec)) Fail("cannot read config file " + path + " (no such regular file)");
   const json j = ReadJsonFile(path);  // names the file, line and key of a syntax or range error
   try {
     return ConfigFromJson(j, base);

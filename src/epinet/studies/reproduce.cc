@@ -580,8 +580,9 @@ void MergeShards(const std::vector<std::string>& dirs, const std::string& out, b
     for (const auto& table_j : m["tables"]) {
       const std::string table = table_j.get<std::string>();
       const std::string cpath = d + "/" + table + ".csv";
+      if (!std::filesystem::is_regular_file(cpath, ec)) MergeFail("missing " + cpath + " (listed in " + mpath + ")");
       std::ifstream csv(cpath, std::ios::binary);
-      if (!csv) MergeFail("missing " + cpath + " (listed in " + mpath + ")");
+      if (!csv) MergeFail("cannot read " + cpath);
       std::string text((std::istreambuf_iterator<char>(csv)), std::istreambuf_iterator<char>());
       if (text.empty()) MergeFail(cpath + ": empty file (expected the header line)");
       if (text.back() != '\n') MergeFail(cpath + ": the last line is cut off (no final newline)");
