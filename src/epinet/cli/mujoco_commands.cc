@@ -12,6 +12,8 @@
 #include "epinet/core/output_set.h"
 #include "epinet/jobs/learn_job.h"
 #include "epinet/jobs/gap_job.h"
+#include "epinet/jobs/mjcf_gap_job.h"
+#include "epinet/backends/mujoco_backend.h"
 #include "epinet/jobs/linearize_job.h"
 #include "epinet/mujoco/model.h"
 
@@ -19,7 +21,7 @@ namespace epinet {
 namespace {
 
 struct LinearizeFlags {
-  std::string model, plant = "cartpole", out;
+  std::string model, plant = "cartpole", out, keyframe;
   std::vector<std::string> joints, actuators;
   double dt = 0.1, eps = kLinearizeEps;
   bool quiet = false;
@@ -27,13 +29,14 @@ struct LinearizeFlags {
 
 int DoLinearize(const LinearizeFlags& f) {
   RouteMujocoWarningsToStderr();
+  if (f.model.empty() && f.plant == "mjcf") throw ConfigError("linearize --plant mjcf needs --model FILE");
   const std::string model = f.model.empty() ? DefaultModelPath(ParsePlantKind(f.plant)) : f.model;
   const std::string stem = std::filesystem::path(model).stem().string();
   const std::string out = f.out.empty() ? "runs/linearize-" + stem + ".json" : f.out;
   if (!(f.dt > 0) || f.dt > 3600) throw ConfigError("--dt must lie in (0, 3600] seconds, got " + std::to_string(f.dt));
   if (!(f.eps > 0) || f.eps > 1) throw ConfigError("--eps must lie in (0, 1], got " + std::to_string(f.eps));
   OutputFile file(out, "--out");  // locked and proved writable before the work
-  const LinearizeReport r = RunLinearize(model, f.joints, f.actuators, f.dt, f.eps);
+  const LinearizeReport r = RunLinearize(model, f.joints, f.actuators, f.dt, f.eps, f.keyframe);
   WriteFileAtomic(out, LinearizeReportJson(r).dump(2) + "\n");
   file.Commit();
   if (!f.quiet) std::cout << LinearizeReportTable(r) << "  output " << out << "\n";
@@ -46,6 +49,7 @@ struct GapFlags {
   std::string plant = "cartpole", config, out, model;
   std::optional<long long> seed;
   GapSettings gap;
+  MjcfGapSettings mjcf;
   bool no_plot = false, quiet = false;
 };
 
@@ -53,6 +57,24 @@ int DoGap(const GapFlags& f) {
   RouteMujocoWarningsToStderr();
   Config s;
   if (!f.config.empty()) s = ConfigFromFile(f.config, s);
+  if (f.plant == "mjcf") {  // the generic model's gap (docs/method.md §9)
+    s.plant = PlantKind::kMjcf;
+    s.backend = BackendKind::kMujoco;
+    if (!f.model.empty()) s.model = f.model;
+    if (f.seed) {
+      if (*f.seed < 0) throw ConfigError("--seed must be non-negative");
+      s.seed = static_cast<std::uint64_t>(*f.seed);
+    }
+    const std::string out =
+        f.out.empty() ? "runs/gap-mjcf-" + std::filesystem::path(s.model).stem().string() : f.out;
+    ResolveSettings(s);  // checks the config and the model before any work
+    OutputSet set(out, "--out");
+    const MjcfGapResult r = RunMjcfGap(s, f.mjcf);
+    WriteMjcfGapOutputs(set.staging(), r);
+    set.Commit();
+    if (!f.quiet) std::cout << MjcfGapSummary(r) << "  output     " << out << "/\n";
+    return 0;
+  }
   s.plant = ParsePlantKind(f.plant);
   s.backend = BackendKind::kMujoco;
   if (!f.model.empty()) s.model = f.model;
@@ -91,7 +113,9 @@ Subcommand AddGapCommand(CLI::App& app) {
       "learned on the linear model and W learned on MuJoCo (per training range) run noise-free from a grid\n"
       "of initial angles on the linear model and on MuJoCo; writes gap.csv, gap_trajectories.csv,\n"
       "openloop.csv, gap.json and gap.png.");
-  c->add_option("--plant", f->plant, "cartpole (the study) | pointmass (a sanity check: no gap expected)")
+  c->add_option("--plant", f->plant,
+                "cartpole (the study) | pointmass (a sanity check: no gap expected) | mjcf (--model FILE: W* of its "
+                "linearisation from a grid of perturbations of one joint, on MuJoCo and on the linearisation)")
       ->check(CLI::IsMember(PlantNames()))
       ->capture_default_str();
   c->add_option("--config", f->config, "JSON config (as for learn; backend is ignored: both are used)");
@@ -103,6 +127,9 @@ Subcommand AddGapCommand(CLI::App& app) {
                 "training ranges theta0_max (deg) of the controllers learned on MuJoCo, comma-separated")
       ->delimiter(',')
       ->capture_default_str();
+  c->add_option("--joint", f->mjcf.joint, "plant mjcf: the mapped joint to perturb (default: the first hinge)");
+  c->add_option("--max", f->mjcf.max, "plant mjcf: largest perturbation, deg (hinge) or m (slide); default 60 / 0.5");
+  c->add_option("--points", f->mjcf.points, "plant mjcf: grid points")->capture_default_str();
   c->add_option("--out", f->out, "output directory (default runs/gap-PLANT)");
   c->add_flag("--no-plot", f->no_plot, "do not run scripts/plot_gap.py");
   c->add_flag("--quiet", f->quiet, "print nothing on success");
@@ -113,7 +140,8 @@ Subcommand AddLinearizeCommand(CLI::App& app) {
   auto f = std::make_shared<LinearizeFlags>();
   CLI::App* c = app.add_subcommand(
       "linearize",
-      "MuJoCo's linearisation of a model about qpos0 (zero velocity, zero control): continuous A_c, B_c by\n"
+      "MuJoCo's linearisation of a model about its operating point (qpos0 or --keyframe, refined to the\n"
+      "nearest equilibrium; zero velocity): continuous A_c, B_c by\n"
       "central differences of mj_forward, the discrete map of one control period as MuJoCo steps it, the\n"
       "ZOH of (A_c, B_c) and forward Euler, compared with the paper's equations evaluated from the\n"
       "physical parameters read out of the model.");
@@ -126,6 +154,9 @@ Subcommand AddLinearizeCommand(CLI::App& app) {
       ->delimiter(',');
   c->add_option("--dt", f->dt, "control period in seconds (a whole number of timesteps)")->capture_default_str();
   c->add_option("--eps", f->eps, "central-difference step")->capture_default_str();
+  c->add_option("--keyframe", f->keyframe,
+                "keyframe whose qpos/ctrl is the reference (default qpos0, zero ctrl); refined to the nearest "
+                "equilibrium");
   c->add_option("--out", f->out, "JSON output (default runs/linearize-MODEL.json)");
   c->add_flag("--quiet", f->quiet, "print nothing on success");
   return {c, [f] { return DoLinearize(*f); }};

@@ -202,7 +202,8 @@ JointMapping ResolveMapping(const mjModel* m, const std::vector<std::string>& jo
     const int type = m->jnt_type[j];
     if (type != mjJNT_SLIDE && type != mjJNT_HINGE)
       throw ConfigError("joint \"" + MujocoName(m, mjOBJ_JOINT, j) +
-                        "\" is not a slide or hinge joint (free and ball joints cannot carry a plant coordinate)");
+                        "\" is not a slide or hinge joint (free and ball joints cannot carry a plant coordinate; "
+                        "choose the slide and hinge joints with --joints)");
     map.joint_names.push_back(MujocoName(m, mjOBJ_JOINT, j));
     map.qpos_adr.push_back(m->jnt_qposadr[j]);
     map.dof_adr.push_back(m->jnt_dofadr[j]);
@@ -227,6 +228,7 @@ int SubstepCount(const mjModel* m, double dt) {
 }
 
 void CheckPlantJoints(const mjModel* m, const JointMapping& map, PlantKind plant) {
+  if (plant != PlantKind::kCartPole && plant != PlantKind::kPointMass) return;  // the paper plants only
   for (size_t i = 0; i < map.joints.size() && i < 2; ++i) {
     const int j = map.joints[i];
     const bool want_hinge = plant == PlantKind::kCartPole && i == 1;
