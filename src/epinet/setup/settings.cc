@@ -187,7 +187,10 @@ Config ConfigFromJson(const json& j, Config s) {
   names("joints", s.joints);
   names("actuators", s.actuators);
   if (j.contains("fall_angle")) s.fall_angle_deg = GetNumber(j["fall_angle"], "fall_angle");
-  if (j.contains("keyframe")) s.keyframe = GetString(j["keyframe"], "keyframe");
+  if (j.contains("keyframe")) {  // "" = none (config.json records it so)
+    if (!j["keyframe"].is_string()) Fail("config key \"keyframe\" must be a string, got " + j["keyframe"].dump());
+    s.keyframe = j["keyframe"].get<std::string>();
+  }
   // A scalar or an array of non-negative numbers.
   auto weights = [&](const json& v, const std::string& key, std::vector<double>& dst) {
     dst.clear();
@@ -265,11 +268,7 @@ Config ConfigFromFile(const std::string& path, Config base) {
   std::error_code ec;
   if (!std::filesystem::is_regular_file(path, ec)) Fail("cannot read config file " + path + " (no such regular file)");
   const json j = ReadJsonFile(path);  // names the file, line and key of a syntax or range error
-  try {
-    return ConfigFromJson(j, base);
-  } catch (const ConfigError& e) {
-    Fail(path + ": " + e.what());
-  }
+  return ConfigFromJson(j, base);  // its messages match the Python module's, key named
 }
 
 namespace {
