@@ -34,6 +34,7 @@ MujocoBackend::MujocoBackend(const Settings& s)
     return;
   }
   map_ = ResolveMapping(model_.get(), s.joints, s.actuators, s.m(), s.plant == PlantKind::kCartPole ? 1 : 2);
+  if (s.plant != PlantKind::kMjcf) CheckPlantJoints(model_.get(), map_, s.plant);
   op_ = StartingPoint(model_.get(), "");
   lin_ = Linearize(model_.get(), map_, s.dt);
 }

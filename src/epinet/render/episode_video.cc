@@ -25,6 +25,8 @@ namespace fs = std::filesystem;
 // /proc or a read-only mount); `p` itself, if it exists, must be such a directory.
 void CheckCreatableDirectory(const std::string& what, const fs::path& p) {
   std::error_code ec;
+  if (fs::is_symlink(p, ec))
+    throw ConfigError(what + " " + p.string() + " is a symbolic link; refusing to write through it (name its target)");
   const fs::path abs = fs::absolute(p, ec);
   fs::path dir = abs;
   while (!dir.empty() && !fs::exists(dir, ec)) {
@@ -54,8 +56,8 @@ std::string FrameName(long long i) {
 }  // namespace
 
 void CheckOutputs(const OutputSettings& out, int width, int height) {
-  if (!(out.fps > 0) || !std::isfinite(out.fps) || out.fps > 1000)
-    throw ConfigError("--fps must lie in (0, 1000], got " + Format("%g", out.fps));
+  if (!(out.fps >= 1) || !std::isfinite(out.fps) || out.fps > 1000)
+    throw ConfigError("--fps must lie in [1, 1000], got " + Format("%g", out.fps));
   if (out.video_path.empty() && out.frames_dir.empty())
     throw ConfigError("nothing to write: give an MP4 path (--out) or a frames directory (--frames)");
   if (!out.video_path.empty()) {

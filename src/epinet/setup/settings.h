@@ -33,6 +33,11 @@ constexpr double kMujocoTol = 1e-3;
 constexpr double kMujocoSmallSignalTheta0Deg = 0.01;
 constexpr double kMujocoSmallSignalSigma2 = 1e-6;
 
+// Resolve refuses runs whose regression (docs/method.md §2) would need more memory than this,
+// estimated before anything is allocated: $EPINET_MAX_MEMORY_GB, else kDefaultMemoryLimitGB.
+constexpr double kDefaultMemoryLimitGB = 8.0;
+double MemoryLimitBytes();
+
 // Generic MJCF plant (docs/method.md §9) defaults, per mapped joint type: the half-width of
 // the initial pose spread (rad for a hinge, m for a slide) and the exploration variance are
 // small-signal, so that the data stay in the model's linear regime and off its limits: at a
