@@ -957,8 +957,11 @@ def fig_samples(F, runs):
 
 # ---- claims ------------------------------------------------------------------------------------
 
-def claims_convergence(conv, t):
+def claims_convergence(conv, t, manifest=None):
     out = []
+    # The cart-pole's training range θ0 ~ U(−θmax, θmax) per "plant,backend" where a run set
+    # records it (epinet demo); otherwise the paper's 10°.
+    theta_max = (manifest or {}).get("theta0_max_deg", {})
     final = defaultdict(dict)
     for r in conv:
         key = (r["plant"], r["backend"])
@@ -980,7 +983,11 @@ def claims_convergence(conv, t):
             detail = f"{len(runs) - len(ok)} of {len(runs)} seeds failed: {fmt_failures([x[0] for x in runs])}"
         else:
             word, detail = "not reproduced", f"no seed converged: {fmt_failures([x[0] for x in runs])}"
-        if p == "cartpole" and b == "mujoco" and word != "confirmed":
+        trained_at = theta_max.get(f"{p},{b}", 10.0) if isinstance(theta_max, dict) else 10.0
+        if p == "cartpole" and b == "mujoco" and word != "confirmed" and trained_at < 10.0:
+            detail = (f"trained at θ0 ≤ {trained_at:g}°, not the paper's 10° (there the episodes reach the nonlinear "
+                      "regime and the pole is lost, docs/method.md §6)" + (f"; {detail}" if detail else ""))
+        elif p == "cartpole" and b == "mujoco" and word != "confirmed":
             extra = []
             gt = [r for r in t.get("gap_training", []) if r["backend"] == "mujoco" and is_ok(r["status"])]
             if gt:
@@ -1203,10 +1210,10 @@ def claims_gap(gap, gtrain):
 # ---- the report --------------------------------------------------------------------------------
 
 def build(d, manifest, t, figs_items):
-    doc = Doc("epinet reproduce report")
+    doc = Doc(str(manifest.get("title", "epinet reproduce report")))
     claims = []
     if t.get("convergence"):
-        claims += claims_convergence(t["convergence"], t)
+        claims += claims_convergence(t["convergence"], t, manifest)
     if t.get("threshold"):
         claims += claims_threshold(t["threshold"])
     if t.get("episode_length"):

@@ -87,6 +87,7 @@ int RunCli(int argc, char** argv) {
   app.set_version_flag("--version", "epinet " + version() + " (" + git_commit() + ")");
 
   std::vector<Subcommand> commands;
+  commands.push_back(AddDemoCommand(app));
   commands.push_back(AddLearnCommand(app));
   commands.push_back(AddLinearizeCommand(app));
   commands.push_back(AddGapCommand(app));

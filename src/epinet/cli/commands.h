@@ -19,6 +19,7 @@ Subcommand AddReproduceCommand(CLI::App& app);  // cli_reproduce.cc
 Subcommand AddMergeCommand(CLI::App& app);      // cli_reproduce.cc
 Subcommand AddLinearizeCommand(CLI::App& app);  // cli_mujoco.cc
 Subcommand AddGapCommand(CLI::App& app);        // cli_mujoco.cc
+Subcommand AddDemoCommand(CLI::App& app);       // demo_command.cc
 
 #ifdef EPINET_WITH_RENDER
 Subcommand AddRenderCommand(CLI::App& app);  // cli_render.cc (EPINET_RENDER)

@@ -108,37 +108,7 @@ std::vector<std::pair<int, int>> NineElements(int m) {
 TableRows Convergence(PlantKind plant, BackendKind backend, std::uint64_t seed, bool detail) {
   const Settings s = Resolve(Base(plant, backend, seed));
   const BackendRun run = Learn(s);
-  const LearnReport& rep = run.rep;
-  const Problem& pr = rep.problem;
-  TableRows t;
-  const std::string key = Key(plant, backend) + "," + Int(static_cast<long long>(seed));
-  for (size_t i = 0; i < rep.learn.history.size(); ++i) {
-    const auto& r = rep.learn.history[i];
-    const auto& m = rep.metrics[i];
-    t["convergence"].push_back(key + "," + Int(r.k) + "," + Num(m.W_rel_err) + "," + Num(m.J_ratio - 1.0) + "," +
-                               Num(m.H_eval_err) + "," + Num(r.dH_rel) + "," + ToString(rep.learn.status));
-  }
-  if (!detail) return t;
-  const std::string pb = Key(plant, backend);
-  for (const auto& [name, M] : {std::pair<std::string, Eigen::MatrixXd>{"W_star", rep.W_star}, {"W_learned", rep.learn.W}})
-    for (int i = 0; i < M.rows(); ++i)
-      for (int j = 0; j < M.cols(); ++j)
-        t["heatmap"].push_back(pb + "," + name + "," + Int(i) + "," + Int(j) + "," + Num(M(i, j)));
-  const auto elems = NineElements(pr.m);
-  for (const auto& r : rep.learn.history)
-    for (const auto& [i, j] : elems)
-      t["w_elements"].push_back(pb + "," + Int(r.k) + "," + "W" + Int(i) + "_" + Int(j) + "," + Num(r.W(i, j)) + "," +
-                                Num(rep.W_star(i, j)));
-  const int ns = 2 * pr.m;
-  for (size_t k = 0; k < rep.task.trajectory.size() && k < 100; ++k)
-    for (int u = 0; u < pr.n; ++u)
-      t["activity"].push_back(pb + "," + Int(static_cast<long long>(k)) + "," + Int(u) + "," +
-                              Num(rep.task.trajectory[k](ns + u)));
-  auto plant_ptr = run.backend->MakePlant(pr);
-  const TaskOutcome opt = RunTaskCheck(pr, *plant_ptr, rep.W_star);
-  TrajectoryRows(pr, rep.task, pb + ",learned", t["trajectories"]);
-  TrajectoryRows(pr, opt, pb + ",optimal", t["trajectories"]);
-  return t;
+  return ConvergenceTables(run.rep, *run.backend, detail);
 }
 
 TableRows EpisodeLength(PlantKind plant, BackendKind backend, double ratio, std::uint64_t seed) {
@@ -322,6 +292,39 @@ std::string Eta(double s) {
 
 }  // namespace
 
+TableRows ConvergenceTables(const LearnReport& rep, const PlantBackend& backend, bool detail) {
+  const Problem& pr = rep.problem;
+  TableRows t;
+  const std::string key = Key(pr.settings.plant, pr.settings.backend) + "," + Int(static_cast<long long>(pr.settings.seed));
+  for (size_t i = 0; i < rep.learn.history.size(); ++i) {
+    const auto& r = rep.learn.history[i];
+    const auto& m = rep.metrics[i];
+    t["convergence"].push_back(key + "," + Int(r.k) + "," + Num(m.W_rel_err) + "," + Num(m.J_ratio - 1.0) + "," +
+                               Num(m.H_eval_err) + "," + Num(r.dH_rel) + "," + ToString(rep.learn.status));
+  }
+  if (!detail) return t;
+  const std::string pb = Key(pr.settings.plant, pr.settings.backend);
+  for (const auto& [name, M] : {std::pair<std::string, Eigen::MatrixXd>{"W_star", rep.W_star}, {"W_learned", rep.learn.W}})
+    for (int i = 0; i < M.rows(); ++i)
+      for (int j = 0; j < M.cols(); ++j)
+        t["heatmap"].push_back(pb + "," + name + "," + Int(i) + "," + Int(j) + "," + Num(M(i, j)));
+  const auto elems = NineElements(pr.m);
+  for (const auto& r : rep.learn.history)
+    for (const auto& [i, j] : elems)
+      t["w_elements"].push_back(pb + "," + Int(r.k) + "," + "W" + Int(i) + "_" + Int(j) + "," + Num(r.W(i, j)) + "," +
+                                Num(rep.W_star(i, j)));
+  const int ns = 2 * pr.m;
+  for (size_t k = 0; k < rep.task.trajectory.size() && k < 100; ++k)
+    for (int u = 0; u < pr.n; ++u)
+      t["activity"].push_back(pb + "," + Int(static_cast<long long>(k)) + "," + Int(u) + "," +
+                              Num(rep.task.trajectory[k](ns + u)));
+  auto plant_ptr = backend.MakePlant(pr);
+  const TaskOutcome opt = RunTaskCheck(pr, *plant_ptr, rep.W_star);
+  TrajectoryRows(pr, rep.task, pb + ",learned", t["trajectories"]);
+  TrajectoryRows(pr, opt, pb + ",optimal", t["trajectories"]);
+  return t;
+}
+
 const std::vector<std::string>& ExperimentNames() {
   static const std::vector<std::string> names = {"convergence", "episode_length", "threshold", "discount",
                                                  "exploration", "lesion_timing",  "robustness",
@@ -419,6 +422,46 @@ std::vector<ExperimentRun> PlanRuns(const ReproduceOptions& opt) {
   return runs;
 }
 
+void WriteTables(const ReproduceOptions& opt, const std::vector<std::string>& experiments,
+                 const std::vector<TableRows>& results, const std::vector<size_t>& mine, size_t runs_total,
+                 double wall_s, long mujoco_warnings) {
+  EnsureDirectory(opt.out);
+  std::map<std::string, std::ostringstream> tables;
+  for (size_t i : mine)
+    for (const auto& [table, rows] : results[i])
+      for (const auto& row : rows) tables[table] << i << ',' << row << '\n';
+  json manifest;
+  manifest["version"] = version();
+  manifest["git_commit"] = git_commit();
+  manifest["quick"] = opt.quick;
+  manifest["backends"] = opt.backends;
+  manifest["experiments"] = experiments;
+  manifest["shard_index"] = opt.shard_index;
+  manifest["shard_count"] = opt.shard_count;
+  manifest["runs_total"] = runs_total;
+  manifest["runs_in_shard"] = mine.size();
+  std::vector<std::string> written;
+  json row_counts = json::object();
+  for (auto& [table, body] : tables) {
+    const std::string text = body.str();
+    WriteFileAtomic(opt.out + "/" + table + ".csv", "run," + TableHeaders().at(table) + "\n" + text);
+    written.push_back(table);
+    row_counts[table] = std::count(text.begin(), text.end(), '\n');
+  }
+  manifest["tables"] = written;
+  manifest["rows"] = row_counts;
+  {
+    std::set<size_t> with_rows;
+    for (size_t i : mine)
+      for (const auto& [table, rows] : results[i])
+        if (!rows.empty()) with_rows.insert(i);
+    manifest["runs_with_rows"] = with_rows.size();
+  }
+  manifest["mujoco_warnings"] = mujoco_warnings;
+  manifest["wall_s"] = wall_s;
+  WriteFileAtomic(opt.out + "/manifest.json", manifest.dump(2) + "\n");
+}
+
 int RunReproduce(const ReproduceOptions& opt) {
   const std::vector<ExperimentRun> runs = PlanRuns(opt);
   // Diverging policies (a lesion, a large start) make MuJoCo warn about unstable simulations;
@@ -467,43 +510,11 @@ int RunReproduce(const ReproduceOptions& opt) {
   for (size_t i : mine)
     if (!errors[i].empty()) throw std::runtime_error("run " + std::to_string(i) + " (" + runs[i].experiment + "): " + errors[i]);
 
-  EnsureDirectory(opt.out);
-  std::map<std::string, std::ostringstream> tables;
   std::set<std::string> experiments;
   for (const auto& r : runs) experiments.insert(r.experiment);
-  for (size_t i : mine)
-    for (const auto& [table, rows] : results[i])
-      for (const auto& row : rows) tables[table] << i << ',' << row << '\n';
-  json manifest;
-  manifest["version"] = version();
-  manifest["git_commit"] = git_commit();
-  manifest["quick"] = opt.quick;
-  manifest["backends"] = opt.backends;
-  manifest["experiments"] = std::vector<std::string>(experiments.begin(), experiments.end());
-  manifest["shard_index"] = opt.shard_index;
-  manifest["shard_count"] = opt.shard_count;
-  manifest["runs_total"] = runs.size();
-  manifest["runs_in_shard"] = mine.size();
-  std::vector<std::string> written;
-  json row_counts = json::object();
-  for (auto& [table, body] : tables) {
-    const std::string text = body.str();
-    WriteFileAtomic(opt.out + "/" + table + ".csv", "run," + TableHeaders().at(table) + "\n" + text);
-    written.push_back(table);
-    row_counts[table] = std::count(text.begin(), text.end(), '\n');
-  }
-  manifest["tables"] = written;
-  manifest["rows"] = row_counts;
-  {
-    std::set<size_t> with_rows;
-    for (size_t i : mine)
-      for (const auto& [table, rows] : results[i])
-        if (!rows.empty()) with_rows.insert(i);
-    manifest["runs_with_rows"] = with_rows.size();
-  }
-  manifest["mujoco_warnings"] = MujocoWarningCount() - warnings_before;
-  manifest["wall_s"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  WriteFileAtomic(opt.out + "/manifest.json", manifest.dump(2) + "\n");
+  WriteTables(opt, {experiments.begin(), experiments.end()}, results, mine, runs.size(),
+              std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(),
+              MujocoWarningCount() - warnings_before);
   return static_cast<int>(mine.size());
 }
 

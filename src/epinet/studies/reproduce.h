@@ -15,6 +15,9 @@
 
 namespace epinet {
 
+class PlantBackend;
+struct LearnReport;
+
 struct ReproduceOptions {
   std::string out = "runs/reproduce";
   bool quick = false;
@@ -44,6 +47,18 @@ std::vector<ExperimentRun> PlanRuns(const ReproduceOptions& opt);
 // Executes this shard's runs and writes one CSV per table into opt.out (atomically), plus
 // manifest.json. Returns the number of runs executed.
 int RunReproduce(const ReproduceOptions& opt);
+
+// The convergence experiment's rows of one finished learner run (`backend` is the one it ran
+// on): "convergence", and with `detail` "heatmap", "w_elements", "activity" and
+// "trajectories" (the learned and the optimal policy's task checks). `epinet demo` reports its
+// runs with them.
+TableRows ConvergenceTables(const LearnReport& rep, const PlantBackend& backend, bool detail);
+
+// Writes one CSV per table (run i's rows under run id i, for i in `mine`) and manifest.json into
+// opt.out, each atomically: what RunReproduce writes at its end.
+void WriteTables(const ReproduceOptions& opt, const std::vector<std::string>& experiments,
+                 const std::vector<TableRows>& results, const std::vector<size_t>& mine, size_t runs_total,
+                 double wall_s, long mujoco_warnings);
 
 // Joins shard directories into `out`: rows of each table sorted by run id. Every shard is
 // checked first: its manifest's schema, the CSV headers, every row's field count and run id
