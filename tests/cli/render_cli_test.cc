@@ -176,4 +176,35 @@ TEST_F(render_cli, RendersAPolicyFromALearnResult) {
   EXPECT_FALSE(fs::exists(dir_ / "work" / "g"));
 }
 
+// Without --plant the policy's config.json gives the plant, and the MuJoCo model it was learned
+// on; a --plant that contradicts the policy is an error naming both.
+TEST_F(render_cli, PlantAndModelComeFromThePolicy) {
+  const fs::path run = logs_ / "pm", model = logs_ / "my_pointmass.xml";
+  fs::copy_file(fs::path(EPINET_SOURCE_DIR) / "models" / "pointmass.xml", model);
+  const std::string learn = "cd '" + (dir_ / "work").string() + "' && " + std::string(EPINET_BINARY) +
+                            " learn --plant pointmass --backend mujoco --model '" + model.string() +
+                            "' --quiet --out '" + run.string() + "'";
+  ASSERT_EQ(std::system(learn.c_str()), 0);
+  const std::string policy = " --policy '" + (run / "result.json").string() + "'";
+  CliRun r = Render(policy + " --width 64 --height 48 --fps 10 --duration 1 --frames f");
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_EQ(r.out.rfind("epinet render: pointmass, policy from ", 0), 0u) << r.out;
+  EXPECT_EQ(CountFrames(dir_ / "work" / "f"), 11);
+  // The model is the one of the run: without it the render fails naming it; --model overrides.
+  fs::remove(model);
+  r = Render(policy + kSmall + " --frames g");
+  EXPECT_EQ(r.status, 2) << r.err;
+  EXPECT_NE(r.err.find("my_pointmass.xml"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(dir_ / "work" / "g"));
+  r = Render(policy + " --model '" + (fs::path(EPINET_SOURCE_DIR) / "models" / "pointmass.xml").string() + "'" +
+             kSmall + " --frames g");
+  EXPECT_EQ(r.status, 0) << r.err;
+  EXPECT_EQ(CountFrames(dir_ / "work" / "g"), 11);
+  r = Render("--plant cartpole" + policy + kSmall + " --frames h");
+  EXPECT_EQ(r.status, 2);
+  EXPECT_EQ(r.err, "epinet: error: --plant cartpole conflicts with --policy " + (run / "result.json").string() +
+                       ", a pointmass policy\n");
+  EXPECT_FALSE(fs::exists(dir_ / "work" / "h"));
+}
+
 }  // namespace

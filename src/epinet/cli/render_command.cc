@@ -32,6 +32,7 @@ int DoRender(RenderFlags& f) {
   job.render.skybox = !f.no_skybox;
   job.out.frames_dir = f.frames;
   job.out.video_path = f.out;
+  render::ResolvePolicyDefaults(job);  // the plant (and model) of --policy
   if (f.out.empty() && f.frames.empty()) {
     std::string name = job.plant + (job.learning ? "-learning" : "");
     if (!job.lesion.empty()) name += "-lesion";
@@ -60,10 +61,10 @@ Subcommand AddRenderCommand(CLI::App& app) {
       "render",
       "Render episodes of the MuJoCo plant headless (OSMesa) to an MP4 and/or PNG frames: a learned policy\n"
       "(from --policy, or learned first on the linear model), lesioned networks, or every learning episode.");
-  c->add_option("--plant", f->job.plant, "cartpole | pointmass")
-      ->check(CLI::IsMember(PlantNames()))
-      ->capture_default_str();
-  c->add_option("--model", f->job.model, "MJCF model (default models/PLANT.xml)");
+  c->add_option("--plant", f->job.plant, "cartpole | pointmass (default: the plant of --policy, else cartpole)")
+      ->check(CLI::IsMember(PlantNames()));
+  c->add_option("--model", f->job.model,
+                "MJCF model (default: the model --policy was learned on, else models/PLANT.xml)");
   c->add_option("--policy", f->job.policy,
                 "result.json of `epinet learn` (its config.json/problem.json beside it give n and b); "
                 "default: learn first on the linear model");

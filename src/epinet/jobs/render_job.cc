@@ -165,6 +165,25 @@ Source LearnPolicy(const Settings& s) {
 
 }  // namespace
 
+void ResolvePolicyDefaults(RenderJobSettings& job) {
+  if (job.policy.empty()) {
+    if (job.plant.empty()) job.plant = "cartpole";
+    return;
+  }
+  std::error_code ec;
+  if (!fs::is_regular_file(job.policy, ec)) throw ConfigError("--policy " + job.policy + ": no such file");
+  const fs::path result(job.policy);
+  const fs::path cfg = (result.has_parent_path() ? result.parent_path() : fs::path(".")) / "config.json";
+  if (!fs::exists(cfg))
+    throw ConfigError("--policy " + job.policy + ": no config.json beside it (the settings that give n and b)");
+  const Config c = ConfigFromFile(cfg.string(), Config{});
+  const std::string plant = ToString(c.plant);
+  if (job.plant.empty()) job.plant = plant;
+  if (job.plant != plant)
+    throw ConfigError("--plant " + job.plant + " conflicts with --policy " + job.policy + ", a " + plant + " policy");
+  if (job.model.empty() && c.backend == BackendKind::kMujoco && !c.model.empty()) job.model = c.model;
+}
+
 std::vector<int> ParseUnitList(const std::string& text) {
   std::vector<int> units;
   std::stringstream ss(text);
@@ -185,7 +204,9 @@ std::vector<int> ParseUnitList(const std::string& text) {
   return units;
 }
 
-RenderJobResult RunRenderJob(const RenderJobSettings& job) {
+RenderJobResult RunRenderJob(const RenderJobSettings& settings) {
+  RenderJobSettings job = settings;
+  ResolvePolicyDefaults(job);
   const PlantKind kind = ParsePlantKind(job.plant);
   const bool cart = kind == PlantKind::kCartPole;
   if (!(job.theta0_deg > -90 && job.theta0_deg < 90)) throw ConfigError("--theta0 must lie in (-90, 90) degrees");

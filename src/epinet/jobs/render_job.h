@@ -15,8 +15,8 @@
 namespace epinet::render {
 
 struct RenderJobSettings {
-  std::string plant = "cartpole";   // "cartpole" | "pointmass"
-  std::string model;                // MJCF; "" = models/<plant>.xml
+  std::string plant;                // "cartpole" | "pointmass"; "" = the policy's, else cartpole
+  std::string model;                // MJCF; "" = the policy's MuJoCo model, else models/<plant>.xml
   std::string config;               // JSON settings for learning (as `epinet learn --config`)
   std::optional<std::uint64_t> seed;
   std::string policy;               // result.json of `epinet learn`; "" = learn first
@@ -38,6 +38,13 @@ struct RenderJobResult {
   double simulated_s = 0.0;
   std::string policy_source;  // e.g. "learned on the linear model (9 episodes, converged)"
 };
+
+// Fills what the policy knows: with --policy, an empty `plant` becomes the policy's plant and
+// an empty `model` the MJCF it was learned on (a MuJoCo run with its own model), both from the
+// config.json beside it; without one, an empty plant is the cart-pole. Idempotent.
+// @throws ConfigError when the policy or its config.json cannot be read, or `plant` is given
+// and is not the policy's (the message names both).
+void ResolvePolicyDefaults(RenderJobSettings& job);
 
 // Validates everything (plant, model, camera, sizes, lesion units, output paths, ffmpeg)
 // before any learning, simulation or file output.  @throws ConfigError with a one-line message.
