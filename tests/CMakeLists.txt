@@ -15,6 +15,7 @@ function(epinet_add_test name)
 endfunction()
 
 epinet_add_test(test_core_io core/io_test.cc LIBS epinet_core)
+epinet_add_test(test_core_progress core/progress_test.cc LIBS epinet_core)
 epinet_add_test(test_lqr known_model/lqr_test.cc LIBS epinet_known_model epinet_learning epinet_setup)
 epinet_add_test(test_models models/linear_model_test.cc LIBS epinet_setup)
 epinet_add_test(test_learner learning/policy_iteration_test.cc LIBS epinet_jobs)

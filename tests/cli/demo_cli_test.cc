@@ -82,9 +82,9 @@ class demo_cli : public ::testing::Test {
     fs::remove_all(logs_);
   }
   // Runs `epinet ARGS` inside dir_/work.
-  CliRun Epinet(const std::string& args) {
+  CliRun Epinet(const std::string& args, const std::string& env = "") {
     const fs::path out = logs_ / "stdout.txt", err = logs_ / "stderr.txt";
-    const std::string cmd = "cd '" + (dir_ / "work").string() + "' && " + std::string(EPINET_BINARY) + " " + args +
+    const std::string cmd = "cd '" + (dir_ / "work").string() + "' && " + env + " " + std::string(EPINET_BINARY) + " " + args +
                             " > '" + out.string() + "' 2> '" + err.string() + "'";
     const int raw = std::system(cmd.c_str());
     return {WIFEXITED(raw) ? WEXITSTATUS(raw) : -1, Slurp(out), Slurp(err)};
@@ -184,6 +184,24 @@ TEST_F(demo_cli, BadInputExits2AndWritesNothing) {
     EXPECT_TRUE(r.out.empty()) << r.out;
     EXPECT_TRUE(fs::is_empty(dir_ / "work"));
   }
+}
+
+// A report step that fails is a failure (exit 1, one line): the demo writes nothing, reproduce
+// keeps its CSVs (they stand without the report) but does not claim success.
+TEST_F(demo_cli, FailedReportStepExitsNonZero) {
+  const std::string no_python = "EPINET_PYTHON=/bin/false";
+  CliRun r = Epinet("demo --quick --out out --renders vids", no_python);
+  EXPECT_EQ(r.status, 1) << r.err;
+  EXPECT_EQ(r.err, "epinet: failed: the report step failed: scripts/report.py exited with status 1 (nothing was "
+                   "written to out/)\n");
+  EXPECT_TRUE(r.out.empty()) << r.out;
+  EXPECT_TRUE(fs::is_empty(dir_ / "work"));
+  r = Epinet("reproduce --quick --only threshold --backends linear --jobs 1 --quiet --out rep", no_python);
+  EXPECT_EQ(r.status, 1) << r.err;
+  EXPECT_EQ(r.err, "epinet: failed: the report step failed: scripts/report.py exited with status 1 (the CSVs are in "
+                   "rep/)\n");
+  EXPECT_TRUE(fs::is_regular_file(dir_ / "work" / "rep" / "threshold.csv"));
+  EXPECT_FALSE(fs::exists(dir_ / "work" / "rep" / "report.md"));
 }
 
 }  // namespace

@@ -126,15 +126,20 @@ int DoDemo(const DemoFlags& f) {
     m["seed"] = seed;
     WriteFileAtomic(ro.out + "/manifest.json", m.dump(2) + "\n");
   }
-  if (!MakeReport(ro.out))
-    throw std::runtime_error("the report step (scripts/report.py) failed; nothing was written to " + out);
+  if (const std::string e = MakeReport(ro.out); !e.empty())
+    throw std::runtime_error("the report step failed: " + e + " (nothing was written to " + out + "/)");
   set.Commit();
   bar.Update(static_cast<long long>(runs.size()) + 1);
   bar.Finish();
 
 #ifdef EPINET_WITH_RENDER
   std::vector<render::RenderJobResult> rendered;
-  for (const render::RenderJobSettings& job : jobs) rendered.push_back(render::RunRenderJob(job));
+  for (render::RenderJobSettings& job : jobs) {
+    ProgressBar frames("render " + job.plant, 0, "frames", !f.quiet);
+    job.out.progress = [&frames](long long done, long long total) { frames.Update(done, total, ""); };
+    rendered.push_back(render::RunRenderJob(job));
+    job.out.progress = nullptr;
+  }
 #endif
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   if (f.quiet) return 0;

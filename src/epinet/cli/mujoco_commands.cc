@@ -12,6 +12,7 @@
 #include "epinet/core/output_set.h"
 #include "epinet/jobs/learn_job.h"
 #include "epinet/jobs/gap_job.h"
+#include "epinet/core/progress.h"
 #include "epinet/jobs/linearize_job.h"
 #include "epinet/mujoco/model.h"
 
@@ -71,7 +72,11 @@ int DoGap(const GapFlags& f) {
                       " grid angles up to --theta0-max");
   const std::string out = f.out.empty() ? std::string("runs/gap-") + ToString(s.plant) : f.out;
   OutputSet set(out, "--out");
-  const GapResult r = RunGapStudy(s, f.gap);
+  GapSettings g = f.gap;
+  ProgressBar bar("gap", 0, "episodes", !f.quiet);
+  g.progress = [&bar](long long done, long long total) { bar.Update(done, total, ""); };
+  const GapResult r = RunGapStudy(s, g);
+  bar.Finish();
   WriteGapOutputs(set.staging(), r);
   std::string plot_note;
   if (s.plant == PlantKind::kCartPole && !f.no_plot) plot_note = PlotGap(set.staging());

@@ -5,6 +5,7 @@
 #include <string>
 
 #include "epinet/cli/commands.h"
+#include "epinet/core/progress.h"
 #include "epinet/setup/settings.h"
 #include "epinet/mujoco/model.h"
 #include "epinet/jobs/render_job.h"
@@ -38,7 +39,10 @@ int DoRender(RenderFlags& f) {
     if (!job.lesion.empty()) name += "-lesion";
     job.out.video_path = "renders/" + name + ".mp4";
   }
+  ProgressBar bar("render", 0, "frames", !f.quiet);
+  job.out.progress = [&bar](long long done, long long total) { bar.Update(done, total, ""); };
   const render::RenderJobResult r = render::RunRenderJob(job);
+  bar.Finish();
   if (!f.quiet) {
     const double fps = r.stats.seconds > 0 ? r.stats.frames / r.stats.seconds : 0.0;
     std::printf("epinet render: %s, %s\n", job.plant.c_str(), r.policy_source.c_str());

@@ -26,14 +26,14 @@ namespace {
 
 struct ReproduceFlags {
   std::string out = "runs/reproduce", only, shard, backends = "linear,mujoco";
-  bool quick = false, no_report = false, video = false, only_given = false;
+  bool quick = false, no_report = false, video = false, only_given = false, quiet = false;
   int jobs = 0;
 };
 
 #ifdef EPINET_WITH_RENDER
 // --video: the episodes a reader of the report wants to watch, rendered on MuJoCo with the
 // policies learned on the linear model (as `epinet render`), into DIR/videos/.
-void RenderVideos(const std::string& dir, bool quick) {
+void RenderVideos(const std::string& dir, bool quick, bool quiet) {
   struct Clip {
     std::string name, plant;
     bool learning;
@@ -60,7 +60,8 @@ void RenderVideos(const std::string& dir, bool quick) {
     }
     job.out.video_path = dir + "/videos/" + c.name + ".mp4";
     const render::RenderJobResult r = render::RunRenderJob(job);
-    std::cout << "  video:  " << job.out.video_path << " (" << r.episodes << " episode" << (r.episodes == 1 ? "" : "s")
+    if (!quiet)
+      std::cout << "  video:  " << job.out.video_path << " (" << r.episodes << " episode" << (r.episodes == 1 ? "" : "s")
               << ", " << r.policy_source << ")\n";
   }
 }
@@ -69,6 +70,7 @@ void RenderVideos(const std::string& dir, bool quick) {
 int DoReproduce(const ReproduceFlags& f) {
   ReproduceOptions o;
   o.quick = f.quick;
+  o.progress = !f.quiet;
   if (f.jobs < 0 || f.jobs > 4096) throw ConfigError("--jobs must lie in [0, 4096] (0 = all cores), got " + std::to_string(f.jobs));
   o.jobs = f.jobs;
   if (f.only_given) o.only = ParseNameList(f.only, "--only");
@@ -101,12 +103,16 @@ int DoReproduce(const ReproduceFlags& f) {
   const int n = RunReproduce(o);
   const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 #ifdef EPINET_WITH_RENDER
-  if (f.video) RenderVideos(o.out, o.quick);
+  if (f.video) RenderVideos(o.out, o.quick, f.quiet);
 #endif
-  const bool report = o.shard_count == 1 && !f.no_report && MakeReport(o.out);
-  set.Commit();
+  const bool report = o.shard_count == 1 && !f.no_report;
+  const std::string report_error = report ? MakeReport(o.out) : "";
+  set.Commit();  // the CSVs stand without the report
+  if (!report_error.empty())
+    throw std::runtime_error("the report step failed: " + report_error + " (the CSVs are in " + f.out + "/)");
+  if (f.quiet) return 0;
   std::cout << "epinet reproduce: " << n << " runs in " << s << " s; CSVs in " << f.out << "/\n";
-  if (report) std::cout << "  report: " << f.out << "/report.md\n";
+  if (report) std::cout << "  report: " << f.out << "/report.md, " << f.out << "/report.html\n";
   return 0;
 }
 
@@ -125,6 +131,7 @@ Subcommand AddReproduceCommand(CLI::App& app) {
   c->add_option("--shard", f->shard, "K/N: run the K-th of N disjoint slices (join them with epinet merge)");
   c->add_option("--backends", f->backends, "comma-separated: linear, mujoco (default both)");
   c->add_flag("--no-report", f->no_report, "write the CSVs only");
+  c->add_flag("--quiet", f->quiet, "no progress (bar or lines) and no summary on success");
   c->add_flag("--video", f->video, "also render videos of learned, learning and lesioned episodes to DIR/videos/ "
                                    "(epinet render; needs ffmpeg)");
   return {c, [f] { return DoReproduce(*f); }};
@@ -149,8 +156,11 @@ Subcommand AddMergeCommand(CLI::App& app) {
             }
             OutputSet set(*out, "--out");
             MergeShards(*dirs, set.staging(), *allow_partial);
-            const bool report = !*no_report && MakeReport(set.staging());
-            set.Commit();
+            const std::string report_error = *no_report ? "" : MakeReport(set.staging());
+            const bool report = !*no_report;
+            set.Commit();  // the merged CSVs stand without the report
+            if (!report_error.empty())
+              throw std::runtime_error("the report step failed: " + report_error + " (the CSVs are in " + *out + "/)");
             std::cout << "epinet merge: " << dirs->size() << " shards into " << *out << "/\n";
             if (report) std::cout << "  report: " << *out << "/report.md\n";
             return 0;

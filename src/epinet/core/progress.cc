@@ -48,6 +48,14 @@ void ProgressBar::Update(long long done, const std::string& note) {
   DrawLocked(note);
 }
 
+void ProgressBar::Update(long long done, long long total, const std::string& note) {
+  if (!active_) return;
+  std::lock_guard<std::mutex> lock(mutex_);
+  total_ = std::max(0LL, total);
+  done_ = std::max(done_, std::min(done, total_));
+  DrawLocked(note);
+}
+
 void ProgressBar::Tick(const std::string& note) {
   if (!active_) return;
   std::lock_guard<std::mutex> lock(mutex_);

@@ -22,6 +22,8 @@ class ProgressBar {
   // `done` of `total` items are finished; `note` (e.g. the item in progress) follows the
   // counts. Thread-safe; redraws at most ten times a second (and always at the end).
   void Update(long long done, const std::string& note = "");
+  // As Update, with the total known only now (a callback that reports both).
+  void Update(long long done, long long total, const std::string& note);
   // One more item done.
   void Tick(const std::string& note = "");
   // Ends the line (once); later updates draw nothing.

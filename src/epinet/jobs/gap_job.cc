@@ -158,6 +158,8 @@ GapResult RunGapStudy(const Config& base, const GapSettings& g) {
     grid.push_back(0.0);
   }
   json basins = json::object();
+  const long long episodes = static_cast<long long>(controllers.size() * plants.size() * grid.size());
+  long long done = 0;
   for (const Controller& c : controllers) {
     for (const auto& [pname, plant] : plants) {
       double basin = -1.0, largest = -1.0;
@@ -174,6 +176,7 @@ GapResult RunGapStudy(const Config& base, const GapSettings& g) {
         }
         for (double tt : g.trajectory_theta0_deg)
           if (cart && std::abs(tt - th0) < 1e-9) res.trajectories.push_back({th0, c.name, pname, std::move(o.theta_deg)});
+        if (g.progress) g.progress(++done, episodes);
       }
       json b;
       b["max_balanced_theta0_deg"] = basin >= 0 ? json(basin) : json(nullptr);

@@ -15,6 +15,7 @@
 // Euler model, and the errors of the two linear predictions (docs/method.md §6).
 #pragma once
 
+#include <functional>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
@@ -30,6 +31,8 @@ struct GapSettings {
   std::vector<double> trajectory_theta0_deg = {5.0, 10.0, 20.0, 30.0, 40.0};  // θ(t) in gap_trajectories.csv
   std::vector<double> openloop_theta0_deg = {5.0, 10.0, 20.0, 30.0};
   double openloop_horizon_s = 0.5;
+  // Called after each episode of the grid with (done, total) episodes (a progress bar).
+  std::function<void(long long, long long)> progress;
 };
 
 struct GapRow {

@@ -97,13 +97,16 @@ RenderStats RenderEpisodes(EpisodeRenderer& renderer, const std::vector<Recorded
   }
 
   RenderStats st;
+  long long total_frames = 0;
   auto emit = [&](const Image& img) {
     if (video) video->Write(img);
     if (!out.frames_dir.empty()) WritePng(out.frames_dir + "/" + FrameName(st.frames), img, out.png_compression);
     ++st.frames;
+    if (out.progress) out.progress(st.frames, total_frames);
   };
   const long long card_frames =
       out.title_cards ? std::max<long long>(1, std::llround(out.title_card_s * out.fps)) : 0;
+  for (const RecordedEpisode& ep : episodes) total_frames += card_frames + static_cast<long long>(ep.frames.size());
   for (size_t e = 0; e < episodes.size(); ++e) {
     const RecordedEpisode& ep = episodes[e];
     if (card_frames > 0) {

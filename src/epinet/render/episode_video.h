@@ -2,6 +2,7 @@
 // numbered PNG files, optionally with a title card before each episode (`--episodes learning`).
 #pragma once
 
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -18,6 +19,8 @@ struct OutputSettings {
   double title_card_s = 1.2;  // duration of each title card
   VideoOptions video;
   int png_compression = 1;
+  // Called after each frame written with (frames done, frames in all) (a progress bar).
+  std::function<void(long long, long long)> progress;
 };
 
 // A title card's text for one episode (used when title_cards is set).

@@ -24,6 +24,7 @@
 #include "epinet/core/io.h"
 #include "epinet/core/strict.h"
 #include "epinet/core/paths.h"
+#include "epinet/core/progress.h"
 #include "epinet/core/version.h"
 #include "epinet/core/subprocess.h"
 #include "epinet/core/math.h"
@@ -477,17 +478,19 @@ int RunReproduce(const ReproduceOptions& opt) {
   std::atomic<size_t> next{0}, done{0};
   std::mutex print_mutex;
   const auto t0 = std::chrono::steady_clock::now();
-  const bool tty = ::isatty(2);
+  // On a terminal a progress bar; otherwise (a log file, a batch job) a line every tenth.
+  ProgressBar bar("reproduce", static_cast<long long>(mine.size()), "runs", opt.progress);
   size_t last_printed = 0;
   auto report_progress = [&](size_t finished, const std::string& exp) {
     if (!opt.progress) return;
+    if (bar.active()) return bar.Update(static_cast<long long>(finished), exp);
     std::lock_guard<std::mutex> lock(print_mutex);
     const double el = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     const double eta = finished ? el / finished * (mine.size() - finished) : 0.0;
-    if (!tty && finished != mine.size() && finished - last_printed < std::max<size_t>(1, mine.size() / 10)) return;
+    if (finished != mine.size() && finished - last_printed < std::max<size_t>(1, mine.size() / 10)) return;
     last_printed = finished;
-    std::fprintf(stderr, "%sreproduce: %-15s %zu/%zu runs, %s elapsed, ETA %s   %s", tty ? "\r" : "", exp.c_str(),
-                 finished, mine.size(), Eta(el).c_str(), Eta(eta).c_str(), tty ? "" : "\n");
+    std::fprintf(stderr, "reproduce: %-15s %zu/%zu runs, %s elapsed, ETA %s   \n", exp.c_str(), finished,
+                 mine.size(), Eta(el).c_str(), Eta(eta).c_str());
     std::fflush(stderr);
   };
   auto worker = [&] {
@@ -506,7 +509,7 @@ int RunReproduce(const ReproduceOptions& opt) {
   std::vector<std::thread> pool;
   for (int k = 0; k < std::min<int>(jobs, static_cast<int>(mine.size())); ++k) pool.emplace_back(worker);
   for (auto& th : pool) th.join();
-  if (opt.progress && tty) std::fprintf(stderr, "\n");
+  bar.Finish();
   for (size_t i : mine)
     if (!errors[i].empty()) throw std::runtime_error("run " + std::to_string(i) + " (" + runs[i].experiment + "): " + errors[i]);
 
@@ -672,21 +675,21 @@ void MergeShards(const std::vector<std::string>& dirs, const std::string& out, b
   WriteFileAtomic(out + "/manifest.json", m.dump(2) + "\n");
 }
 
-bool MakeReport(const std::string& dir) {
+std::string MakeReport(const std::string& dir) {
   std::string script;
   try {
     script = ScriptFile("report.py");
   } catch (const ConfigError& e) {
-    std::cerr << "epinet: " << e.what() << "; the CSVs are in " << dir << "\n";
-    return false;
+    return e.what();
   }
-  const ProcessResult r = RunProcess({PythonInterpreter(), script, dir}, /*capture=*/false);
-  if (!r.started) {
-    std::cerr << "epinet: " << r.error << " (./setup.sh installs Python 3): no figures or report; the CSVs are in "
-              << dir << "\n";
-    return false;
+  const ProcessResult r = RunProcess({PythonInterpreter(), script, dir}, /*capture=*/true);
+  if (!r.started) return r.error + " (./setup.sh installs Python 3)";
+  if (r.exit_code != 0) {
+    const std::string last = LastLine(r.output);
+    return last.empty() ? "scripts/report.py exited with status " + std::to_string(r.exit_code) : last;
   }
-  return r.exit_code == 0;
+  std::cerr << r.output;  // its warnings (e.g. no matplotlib: a report without figures)
+  return "";
 }
 
 }  // namespace epinet

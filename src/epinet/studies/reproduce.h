@@ -68,8 +68,9 @@ void WriteTables(const ReproduceOptions& opt, const std::vector<std::string>& ex
 // @throws ConfigError naming the file (and line) of the first fault.
 void MergeShards(const std::vector<std::string>& dirs, const std::string& out, bool allow_partial = false);
 
-// Runs scripts/report.py on `dir` (figures + report.md). Returns false, with a message on
-// stderr, if Python or matplotlib is missing (the CSVs are kept).
-bool MakeReport(const std::string& dir);
+// Runs scripts/report.py on `dir` (figures, report.md, report.html). Returns "" on success
+// (the script's warnings, such as figures left out for want of matplotlib, go to stderr), else
+// one line saying why there is no report (no Python, no script, the script's own error).
+std::string MakeReport(const std::string& dir);
 
 }  // namespace epinet
