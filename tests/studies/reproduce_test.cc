@@ -137,6 +137,30 @@ TEST_F(Reproduce, MujocoFactsAndJobsIndependence) {
   EXPECT_LE(basin(pts["mujoco"]), 20.0);
 }
 
+// --quick runs every experiment on MuJoCo too, smaller: one seed for the beyond-the-paper
+// experiments and one lesion size for recovery; the full plan is as before.
+TEST_F(Reproduce, QuickRunsEveryExperimentOnMujoco) {
+  auto counts = [](bool quick) {
+    ReproduceOptions o;
+    o.quick = quick;
+    o.backends = {BackendKind::kMujoco};
+    std::map<std::string, int> n;
+    for (const ExperimentRun& r : PlanRuns(o)) ++n[r.experiment];
+    return n;
+  };
+  const std::map<std::string, int> quick = counts(true), full = counts(false);
+  for (const std::string& e : ExperimentNames()) {
+    EXPECT_GT(quick.count(e) ? quick.at(e) : 0, 0) << e;
+    EXPECT_GT(full.count(e) ? full.at(e) : 0, 0) << e;
+  }
+  EXPECT_EQ(quick.at("recovery"), 3);  // 3 timings × 50 % × 1 seed × 1 subset
+  EXPECT_EQ(quick.at("samples"), 4);   // 2 plants × 2 strategies × 1 seed
+  EXPECT_EQ(quick.at("anneal"), 1);
+  EXPECT_EQ(full.at("recovery"), 90);  // 3 timings × 3 sizes × 5 seeds × 2 subsets
+  EXPECT_EQ(full.at("samples"), 20);
+  EXPECT_EQ(full.at("anneal"), 5);
+}
+
 TEST_F(Reproduce, UnknownExperimentIsRejected) {
   EXPECT_THROW(PlanRuns(Options("x", {"nonsense"}, 1)), std::invalid_argument);
 }

@@ -399,22 +399,25 @@ std::vector<ExperimentRun> PlanRuns(const ReproduceOptions& opt) {
             for (int sd = 1; sd <= seeds; ++sd)
               for (int sub = 0; sub < subsets; ++sub)
                 add("robustness", [=] { return Robustness(p, b, tm, pc, sd, sub); });
-      // Beyond the paper: the quick run keeps these to the linear model (annealing on MuJoCo is slow).
-      const bool beyond = !opt.quick || b == BackendKind::kLinear;
-      // Recovery on MuJoCo anneals through many unstable closed loops (~3 s a run): two unit
-      // subsets per seed there keep the full study within its 10-minute budget.
-      const int rec_subsets = b == BackendKind::kLinear ? subsets : std::min(subsets, 2);
-      if (selected("recovery") && p == PlantKind::kCartPole && beyond)
+      // Beyond the paper. Recovery on MuJoCo anneals through many unstable closed loops (~3 s a
+      // run): two unit subsets per seed there keep the full study within its 10-minute budget.
+      // The quick run keeps every experiment on both backends, smaller on MuJoCo: one seed, and
+      // for recovery one lesion size (50 %) at each timing.
+      const bool mj = b == BackendKind::kMujoco;
+      const int beyond_seeds = opt.quick && mj ? 1 : seeds;
+      const int rec_subsets = mj ? std::min(subsets, 2) : subsets;
+      const std::vector<int> rec_percents = opt.quick && mj ? std::vector<int>{50} : std::vector<int>{20, 50, 80};
+      if (selected("recovery") && p == PlantKind::kCartPole)
         for (LesionTiming tm : timings)
-          for (int pc : {20, 50, 80})
-            for (int sd = 1; sd <= seeds; ++sd)
+          for (int pc : rec_percents)
+            for (int sd = 1; sd <= beyond_seeds; ++sd)
               for (int sub = 0; sub < rec_subsets; ++sub)
                 add("recovery", [=] { return Robustness(p, b, tm, pc, sd, sub, true); });
-      if (selected("samples") && beyond)
+      if (selected("samples"))
         for (Strategy st : {Strategy::kPaper, Strategy::kReuse})
-          for (int sd = 1; sd <= seeds; ++sd) add("samples", [=] { return Samples(p, b, st, sd); });
-      if (selected("anneal") && p == PlantKind::kCartPole && beyond)
-        for (int sd = 1; sd <= seeds; ++sd) add("anneal", [=] { return AnnealFromZeroRun(b, sd); });
+          for (int sd = 1; sd <= beyond_seeds; ++sd) add("samples", [=] { return Samples(p, b, st, sd); });
+      if (selected("anneal") && p == PlantKind::kCartPole)
+        for (int sd = 1; sd <= beyond_seeds; ++sd) add("anneal", [=] { return AnnealFromZeroRun(b, sd); });
     }
   if (selected("threshold"))
     for (PlantKind p : plants)
