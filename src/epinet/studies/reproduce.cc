@@ -25,6 +25,7 @@
 #include "epinet/core/io.h"
 #include "epinet/core/strict.h"
 #include "epinet/core/paths.h"
+#include "epinet/core/progress.h"
 #include "epinet/core/version.h"
 #include "epinet/core/subprocess.h"
 #include "epinet/core/math.h"
@@ -109,37 +110,7 @@ std::vector<std::pair<int, int>> NineElements(int m) {
 TableRows Convergence(PlantKind plant, BackendKind backend, std::uint64_t seed, bool detail) {
   const Settings s = Resolve(Base(plant, backend, seed));
   const BackendRun run = Learn(s);
-  const LearnReport& rep = run.rep;
-  const Problem& pr = rep.problem;
-  TableRows t;
-  const std::string key = Key(plant, backend) + "," + Int(static_cast<long long>(seed));
-  for (size_t i = 0; i < rep.learn.history.size(); ++i) {
-    const auto& r = rep.learn.history[i];
-    const auto& m = rep.metrics[i];
-    t["convergence"].push_back(key + "," + Int(r.k) + "," + Num(m.W_rel_err) + "," + Num(m.J_ratio - 1.0) + "," +
-                               Num(m.H_eval_err) + "," + Num(r.dH_rel) + "," + ToString(rep.learn.status));
-  }
-  if (!detail) return t;
-  const std::string pb = Key(plant, backend);
-  for (const auto& [name, M] : {std::pair<std::string, Eigen::MatrixXd>{"W_star", rep.W_star}, {"W_learned", rep.learn.W}})
-    for (int i = 0; i < M.rows(); ++i)
-      for (int j = 0; j < M.cols(); ++j)
-        t["heatmap"].push_back(pb + "," + name + "," + Int(i) + "," + Int(j) + "," + Num(M(i, j)));
-  const auto elems = NineElements(pr.m);
-  for (const auto& r : rep.learn.history)
-    for (const auto& [i, j] : elems)
-      t["w_elements"].push_back(pb + "," + Int(r.k) + "," + "W" + Int(i) + "_" + Int(j) + "," + Num(r.W(i, j)) + "," +
-                                Num(rep.W_star(i, j)));
-  const int ns = 2 * pr.m;
-  for (size_t k = 0; k < rep.task.trajectory.size() && k < 100; ++k)
-    for (int u = 0; u < pr.n; ++u)
-      t["activity"].push_back(pb + "," + Int(static_cast<long long>(k)) + "," + Int(u) + "," +
-                              Num(rep.task.trajectory[k](ns + u)));
-  auto plant_ptr = run.backend->MakePlant(pr);
-  const TaskOutcome opt = RunTaskCheck(pr, *plant_ptr, rep.W_star);
-  TrajectoryRows(pr, rep.task, pb + ",learned", t["trajectories"]);
-  TrajectoryRows(pr, opt, pb + ",optimal", t["trajectories"]);
-  return t;
+  return ConvergenceTables(run.rep, *run.backend, detail);
 }
 
 TableRows EpisodeLength(PlantKind plant, BackendKind backend, double ratio, std::uint64_t seed) {
@@ -323,6 +294,39 @@ std::string Eta(double s) {
 
 }  // namespace
 
+TableRows ConvergenceTables(const LearnReport& rep, const PlantBackend& backend, bool detail) {
+  const Problem& pr = rep.problem;
+  TableRows t;
+  const std::string key = Key(pr.settings.plant, pr.settings.backend) + "," + Int(static_cast<long long>(pr.settings.seed));
+  for (size_t i = 0; i < rep.learn.history.size(); ++i) {
+    const auto& r = rep.learn.history[i];
+    const auto& m = rep.metrics[i];
+    t["convergence"].push_back(key + "," + Int(r.k) + "," + Num(m.W_rel_err) + "," + Num(m.J_ratio - 1.0) + "," +
+                               Num(m.H_eval_err) + "," + Num(r.dH_rel) + "," + ToString(rep.learn.status));
+  }
+  if (!detail) return t;
+  const std::string pb = Key(pr.settings.plant, pr.settings.backend);
+  for (const auto& [name, M] : {std::pair<std::string, Eigen::MatrixXd>{"W_star", rep.W_star}, {"W_learned", rep.learn.W}})
+    for (int i = 0; i < M.rows(); ++i)
+      for (int j = 0; j < M.cols(); ++j)
+        t["heatmap"].push_back(pb + "," + name + "," + Int(i) + "," + Int(j) + "," + Num(M(i, j)));
+  const auto elems = NineElements(pr.m);
+  for (const auto& r : rep.learn.history)
+    for (const auto& [i, j] : elems)
+      t["w_elements"].push_back(pb + "," + Int(r.k) + "," + "W" + Int(i) + "_" + Int(j) + "," + Num(r.W(i, j)) + "," +
+                                Num(rep.W_star(i, j)));
+  const int ns = 2 * pr.m;
+  for (size_t k = 0; k < rep.task.trajectory.size() && k < 100; ++k)
+    for (int u = 0; u < pr.n; ++u)
+      t["activity"].push_back(pb + "," + Int(static_cast<long long>(k)) + "," + Int(u) + "," +
+                              Num(rep.task.trajectory[k](ns + u)));
+  auto plant_ptr = backend.MakePlant(pr);
+  const TaskOutcome opt = RunTaskCheck(pr, *plant_ptr, rep.W_star);
+  TrajectoryRows(pr, rep.task, pb + ",learned", t["trajectories"]);
+  TrajectoryRows(pr, opt, pb + ",optimal", t["trajectories"]);
+  return t;
+}
+
 const std::vector<std::string>& ExperimentNames() {
   static const std::vector<std::string> names = {"convergence", "episode_length", "threshold", "discount",
                                                  "exploration", "lesion_timing",  "robustness",
@@ -396,28 +400,71 @@ std::vector<ExperimentRun> PlanRuns(const ReproduceOptions& opt) {
             for (int sd = 1; sd <= seeds; ++sd)
               for (int sub = 0; sub < subsets; ++sub)
                 add("robustness", [=] { return Robustness(p, b, tm, pc, sd, sub); });
-      // Beyond the paper: the quick run keeps these to the linear model (annealing on MuJoCo is slow).
-      const bool beyond = !opt.quick || b == BackendKind::kLinear;
-      // Recovery on MuJoCo anneals through many unstable closed loops (~3 s a run): two unit
-      // subsets per seed there keep the full study within its 10-minute budget.
-      const int rec_subsets = b == BackendKind::kLinear ? subsets : std::min(subsets, 2);
-      if (selected("recovery") && p == PlantKind::kCartPole && beyond)
+      // Beyond the paper. Recovery on MuJoCo anneals through many unstable closed loops (~3 s a
+      // run): two unit subsets per seed there keep the full study within its 10-minute budget.
+      // The quick run keeps every experiment on both backends, smaller on MuJoCo: one seed, and
+      // for recovery one lesion size (50 %) at each timing.
+      const bool mj = b == BackendKind::kMujoco;
+      const int beyond_seeds = opt.quick && mj ? 1 : seeds;
+      const int rec_subsets = mj ? std::min(subsets, 2) : subsets;
+      const std::vector<int> rec_percents = opt.quick && mj ? std::vector<int>{50} : std::vector<int>{20, 50, 80};
+      if (selected("recovery") && p == PlantKind::kCartPole)
         for (LesionTiming tm : timings)
-          for (int pc : {20, 50, 80})
-            for (int sd = 1; sd <= seeds; ++sd)
+          for (int pc : rec_percents)
+            for (int sd = 1; sd <= beyond_seeds; ++sd)
               for (int sub = 0; sub < rec_subsets; ++sub)
                 add("recovery", [=] { return Robustness(p, b, tm, pc, sd, sub, true); });
-      if (selected("samples") && beyond)
+      if (selected("samples"))
         for (Strategy st : {Strategy::kPaper, Strategy::kReuse})
-          for (int sd = 1; sd <= seeds; ++sd) add("samples", [=] { return Samples(p, b, st, sd); });
-      if (selected("anneal") && p == PlantKind::kCartPole && beyond)
-        for (int sd = 1; sd <= seeds; ++sd) add("anneal", [=] { return AnnealFromZeroRun(b, sd); });
+          for (int sd = 1; sd <= beyond_seeds; ++sd) add("samples", [=] { return Samples(p, b, st, sd); });
+      if (selected("anneal") && p == PlantKind::kCartPole)
+        for (int sd = 1; sd <= beyond_seeds; ++sd) add("anneal", [=] { return AnnealFromZeroRun(b, sd); });
     }
   if (selected("threshold"))
     for (PlantKind p : plants)
       for (int n : {2, 4, 6, 8, 10, 12, 16})
         for (int off : {-1, 0}) add("threshold", [=] { return Threshold(p, n, off); });
   return runs;
+}
+
+void WriteTables(const ReproduceOptions& opt, const std::vector<std::string>& experiments,
+                 const std::vector<TableRows>& results, const std::vector<size_t>& mine, size_t runs_total,
+                 double wall_s, long mujoco_warnings) {
+  EnsureDirectory(opt.out);
+  std::map<std::string, std::ostringstream> tables;
+  for (size_t i : mine)
+    for (const auto& [table, rows] : results[i])
+      for (const auto& row : rows) tables[table] << i << ',' << row << '\n';
+  json manifest;
+  manifest["version"] = version();
+  manifest["git_commit"] = git_commit();
+  manifest["quick"] = opt.quick;
+  manifest["backends"] = opt.backends;
+  manifest["experiments"] = experiments;
+  manifest["shard_index"] = opt.shard_index;
+  manifest["shard_count"] = opt.shard_count;
+  manifest["runs_total"] = runs_total;
+  manifest["runs_in_shard"] = mine.size();
+  std::vector<std::string> written;
+  json row_counts = json::object();
+  for (auto& [table, body] : tables) {
+    const std::string text = body.str();
+    WriteFileAtomic(opt.out + "/" + table + ".csv", "run," + TableHeaders().at(table) + "\n" + text);
+    written.push_back(table);
+    row_counts[table] = std::count(text.begin(), text.end(), '\n');
+  }
+  manifest["tables"] = written;
+  manifest["rows"] = row_counts;
+  {
+    std::set<size_t> with_rows;
+    for (size_t i : mine)
+      for (const auto& [table, rows] : results[i])
+        if (!rows.empty()) with_rows.insert(i);
+    manifest["runs_with_rows"] = with_rows.size();
+  }
+  manifest["mujoco_warnings"] = mujoco_warnings;
+  manifest["wall_s"] = wall_s;
+  WriteFileAtomic(opt.out + "/manifest.json", manifest.dump(2) + "\n");
 }
 
 int RunReproduce(const ReproduceOptions& opt) {
@@ -435,17 +482,19 @@ int RunReproduce(const ReproduceOptions& opt) {
   std::atomic<size_t> next{0}, done{0};
   std::mutex print_mutex;
   const auto t0 = std::chrono::steady_clock::now();
-  const bool tty = ::isatty(2);
+  // On a terminal a progress bar; otherwise (a log file, a batch job) a line every tenth.
+  ProgressBar bar("reproduce", static_cast<long long>(mine.size()), "runs", opt.progress);
   size_t last_printed = 0;
   auto report_progress = [&](size_t finished, const std::string& exp) {
     if (!opt.progress) return;
+    if (bar.active()) return bar.Update(static_cast<long long>(finished), exp);
     std::lock_guard<std::mutex> lock(print_mutex);
     const double el = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     const double eta = finished ? el / finished * (mine.size() - finished) : 0.0;
-    if (!tty && finished != mine.size() && finished - last_printed < std::max<size_t>(1, mine.size() / 10)) return;
+    if (finished != mine.size() && finished - last_printed < std::max<size_t>(1, mine.size() / 10)) return;
     last_printed = finished;
-    std::fprintf(stderr, "%sreproduce: %-15s %zu/%zu runs, %s elapsed, ETA %s   %s", tty ? "\r" : "", exp.c_str(),
-                 finished, mine.size(), Eta(el).c_str(), Eta(eta).c_str(), tty ? "" : "\n");
+    std::fprintf(stderr, "reproduce: %-15s %zu/%zu runs, %s elapsed, ETA %s   \n", exp.c_str(), finished,
+                 mine.size(), Eta(el).c_str(), Eta(eta).c_str());
     std::fflush(stderr);
   };
   auto worker = [&] {
@@ -466,47 +515,15 @@ int RunReproduce(const ReproduceOptions& opt) {
   std::vector<std::thread> pool;
   for (int k = 0; k < std::min<int>(jobs, static_cast<int>(mine.size())); ++k) pool.emplace_back(worker);
   for (auto& th : pool) th.join();
-  if (opt.progress && tty) std::fprintf(stderr, "\n");
+  bar.Finish();
   for (size_t i : mine)
     if (!errors[i].empty()) throw std::runtime_error("run " + std::to_string(i) + " (" + runs[i].experiment + "): " + errors[i]);
 
-  EnsureDirectory(opt.out);
-  std::map<std::string, std::ostringstream> tables;
   std::set<std::string> experiments;
   for (const auto& r : runs) experiments.insert(r.experiment);
-  for (size_t i : mine)
-    for (const auto& [table, rows] : results[i])
-      for (const auto& row : rows) tables[table] << i << ',' << row << '\n';
-  json manifest;
-  manifest["version"] = version();
-  manifest["git_commit"] = git_commit();
-  manifest["quick"] = opt.quick;
-  manifest["backends"] = opt.backends;
-  manifest["experiments"] = std::vector<std::string>(experiments.begin(), experiments.end());
-  manifest["shard_index"] = opt.shard_index;
-  manifest["shard_count"] = opt.shard_count;
-  manifest["runs_total"] = runs.size();
-  manifest["runs_in_shard"] = mine.size();
-  std::vector<std::string> written;
-  json row_counts = json::object();
-  for (auto& [table, body] : tables) {
-    const std::string text = body.str();
-    WriteFileAtomic(opt.out + "/" + table + ".csv", "run," + TableHeaders().at(table) + "\n" + text);
-    written.push_back(table);
-    row_counts[table] = std::count(text.begin(), text.end(), '\n');
-  }
-  manifest["tables"] = written;
-  manifest["rows"] = row_counts;
-  {
-    std::set<size_t> with_rows;
-    for (size_t i : mine)
-      for (const auto& [table, rows] : results[i])
-        if (!rows.empty()) with_rows.insert(i);
-    manifest["runs_with_rows"] = with_rows.size();
-  }
-  manifest["mujoco_warnings"] = MujocoWarningCount() - warnings_before;
-  manifest["wall_s"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  WriteFileAtomic(opt.out + "/manifest.json", manifest.dump(2) + "\n");
+  WriteTables(opt, {experiments.begin(), experiments.end()}, results, mine, runs.size(),
+              std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(),
+              MujocoWarningCount() - warnings_before);
   return static_cast<int>(mine.size());
 }
 
@@ -583,8 +600,8 @@ void MergeShards(const std::vector<std::string>& dirs, const std::string& out, b
     for (const auto& table_j : m["tables"]) {
       const std::string table = table_j.get<std::string>();
       const std::string cpath = d + "/" + table + ".csv";
-      if (!std::filesystem::is_regular_file(cpath, ec)) MergeFail("missing " + cpath + " (listed in " + mpath + ")");
       std::ifstream csv(cpath, std::ios::binary);
+      if (!std::filesystem::is_regular_file(cpath, ec)) MergeFail("missing " + cpath + " (listed in " + mpath + ")");
       if (!csv) MergeFail("cannot read " + cpath);
       std::string text((std::istreambuf_iterator<char>(csv)), std::istreambuf_iterator<char>());
       if (text.empty()) MergeFail(cpath + ": empty file (expected the header line)");
@@ -665,21 +682,21 @@ void MergeShards(const std::vector<std::string>& dirs, const std::string& out, b
   WriteFileAtomic(out + "/manifest.json", m.dump(2) + "\n");
 }
 
-bool MakeReport(const std::string& dir) {
+std::string MakeReport(const std::string& dir) {
   std::string script;
   try {
     script = ScriptFile("report.py");
   } catch (const ConfigError& e) {
-    std::cerr << "epinet: " << e.what() << "; the CSVs are in " << dir << "\n";
-    return false;
+    return e.what();
   }
-  const ProcessResult r = RunProcess({PythonInterpreter(), script, dir}, /*capture=*/false);
-  if (!r.started) {
-    std::cerr << "epinet: " << r.error << " (./setup.sh installs Python 3): no figures or report; the CSVs are in "
-              << dir << "\n";
-    return false;
+  const ProcessResult r = RunProcess({PythonInterpreter(), script, dir}, /*capture=*/true);
+  if (!r.started) return r.error + " (./setup.sh installs Python 3)";
+  if (r.exit_code != 0) {
+    const std::string last = LastLine(r.output);
+    return last.empty() ? "scripts/report.py exited with status " + std::to_string(r.exit_code) : last;
   }
-  return r.exit_code == 0;
+  std::cerr << r.output;  // its warnings (e.g. no matplotlib: a report without figures)
+  return "";
 }
 
 }  // namespace epinet
