@@ -76,15 +76,7 @@ std::vector<IterationMetrics> ComputeIterationMetrics(const Problem& pr, const L
   return out;
 }
 
-LearnReport RunLearn(const Settings& s, const PlantBackend& backend) {
-  const auto t0 = std::chrono::steady_clock::now();
-  LearnReport rep;
-  Rng rng(s.seed);
-  rep.problem = BuildProblem(s, rng);
-  backend.Prepare(rep.problem);
-  const Problem& pr = rep.problem;
-  std::unique_ptr<Plant> plant = backend.MakePlant(pr);
-
+PolicyIterationSettings LearnerSettings(const Settings& s) {
   PolicyIterationSettings ps;
   ps.gamma = s.gamma;
   ps.sigma2 = s.sigma2;
@@ -94,6 +86,19 @@ LearnReport RunLearn(const Settings& s, const PlantBackend& backend) {
   ps.divergence_bound = s.divergence_bound;
   ps.solver = s.solver;
   ps.lesion = s.lesion;
+  return ps;
+}
+
+LearnReport RunLearn(const Settings& s, const PlantBackend& backend) {
+  const auto t0 = std::chrono::steady_clock::now();
+  LearnReport rep;
+  Rng rng(s.seed);
+  rep.problem = BuildProblem(s, rng);
+  backend.Prepare(rep.problem);
+  const Problem& pr = rep.problem;
+  std::unique_ptr<Plant> plant = backend.MakePlant(pr);
+
+  PolicyIterationSettings ps = LearnerSettings(s);
   ps.fell = backend.FellPredicate(pr);
   rep.learn = RunStrategy(*plant, pr.cost, pr.D, pr.W0, ps, s.strategy, rng);  // "paper": Algorithm 1
 

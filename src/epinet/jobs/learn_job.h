@@ -36,6 +36,10 @@ struct LearnReport {
   double wall_s = 0.0;
 };
 
+// The learner's loop settings taken from resolved settings (every key the learner reads; the
+// backend's fall predicate is added by RunLearn).
+PolicyIterationSettings LearnerSettings(const Settings& resolved);
+
 // Runs the learner on `backend` (already loaded, e.g. shared by several runs of one model).
 // @throws ConfigError on bad settings.
 LearnReport RunLearn(const Settings& resolved, const PlantBackend& backend);
