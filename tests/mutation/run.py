@@ -201,7 +201,8 @@ def main():
         unknown = [w for w in wanted if w not in {m["id"] for m in mutants}]
         if unknown:
             sys.exit("unknown mutant id(s): " + ", ".join(unknown))
-        mutants = [m for m in mutants if m["id"] in wanted]
+        by_id = {m["id"]: m for m in mutants}
+        mutants = [by_id[w] for w in dict.fromkeys(wanted)]  # in the order given
 
     if args.list:
         bad = 0
