@@ -122,5 +122,77 @@ TEST(Problem, ReadoutFromSeedAndInitialState) {
   EXPECT_EQ(a.D.half_width.norm(), 0.0);
 }
 
+// The linearised equations for other parameters than the paper's, from an independent oracle:
+// the mass matrix of the cart-pole's Lagrangian, [[M + mp, −mp l], [−mp l, J]] [p̈; θ̈] =
+// [F − b_f v; mp g l θ] with J = I + mp l², solved numerically; the point mass m v̇ = F − m λ_v v.
+TEST(Models, EquationsForNonDefaultParametersMatchAnOracle) {
+  CartPoleParams p;
+  p.mp = 0.35;
+  p.l = 0.45;
+  p.I = 0.011;
+  p.M = 1.3;
+  p.bf = 0.27;
+  p.g = 9.3;
+  const ContinuousPlant c = CartPoleContinuous(p);
+  const double J = p.I + p.mp * p.l * p.l;
+  Eigen::Matrix2d Mass;
+  Mass << p.M + p.mp, -p.mp * p.l, -p.mp * p.l, J;
+  // Generalised forces per unit of [θ, v, F].
+  Eigen::Matrix<double, 2, 3> G;
+  G << 0.0, -p.bf, 1.0, p.mp * p.g * p.l, 0.0, 0.0;
+  const Eigen::Matrix<double, 2, 3> acc = Mass.partialPivLu().solve(G);
+  MatrixXd Ac = MatrixXd::Zero(4, 4), Bc = MatrixXd::Zero(4, 1);
+  Ac(0, 2) = Ac(1, 3) = 1.0;
+  Ac(2, 1) = acc(0, 0);
+  Ac(2, 2) = acc(0, 1);
+  Ac(3, 1) = acc(1, 0);
+  Ac(3, 2) = acc(1, 1);
+  Bc(2, 0) = acc(0, 2);
+  Bc(3, 0) = acc(1, 2);
+  EXPECT_TRUE(CompareMatrices(c.Ac, Ac, 1e-12, true));
+  EXPECT_TRUE(CompareMatrices(c.Bc, Bc, 1e-12, true));
+
+  PointMassParams q;
+  q.mass = 2.5;
+  q.lambda_v = 0.4;
+  const ContinuousPlant pm = PointMassContinuous(q);
+  MatrixXd A = MatrixXd::Zero(4, 4), B = MatrixXd::Zero(4, 2);
+  A(0, 2) = A(1, 3) = 1.0;
+  A(2, 2) = A(3, 3) = -0.4;
+  B(2, 0) = B(3, 1) = 1.0 / 2.5;
+  EXPECT_TRUE(CompareMatrices(pm.Ac, A, 1e-15));
+  EXPECT_TRUE(CompareMatrices(pm.Bc, B, 1e-15));
+}
+
+// The nominal model of §4 (M +40 %, mp −40 %, l +30 %, I +50 %, b_f −50 %) and W0 = its
+// discounted-LQR gain for the paper's cost Q = diag(1, 10, 1, 10, 2 I), R = 2 I, with the true b.
+TEST(NominalW0, IsTheLqrGainOfTheStatedNominalModel) {
+  const CartPoleParams t;
+  const CartPoleParams nom = NominalCartPole(t);
+  EXPECT_DOUBLE_EQ(nom.M, 0.7);
+  EXPECT_DOUBLE_EQ(nom.mp, 0.12);
+  EXPECT_DOUBLE_EQ(nom.l, 0.39);
+  EXPECT_DOUBLE_EQ(nom.I, 0.009);
+  EXPECT_DOUBLE_EQ(nom.bf, 0.05);
+  EXPECT_DOUBLE_EQ(nom.g, t.g);
+
+  Config s;
+  s.plant = PlantKind::kCartPole;
+  Rng rng(s.seed);
+  const Problem pr = BuildProblem(Resolved(s), rng);
+  ASSERT_EQ(pr.settings.W0, InitialPolicy::kNominal);
+  CartPoleParams by_hand;
+  by_hand.M = 0.7;
+  by_hand.mp = 0.12;
+  by_hand.l = 0.39;
+  by_hand.I = 0.009;
+  by_hand.bf = 0.05;
+  const AugmentedSystem sys = Augment(DiscretizeEuler(CartPoleContinuous(by_hand), 0.1), pr.b, 0.1);
+  MatrixXd Q = MatrixXd::Zero(14, 14);
+  Q.diagonal() << 1, 10, 1, 10, 2, 2, 2, 2, 2, 2, 2, 2, 2, 2;
+  const MatrixXd R = 2.0 * MatrixXd::Identity(10, 10);
+  EXPECT_TRUE(CompareMatrices(pr.W0, DiscountedDare(sys.A, sys.B, Q, R, 0.99).W, 1e-10, true));
+}
+
 }  // namespace
 }  // namespace epinet
