@@ -32,6 +32,7 @@ epinet_add_test(test_mujoco_plant mujoco/plant_test.cc LIBS epinet_mujoco epinet
 epinet_add_test(test_mujoco_learn backends/mujoco_learn_test.cc LIBS epinet_jobs)
 epinet_add_test(test_mujoco_gap jobs/gap_job_test.cc LIBS epinet_jobs)
 epinet_add_test(test_learn_claims jobs/learn_claims_test.cc LIBS epinet_jobs)
+epinet_add_test(test_learn_outputs jobs/learn_outputs_test.cc LIBS epinet_jobs)
 
 # Install into a temporary prefix, build a consumer with find_package(epinet), run the installed
 # binary from elsewhere.

@@ -1,0 +1,117 @@
+// Claims about what `learn` writes (README "The command line"): every column of iterations.csv
+// holds the quantity its header names, for every iteration, and result.json's W_star is the
+// reference model's optimum (MuJoCo's own linearisation on that backend), not the paper model's.
+#include <gtest/gtest.h>
+
+#include <unistd.h>
+
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "epinet/core/io.h"
+#include "epinet/jobs/learn_job.h"
+#include "epinet/setup/settings.h"
+
+namespace epinet {
+namespace {
+
+namespace fs = std::filesystem;
+
+class LearnOutputs : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    std::string tmpl = (fs::temp_directory_path() / "epinet-outputs-test-XXXXXX").string();
+    ASSERT_NE(::mkdtemp(tmpl.data()), nullptr);
+    dir_ = tmpl;
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+  fs::path dir_;
+};
+
+std::vector<std::string> Split(const std::string& line) {
+  std::vector<std::string> cells;
+  std::stringstream ss(line);
+  std::string cell;
+  while (std::getline(ss, cell, ',')) cells.push_back(cell);
+  return cells;
+}
+
+// Rows of iterations.csv as column name → cell.
+std::vector<std::map<std::string, std::string>> ReadCsv(const fs::path& path) {
+  std::ifstream in(path);
+  std::string line;
+  std::getline(in, line);
+  const std::vector<std::string> header = Split(line);
+  std::vector<std::map<std::string, std::string>> rows;
+  while (std::getline(in, line)) {
+    const std::vector<std::string> cells = Split(line);
+    EXPECT_EQ(cells.size(), header.size()) << line;
+    std::map<std::string, std::string> row;
+    for (size_t i = 0; i < header.size() && i < cells.size(); ++i) row[header[i]] = cells[i];
+    rows.push_back(row);
+  }
+  return rows;
+}
+
+Eigen::MatrixXd ReadMatrix(const fs::path& path, const char* key) {
+  std::ifstream in(path);
+  return MatrixFromJson(nlohmann::json::parse(in).at(key));
+}
+
+TEST_F(LearnOutputs, EveryCsvColumnHoldsItsQuantity) {
+  Config c;
+  c.plant = PlantKind::kPointMass;
+  c.lesion = LesionSchedule{{1, 6}, 2, false};
+  const LearnReport rep = RunLearn(Resolve(c));
+  ASSERT_EQ(rep.learn.status, LearnStatus::kConverged) << rep.learn.message;
+  WriteLearnOutputs(dir_.string(), rep);
+  const auto rows = ReadCsv(dir_ / "iterations.csv");
+  ASSERT_EQ(rows.size(), rep.learn.history.size());
+  for (size_t i = 0; i < rows.size(); ++i) {
+    SCOPED_TRACE("row " + std::to_string(i));
+    const IterationRecord& r = rep.learn.history[i];
+    const IterationMetrics& m = rep.metrics[i];
+    EXPECT_EQ(rows[i].at("k"), std::to_string(r.k));
+    EXPECT_EQ(rows[i].at("gamma"), CsvNumber(r.gamma));
+    EXPECT_EQ(rows[i].at("samples"), std::to_string(r.samples));
+    EXPECT_EQ(rows[i].at("W_rel_err"), CsvNumber(m.W_rel_err));
+    EXPECT_EQ(rows[i].at("dH_rel"), CsvNumber(r.dH_rel));
+    EXPECT_EQ(rows[i].at("H_eval_err"), CsvNumber(m.H_eval_err));
+    EXPECT_EQ(rows[i].at("J_ratio"), CsvNumber(m.J_ratio));
+    EXPECT_EQ(rows[i].at("episode_cost"), CsvNumber(r.episode_cost));
+    EXPECT_EQ(rows[i].at("lesioned"), r.k >= 2 ? "1" : "0");
+    EXPECT_EQ(rows[i].at("rank"), std::to_string(r.rank));
+    EXPECT_EQ(rows[i].at("cond_estimate"), CsvNumber(r.cond_estimate));
+  }
+  // The first iteration has no previous H; later ones a finite change, and the Q-function
+  // error of an exact-data fit is tiny while dH_rel is not.
+  EXPECT_EQ(rows[0].at("dH_rel"), "nan");
+  EXPECT_LT(std::stod(rows[1].at("H_eval_err")), 1e-6);
+  EXPECT_GT(std::stod(rows[1].at("dH_rel")), 1e-3);
+  const Eigen::MatrixXd W = ReadMatrix(dir_ / "result.json", "W");
+  EXPECT_EQ(W, rep.learn.W);
+  EXPECT_EQ(ReadMatrix(dir_ / "result.json", "W_star"), rep.W_star);
+  EXPECT_EQ(ReadMatrix(dir_ / "result.json", "W_star_intact"), rep.W_star_intact);
+}
+
+TEST_F(LearnOutputs, MujocoResultNamesTheReferenceOptimum) {
+  json j;
+  j["plant"] = "pointmass";
+  j["backend"] = "mujoco";
+  j["max_iter"] = 3;  // W_star does not depend on how far the learner got
+  const LearnReport rep = RunLearn(Resolve(ConfigFromJson(j)));
+  ASSERT_EQ(rep.problem.reference_name, "mujoco_discrete");
+  WriteLearnOutputs(dir_.string(), rep);
+  const Eigen::MatrixXd W_star = ReadMatrix(dir_ / "result.json", "W_star");
+  const Eigen::MatrixXd W_star_paper = ReadMatrix(dir_ / "result.json", "W_star_paper");
+  EXPECT_EQ(W_star, rep.W_star);
+  EXPECT_EQ(W_star_paper, rep.W_star_paper);
+  EXPECT_GT((W_star - W_star_paper).norm(), 1e-4 * W_star.norm());
+}
+
+}  // namespace
+}  // namespace epinet
