@@ -97,6 +97,26 @@ TEST_F(Cli, SameConfigSameBytes) {
   EXPECT_EQ(without_timing(dir_ / "a/result.json"), without_timing(dir_ / "b/result.json"));
 }
 
+// Flags override the config file, key by key; the config's other keys stay (README "The command
+// line"). config.json records what ran, and running it again repeats the run.
+TEST_F(Cli, FlagsOverrideTheConfigFile) {
+  const std::string cfg = Config("{\"plant\": \"cartpole\", \"seed\": 5, \"T\": 420, \"max_iter\": 2}");
+  ASSERT_EQ(Epinet("learn --config " + cfg + " --plant pointmass --seed 9 --quiet --out " + (dir_ / "a").string()).status, 0);
+  auto json_of = [](const fs::path& p) {
+    std::ifstream in(p);
+    return nlohmann::json::parse(in);
+  };
+  const nlohmann::json c = json_of(dir_ / "a/config.json");
+  EXPECT_EQ(c["plant"], "pointmass");
+  EXPECT_EQ(c["seed"], 9);
+  EXPECT_EQ(c["T"], 420);
+  EXPECT_EQ(c["max_iter"], 2);
+  ASSERT_EQ(Epinet("learn --config " + (dir_ / "a/config.json").string() + " --quiet --out " + (dir_ / "b").string()).status, 0);
+  EXPECT_EQ(json_of(dir_ / "b/config.json"), c);
+  nlohmann::json ra = json_of(dir_ / "a/result.json"), rb = json_of(dir_ / "b/result.json");
+  EXPECT_EQ(ra["W"], rb["W"]);
+}
+
 TEST_F(Cli, BadInputExitsTwoAndWritesNothing) {
   const std::vector<std::pair<std::string, std::string>> cases = {
       {"learn --plant pendulum", "pendulum"},

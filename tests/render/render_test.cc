@@ -165,6 +165,25 @@ TEST(render, RowsAreTopDown) {
   EXPECT_LT(row_mean(0), row_mean(img.height - 1));
 }
 
+TEST(render, LesionedUnitsAreDrawnApart) {
+  // The same frame with and without a lesion: the network bars (the bottom ~22 % of the frame)
+  // of lesioned units are drawn grey, so the bar panel differs (the info text at the top names
+  // the lesion too, which alone would not show that the bars know).
+  ModelPtr m = LoadFixture("render_cartpole.xml");
+  ASSERT_TRUE(m);
+  RecordedEpisode ep = Simulate(m.get(), true, 0.2, 10);
+  EpisodeRenderer r(m.get(), PlantKind::kCartPole, Small(160, 120));
+  ep.lesion = {};
+  const Image intact = r.RenderFrame(ep, 1, 1.0);
+  ep.lesion = {1, 4};
+  const Image lesioned = r.RenderFrame(ep, 1, 1.0);
+  ASSERT_EQ(intact.rgb.size(), lesioned.rgb.size());
+  long differing = 0;
+  for (int y = intact.height * 4 / 5; y < intact.height; ++y)
+    for (int x = 0; x < intact.width * 3; ++x) differing += intact.row(y)[x] != lesioned.row(y)[x];
+  EXPECT_GT(differing, 20) << "the lesioned units' bars look like the intact ones";
+}
+
 TEST(render, NamedCameraAndFreeCameraWork) {
   ModelPtr m = LoadFixture("render_cartpole.xml");
   ASSERT_TRUE(m);
