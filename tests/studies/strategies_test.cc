@@ -173,26 +173,31 @@ TEST(Recovery, HalfLesionAfterConvergenceOnTheCartPole) {
 // The annealing schedule's bookkeeping in the records of a recovery: a fall-back (the policy in
 // use found inadmissible: no improved policy) lowers γ to at most 0.8 × the failed γ, and every
 // new discount stage starts its stop rule afresh (no ΔH against another stage's H).
+// The second case (seed 2, unit 0 lesioned) is a barely inadmissible policy, whose measured
+// growth alone would suggest a γ above 0.8 × the failed one.
 TEST(Recovery, FallBackLowersGammaAndStagesStartAfresh) {
-  Config s = CartPole(1, Strategy::kPaper);
-  s.lesion = LesionSchedule{{1, 3, 5, 7, 9}, 0, true};
-  s.strategy.recover = true;
-  const LearnReport rep = RunLearn(Resolved(s));
-  ASSERT_EQ(rep.learn.status, LearnStatus::kConverged) << rep.learn.message;
-  const auto& h = rep.learn.history;
-  int fall_backs = 0, stage_starts = 0;
-  for (size_t i = 0; i + 1 < h.size(); ++i) {
-    if (h[i].W_next.size() == 0) {
-      ++fall_backs;
-      EXPECT_LE(h[i + 1].gamma, 0.8 * h[i].gamma) << "record " << i;
+  for (auto [seed, units] : {std::pair<int, std::vector<int>>{1, {1, 3, 5, 7, 9}}, {2, {0}}}) {
+    SCOPED_TRACE("seed " + std::to_string(seed));
+    Config s = CartPole(seed, Strategy::kPaper);
+    s.lesion = LesionSchedule{units, 0, true};
+    s.strategy.recover = true;
+    const LearnReport rep = RunLearn(Resolved(s));
+    ASSERT_EQ(rep.learn.status, LearnStatus::kConverged) << rep.learn.message;
+    const auto& h = rep.learn.history;
+    int fall_backs = 0, stage_starts = 0;
+    for (size_t i = 0; i + 1 < h.size(); ++i) {
+      if (h[i].W_next.size() == 0) {
+        ++fall_backs;
+        EXPECT_LE(h[i + 1].gamma, 0.8 * h[i].gamma) << "record " << i;
+      }
+      if (h[i + 1].gamma != h[i].gamma) {
+        ++stage_starts;
+        EXPECT_TRUE(std::isnan(h[i + 1].dH_rel)) << "record " << i + 1 << " at gamma " << h[i + 1].gamma;
+      }
     }
-    if (h[i + 1].gamma != h[i].gamma) {
-      ++stage_starts;
-      EXPECT_TRUE(std::isnan(h[i + 1].dH_rel)) << "record " << i + 1 << " at gamma " << h[i + 1].gamma;
-    }
+    EXPECT_GE(fall_backs, 1);
+    EXPECT_GE(stage_starts, 2);
   }
-  EXPECT_GE(fall_backs, 1);
-  EXPECT_GE(stage_starts, 2);
 }
 
 // A lesion that keeps the policy admissible needs no annealing: recovery changes nothing.
