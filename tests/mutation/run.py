@@ -84,7 +84,7 @@ def prepare_clone(repo, scratch):
         os.makedirs(scratch, exist_ok=True)
         steps = [["git", "clone", "--quiet", "--local", "--no-checkout", repo, src]]
     steps += [["git", "-C", src, "checkout", "--quiet", "--force", "--detach", head],
-              ["git", "-C", src, "clean", "-fdxq"]]
+              ["git", "-C", src, "clean", "-fdxq", "-e", "/build/"]]
     for argv in steps:
         rc, out = run(argv)
         if rc != 0:
@@ -180,7 +180,8 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--mutants", default=os.path.join(HERE, "mutants.json"))
     ap.add_argument("--scratch", default=os.path.join("/tmp", "epinet-mutation-" + str(os.getuid())),
-                    help="scratch directory for the clone and its build (reused between runs)")
+                    help="scratch directory for the clone (SCRATCH/src) and its build (SCRATCH/src/build/mutation), "
+                         "reused between runs; under ccache's base_dir it shares hits with other builds")
     ap.add_argument("--only", default="", help="comma-separated mutant ids")
     ap.add_argument("--list", action="store_true", help="list the mutants, check they apply, and stop")
     ap.add_argument("--jobs", type=int, default=2)
@@ -218,7 +219,9 @@ def main():
     t_start = time.time()
     scratch = os.path.abspath(args.scratch)
     src, head = prepare_clone(repo, scratch)
-    build = os.path.join(scratch, "build")
+    # SRC/build/mutation: the same relative layout as build/release, so that ccache (base_dir)
+    # reuses the objects of a normal build of the same sources.
+    build = os.path.join(src, "build", "mutation")
     log("HEAD %s cloned to %s; building in %s" % (head[:12], src, build))
     rc, out = configure_and_build(src, build, args.jobs)
     if rc != 0:
