@@ -98,6 +98,19 @@ TEST_F(LearnOutputs, EveryCsvColumnHoldsItsQuantity) {
   EXPECT_EQ(ReadMatrix(dir_ / "result.json", "W_star_intact"), rep.W_star_intact);
 }
 
+// The per-iteration curve is that of the improved policy W_{k+1}: it ends at the reported error
+// of the final W, and its first point is not the error of W0.
+TEST(LearnMetrics, CurveEndsAtTheReportedError) {
+  Config c;
+  c.plant = PlantKind::kCartPole;
+  const LearnReport rep = RunLearn(Resolve(c));
+  ASSERT_EQ(rep.learn.status, LearnStatus::kConverged) << rep.learn.message;
+  ASSERT_GE(rep.metrics.size(), 2u);
+  EXPECT_NEAR(rep.metrics.back().W_rel_err, rep.W_rel_err, 1e-12);
+  const double W0_err = (rep.problem.W0 - rep.W_star).norm() / rep.W_star.norm();
+  EXPECT_GT(std::abs(rep.metrics.front().W_rel_err - W0_err), 1e-3);
+}
+
 TEST_F(LearnOutputs, MujocoResultNamesTheReferenceOptimum) {
   json j;
   j["plant"] = "pointmass";

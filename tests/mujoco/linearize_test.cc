@@ -201,6 +201,10 @@ TEST_F(MujocoInput, TimestepMustDivideDt) {
   EXPECT_EQ(SubstepCount(m.get(), 0.1), 50);
   EXPECT_THROW(SubstepCount(m.get(), 0.1003), ConfigError);
   EXPECT_THROW(SubstepCount(m.get(), 0.001), ConfigError);
+  // A period whose quotient by the timestep lands just below a whole number in floating point
+  // (0.086 / 0.002 = 42.99999999999999) is still that whole number of substeps.
+  EXPECT_EQ(SubstepCount(m.get(), 0.086), 43);
+  EXPECT_EQ(SubstepCount(m.get(), 0.102), 51);
 }
 
 TEST_F(MujocoInput, JointAndActuatorMapping) {
