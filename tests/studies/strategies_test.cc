@@ -73,6 +73,22 @@ TEST(Annealing, CertificateFromTheQFunction) {
   EXPECT_TRUE(IsAdmissible(sys.A, sys.B, W0, 0.999 * c.gamma_bound));
   EXPECT_LE(c.gamma_bound, 1.0 / std::pow(SpectralRadius(sys.A), 2) * (1 + 1e-12));
 
+  // The bound is tight for a policy that acts: with Qbar = Q + W'RW and P = Qbar + γ Acl'P Acl,
+  // γ_b = γ / (1 − λ_min(Qbar, P)) is the largest discount with P − γ_b Acl'P Acl ⪰ 0, so that
+  // matrix has a zero eigenvalue relative to P.
+  const Eigen::MatrixXd W = DiscountedDare(sys.A, sys.B, pr.cost.Q, pr.cost.R, 0.99).W;
+  const double g2 = 0.5;
+  const Eigen::MatrixXd P2 = PolicyValue(sys.A, sys.B, pr.cost.Q, pr.cost.R, W, g2);
+  const AdmissibilityCertificate c2 =
+      CertifyFromQFunction(QFunction(sys.A, sys.B, pr.cost.Q, pr.cost.R, P2, g2), W, pr.cost, g2);
+  ASSERT_TRUE(c2.admissible) << c2.reason;
+  ASSERT_TRUE(std::isfinite(c2.gamma_bound));
+  const Eigen::MatrixXd Acl = sys.A + sys.B * W;
+  const Eigen::MatrixXd Mb = P2 - c2.gamma_bound * Acl.transpose() * P2 * Acl;
+  Eigen::GeneralizedSelfAdjointEigenSolver<Eigen::MatrixXd> tight(0.5 * (Mb + Mb.transpose()), P2,
+                                                                  Eigen::EigenvaluesOnly);
+  EXPECT_NEAR(tight.eigenvalues().minCoeff(), 0.0, 1e-8);
+
   // From data at γ = 0.99, where W0 = 0 is not admissible: the regression returns the
   // indefinite Stein solution and the certificate refuses it.
   auto plant = MakeLinearPlant(pr);
