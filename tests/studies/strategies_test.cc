@@ -289,6 +289,16 @@ TEST(BeyondPaper, RecoveryTableCellAndCurves) {
   EXPECT_EQ(cells[0].without, 0);
   EXPECT_EQ(cells[0].with_feasible, 1);
   EXPECT_GT(cells[0].samples_with, cells[0].samples_without);
+  // The paper's lesion times (docs/method.md §5): episode 0, episode k1 = 5, after convergence.
+  const LesionSchedule before = LesionAt(LesionTiming::kBefore, {2}), at_k1 = LesionAt(LesionTiming::kAtK1, {2}),
+                       after = LesionAt(LesionTiming::kAfterConvergence, {2});
+  EXPECT_EQ(before.at_episode, 0);
+  EXPECT_FALSE(before.after_convergence);
+  EXPECT_EQ(at_k1.at_episode, 5);
+  EXPECT_FALSE(at_k1.after_convergence);
+  EXPECT_TRUE(after.after_convergence);
+  EXPECT_EQ(at_k1.units, std::vector<int>{2});
+  EXPECT_EQ(LesionAt(LesionTiming::kAtK1, {2}, 3).at_episode, 3);
   EXPECT_EQ(LesionSubset(10, 0.5, 2, 0), LesionSubset(10, 0.5, 2, 0));
   EXPECT_EQ(LesionSubset(10, 0.8, 2, 0).size(), 8u);
 
