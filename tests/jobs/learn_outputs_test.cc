@@ -111,6 +111,24 @@ TEST(LearnMetrics, CurveEndsAtTheReportedError) {
   EXPECT_GT(std::abs(rep.metrics.front().W_rel_err - W0_err), 1e-3);
 }
 
+// The stop rule's quantity as docs/method.md §2 defines it, ‖H_k − H_{k−1}‖_F / ‖H_k‖_F, in the
+// records of every strategy.
+TEST(LearnMetrics, DHRelIsRelativeToTheNewH) {
+  for (Strategy kind : {Strategy::kPaper, Strategy::kReuse}) {
+    Config c;
+    c.strategy.kind = kind;
+    const LearnReport rep = RunLearn(Resolve(c));
+    ASSERT_EQ(rep.learn.status, LearnStatus::kConverged) << rep.learn.message;
+    const auto& h = rep.learn.history;
+    ASSERT_GE(h.size(), 3u);
+    for (size_t k = 1; k < h.size(); ++k) {
+      if (!h[k].H.size() || !h[k - 1].H.size()) continue;
+      const double expected = (h[k].H - h[k - 1].H).norm() / h[k].H.norm();
+      EXPECT_NEAR(h[k].dH_rel, expected, 1e-12 * expected) << ToString(kind) << " k = " << k;
+    }
+  }
+}
+
 TEST_F(LearnOutputs, MujocoResultNamesTheReferenceOptimum) {
   json j;
   j["plant"] = "pointmass";

@@ -176,6 +176,21 @@ def run_suite(build, jobs, per_test_timeout, stop_on_failure, exclude):
     return run(argv, timeout=per_test_timeout * 20 + 120)
 
 
+def summarise(results, head, exclude, wall, path, final):
+    counts = {}
+    for r in results:
+        counts[r["status"]] = counts.get(r["status"], 0) + 1
+    scored = counts.get("killed", 0) + counts.get("survived", 0)
+    score = counts.get("killed", 0) / scored if scored else None
+    survivors = [r["id"] for r in results if r["status"] == "survived"]
+    summary = {"head": head, "date": datetime.datetime.utcnow().isoformat() + "Z", "wall_s": round(wall, 1),
+               "complete": final, "exclude": exclude, "counts": counts, "score": score,
+               "survivors": survivors, "results": results}
+    with open(path, "w", encoding="utf-8") as f:
+        json.dump(summary, f, indent=1)
+    return counts, scored, score, survivors
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--mutants", default=os.path.join(HERE, "mutants.json"))
@@ -241,6 +256,7 @@ def main():
         with open(stamp, "w", encoding="utf-8") as f:
             f.write(head + " " + args.exclude + "\n")
     schedule = Schedule(build)
+    out_path = args.json or os.path.join(scratch, "summary.json")
 
     results = []
     for i, m in enumerate(mutants, 1):
@@ -284,17 +300,13 @@ def main():
                     f.write(original)
         r["seconds"] = round(time.time() - t0, 1)
         results.append(r)
+        summarise(results, head, args.exclude, time.time() - t_start, out_path, False)  # kept if interrupted
         log("[%d/%d] %-28s %-10s %5.0f s  %s" % (i, len(mutants), m["id"], r["status"], r["seconds"],
                                                r.get("detail", "")))
     # Leave the build matching the restored tree.
     build_step(build, args.jobs)
-
-    counts = {}
-    for r in results:
-        counts[r["status"]] = counts.get(r["status"], 0) + 1
-    scored = counts.get("killed", 0) + counts.get("survived", 0)
-    score = counts.get("killed", 0) / scored if scored else float("nan")
     wall = time.time() - t_start
+    counts, scored, score, survivors = summarise(results, head, args.exclude, wall, out_path, True)
 
     log("")
     log("%-28s %-12s %-10s %s" % ("mutant", "layer", "result", "killed by / detail"))
@@ -305,17 +317,9 @@ def main():
         counts.get("killed", 0), counts.get("survived", 0), counts.get("stillborn", 0),
         counts.get("stale", 0), counts.get("equivalent", 0)))
     log("score: %d / %d = %.1f %%" % (counts.get("killed", 0), scored, 100 * score if scored else float("nan")))
-    survivors = [r["id"] for r in results if r["status"] == "survived"]
     log("survivors: " + (", ".join(survivors) if survivors else "none"))
     log("wall time %.0f s" % wall)
-
-    summary = {"head": head, "date": datetime.datetime.utcnow().isoformat() + "Z", "wall_s": round(wall, 1),
-               "exclude": args.exclude, "counts": counts, "score": score if scored else None,
-               "survivors": survivors, "results": results}
-    out = args.json or os.path.join(scratch, "summary.json")
-    with open(out, "w", encoding="utf-8") as f:
-        json.dump(summary, f, indent=1)
-    log("summary: " + out)
+    log("summary: " + out_path)
     return 0
 
 
