@@ -129,6 +129,21 @@ TEST(LearnMetrics, DHRelIsRelativeToTheNewH) {
   }
 }
 
+// Sample reuse stops exactly at the boundary dH_rel = tol: with tol set to the last iteration's
+// dH_rel the run is the same and stops at the same iteration.
+TEST(LearnMetrics, ReuseStopsExactlyAtTheBoundary) {
+  Config c;
+  c.strategy.kind = Strategy::kReuse;
+  const LearnReport first = RunLearn(Resolve(c));
+  ASSERT_EQ(first.learn.status, LearnStatus::kConverged) << first.learn.message;
+  c.tol = first.learn.history.back().dH_rel;
+  ASSERT_LT(*c.tol, 1e-6);
+  const LearnReport again = RunLearn(Resolve(c));
+  EXPECT_EQ(again.learn.status, LearnStatus::kConverged) << again.learn.message;
+  EXPECT_EQ(again.learn.iterations, first.learn.iterations);
+  EXPECT_EQ(again.learn.W, first.learn.W);
+}
+
 TEST_F(LearnOutputs, MujocoResultNamesTheReferenceOptimum) {
   json j;
   j["plant"] = "pointmass";
