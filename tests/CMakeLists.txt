@@ -20,6 +20,8 @@ epinet_add_test(test_lqr known_model/lqr_test.cc LIBS epinet_known_model epinet_
 epinet_add_test(test_models models/linear_model_test.cc LIBS epinet_setup)
 epinet_add_test(test_learner learning/policy_iteration_test.cc LIBS epinet_jobs)
 epinet_add_test(test_least_squares learning/least_squares_test.cc LIBS epinet_jobs)
+epinet_add_test(test_least_squares_claims learning/least_squares_claims_test.cc LIBS epinet_learning)
+epinet_add_test(test_writers core/writers_test.cc LIBS epinet_core)
 epinet_add_test(test_config setup/settings_test.cc LIBS epinet_setup)
 epinet_add_test(test_cli cli/cli_test.cc LIBS epinet_jobs)
 epinet_add_test(test_strategies studies/strategies_test.cc LIBS epinet_studies)
@@ -34,6 +36,8 @@ epinet_add_test(test_mujoco_plant mujoco/plant_test.cc LIBS epinet_mujoco epinet
 epinet_add_test(test_mujoco_learn backends/mujoco_learn_test.cc LIBS epinet_jobs)
 epinet_add_test(test_mjcf backends/mjcf_learn_test.cc LIBS epinet_jobs)
 epinet_add_test(test_mujoco_gap jobs/gap_job_test.cc LIBS epinet_jobs)
+epinet_add_test(test_learn_claims jobs/learn_claims_test.cc LIBS epinet_jobs)
+epinet_add_test(test_learn_outputs jobs/learn_outputs_test.cc LIBS epinet_jobs)
 
 # Install into a temporary prefix, build a consumer with find_package(epinet), run the installed
 # binary from elsewhere.

@@ -73,6 +73,22 @@ TEST(Annealing, CertificateFromTheQFunction) {
   EXPECT_TRUE(IsAdmissible(sys.A, sys.B, W0, 0.999 * c.gamma_bound));
   EXPECT_LE(c.gamma_bound, 1.0 / std::pow(SpectralRadius(sys.A), 2) * (1 + 1e-12));
 
+  // The bound is tight for a policy that acts: with Qbar = Q + W'RW and P = Qbar + γ Acl'P Acl,
+  // γ_b = γ / (1 − λ_min(Qbar, P)) is the largest discount with P − γ_b Acl'P Acl ⪰ 0, so that
+  // matrix has a zero eigenvalue relative to P.
+  const Eigen::MatrixXd W = DiscountedDare(sys.A, sys.B, pr.cost.Q, pr.cost.R, 0.99).W;
+  const double g2 = 0.5;
+  const Eigen::MatrixXd P2 = PolicyValue(sys.A, sys.B, pr.cost.Q, pr.cost.R, W, g2);
+  const AdmissibilityCertificate c2 =
+      CertifyFromQFunction(QFunction(sys.A, sys.B, pr.cost.Q, pr.cost.R, P2, g2), W, pr.cost, g2);
+  ASSERT_TRUE(c2.admissible) << c2.reason;
+  ASSERT_TRUE(std::isfinite(c2.gamma_bound));
+  const Eigen::MatrixXd Acl = sys.A + sys.B * W;
+  const Eigen::MatrixXd Mb = P2 - c2.gamma_bound * Acl.transpose() * P2 * Acl;
+  Eigen::GeneralizedSelfAdjointEigenSolver<Eigen::MatrixXd> tight(0.5 * (Mb + Mb.transpose()), P2,
+                                                                  Eigen::EigenvaluesOnly);
+  EXPECT_NEAR(tight.eigenvalues().minCoeff(), 0.0, 1e-8);
+
   // From data at γ = 0.99, where W0 = 0 is not admissible: the regression returns the
   // indefinite Stein solution and the certificate refuses it.
   auto plant = MakeLinearPlant(pr);
@@ -170,6 +186,36 @@ TEST(Recovery, HalfLesionAfterConvergenceOnTheCartPole) {
   EXPECT_FALSE(rep.learn.message.empty());
 }
 
+// The annealing schedule's bookkeeping in the records of a recovery: a fall-back (the policy in
+// use found inadmissible: no improved policy) lowers γ to at most 0.8 × the failed γ, and every
+// new discount stage starts its stop rule afresh (no ΔH against another stage's H).
+// The second case (seed 2, unit 0 lesioned) is a barely inadmissible policy, whose measured
+// growth alone would suggest a γ above 0.8 × the failed one.
+TEST(Recovery, FallBackLowersGammaAndStagesStartAfresh) {
+  for (auto [seed, units] : {std::pair<int, std::vector<int>>{1, {1, 3, 5, 7, 9}}, {2, {0}}}) {
+    SCOPED_TRACE("seed " + std::to_string(seed));
+    Config s = CartPole(seed, Strategy::kPaper);
+    s.lesion = LesionSchedule{units, 0, true};
+    s.strategy.recover = true;
+    const LearnReport rep = RunLearn(Resolved(s));
+    ASSERT_EQ(rep.learn.status, LearnStatus::kConverged) << rep.learn.message;
+    const auto& h = rep.learn.history;
+    int fall_backs = 0, stage_starts = 0;
+    for (size_t i = 0; i + 1 < h.size(); ++i) {
+      if (h[i].W_next.size() == 0) {
+        ++fall_backs;
+        EXPECT_LE(h[i + 1].gamma, 0.8 * h[i].gamma) << "record " << i;
+      }
+      if (h[i + 1].gamma != h[i].gamma) {
+        ++stage_starts;
+        EXPECT_TRUE(std::isnan(h[i + 1].dH_rel)) << "record " << i + 1 << " at gamma " << h[i + 1].gamma;
+      }
+    }
+    EXPECT_GE(fall_backs, 1);
+    EXPECT_GE(stage_starts, 2);
+  }
+}
+
 // A lesion that keeps the policy admissible needs no annealing: recovery changes nothing.
 TEST(Recovery, PointMassLesionNeedsNoFallBack) {
   Config s;
@@ -243,6 +289,16 @@ TEST(BeyondPaper, RecoveryTableCellAndCurves) {
   EXPECT_EQ(cells[0].without, 0);
   EXPECT_EQ(cells[0].with_feasible, 1);
   EXPECT_GT(cells[0].samples_with, cells[0].samples_without);
+  // The paper's lesion times (docs/method.md §5): episode 0, episode k1 = 5, after convergence.
+  const LesionSchedule before = LesionAt(LesionTiming::kBefore, {2}), at_k1 = LesionAt(LesionTiming::kAtK1, {2}),
+                       after = LesionAt(LesionTiming::kAfterConvergence, {2});
+  EXPECT_EQ(before.at_episode, 0);
+  EXPECT_FALSE(before.after_convergence);
+  EXPECT_EQ(at_k1.at_episode, 5);
+  EXPECT_FALSE(at_k1.after_convergence);
+  EXPECT_TRUE(after.after_convergence);
+  EXPECT_EQ(at_k1.units, std::vector<int>{2});
+  EXPECT_EQ(LesionAt(LesionTiming::kAtK1, {2}, 3).at_episode, 3);
   EXPECT_EQ(LesionSubset(10, 0.5, 2, 0), LesionSubset(10, 0.5, 2, 0));
   EXPECT_EQ(LesionSubset(10, 0.8, 2, 0).size(), 8u);
 
