@@ -47,6 +47,14 @@ add_test(NAME install.ConsumerAndRelocatedBinary
 set_tests_properties(install.ConsumerAndRelocatedBinary PROPERTIES TIMEOUT 600)
 endif()
 
+# The report (scripts/report.py): its claims, figures and report.html on a synthetic reproduce
+# directory, the page opened in headless Chromium (screenshot, every figure loaded, no console
+# errors). Pure Python: the same under the sanitizers.
+add_test(NAME report.HtmlInChromium
+         COMMAND ${EPINET_PYTHON_DEFAULT} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/report
+         WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+set_tests_properties(report.HtmlInChromium PROPERTIES TIMEOUT 600 ENVIRONMENT "MPLBACKEND=Agg")
+
 # The Python module (tests/python, pytest): one ctest test per file. Not under the sanitizers: an
 # ASan-instrumented extension cannot be loaded into an uninstrumented Python.
 if(EPINET_PYTHON AND NOT EPINET_SANITIZE)
