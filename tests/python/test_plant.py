@@ -39,7 +39,7 @@ def test_linear_plant_is_the_augmented_map():
         u = rng.normal(size=p.input_dim)
         expected = A @ omega + B @ u
         omega = p.step(u)
-        np.testing.assert_allclose(omega, expected, rtol=0, atol=1e-13)
+        np.testing.assert_allclose(omega, expected, rtol=1e-13, atol=1e-13)  # the open loop grows the state: relative
 
 
 def test_lesion_disconnects_units():
