@@ -82,6 +82,32 @@ TEST(Config, BadInputIsNamed) {
   EXPECT_EQ(ErrorOf({{"W0", MatrixToJson(Eigen::MatrixXd::Zero(10, 14))}}), "");
 }
 
+// Every plant's settings pass the same checks once their defaults are filled in: the generic
+// MJCF plant (its mapping counted from the model, here given) is refused the same bad values as
+// the presets — an oversized regression, a reuse batch below p, a repeated lesion unit.
+TEST(Config, TheMjcfPlantPassesTheCommonChecks) {
+  auto mjcf_error = [](json j) -> std::string {
+    Config c = ConfigFromJson(j);
+    c.plant = PlantKind::kMjcf;
+    c.model = "model.xml";
+    c.joint_count = 1;
+    c.actuator_count = 1;
+    c.joint_is_hinge = {1};
+    try {
+      Resolve(c);
+    } catch (const ConfigError& e) {
+      return e.what();
+    }
+    return "";
+  };
+  EXPECT_EQ(mjcf_error(json::object()), "");
+  EXPECT_NE(mjcf_error({{"n", 200}, {"T", 81810}}).find("GB"), std::string::npos);
+  EXPECT_NE(mjcf_error({{"strategy", "reuse"}, {"episode_length", 10}}).find("batch × episode_length"), std::string::npos);
+  EXPECT_NE(mjcf_error({{"lesion", {{"units", {1, 1}}}}}).find("listed twice"), std::string::npos);
+  EXPECT_NE(mjcf_error({{"T", 10}}).find("(n = 10, m = 1): the regression would be under-determined"), std::string::npos);
+  EXPECT_NE(mjcf_error({{"W0", "nominal"}}).find("cart-pole only"), std::string::npos);
+}
+
 TEST(Config, NonFiniteNumbersAreRejected) {
   json j;
   j["dt"] = std::numeric_limits<double>::infinity();

@@ -285,6 +285,59 @@ Eigen::VectorXd Expand(const std::vector<double>& v, const Eigen::VectorXd& defa
   return Eigen::Map<const Eigen::VectorXd>(v.data(), size);
 }
 
+// The checks every plant's settings pass once their defaults are filled in: ranges, T against
+// the p unknowns of the regression (`size_note` names the sizes in the message), W0's shape, the
+// strategy's keys, the regression's memory and the lesioned units.
+void CheckCommon(const Settings& s, const ResolveOptions& options, const std::string& size_note) {
+  if (!(s.dt > 0)) Fail("dt must be positive, got " + std::to_string(s.dt));
+  if (!(s.gamma > 0 && s.gamma <= 1)) Fail("gamma must lie in (0, 1], got " + std::to_string(s.gamma));
+  if (!(s.sigma2 >= 0)) Fail("sigma2 must be non-negative, got " + std::to_string(s.sigma2));
+  if (!(s.tol > 0)) Fail("tol must be positive, got " + std::to_string(s.tol));
+  if (!(s.divergence_bound > 0)) Fail("divergence_bound must be positive");
+  if (!(s.fall_angle_deg > 0)) Fail("fall_angle must be positive (degrees)");
+  if (s.T < 1) Fail("T must be a positive episode length, got " + std::to_string(s.T));
+  const int p = s.feature_count();
+  if (s.T < p && !options.allow_underdetermined)
+    Fail("T = " + std::to_string(s.T) + " is below the number of unknowns p = " + std::to_string(p) + size_note +
+         ": the regression would be under-determined");
+  if (s.W0 == InitialPolicy::kMatrix && (s.W0_matrix.rows() != s.n || s.W0_matrix.cols() != s.state_dim()))
+    Fail("W0 has shape " + std::to_string(s.W0_matrix.rows()) + "×" + std::to_string(s.W0_matrix.cols()) +
+         ", expected n × n' = " + std::to_string(s.n) + "×" + std::to_string(s.state_dim()));
+  if (!(s.strategy.anneal.gamma0 >= 0 && s.strategy.anneal.gamma0 <= s.gamma))
+    Fail("gamma0 must lie in (0, gamma] (0 = chosen from data), got " + std::to_string(s.strategy.anneal.gamma0));
+  if (s.strategy.kind == Strategy::kReuse && s.strategy.recover_enabled())
+    Fail("\"recover\" is offered with strategy \"anneal\" or \"paper\", not \"reuse\"");
+  if (s.strategy.kind == Strategy::kReuse) {
+    const int E = s.strategy.reuse.episode_length > 0 ? s.strategy.reuse.episode_length : s.T;
+    if (E * s.strategy.reuse.batch < p)
+      Fail("reuse: batch × episode_length = " + std::to_string(E * s.strategy.reuse.batch) +
+           " is below the number of unknowns p = " + std::to_string(p));
+    if (s.strategy.reuse.batch > s.strategy.reuse.max_episodes)
+      Fail("reuse: batch must not exceed " + std::to_string(s.strategy.reuse.max_episodes) + " episodes");
+  }
+  {
+    // The regression is a rows × p matrix, copied once by the QR solve (docs/method.md §2).
+    const int E = s.strategy.kind == Strategy::kReuse && s.strategy.reuse.episode_length > 0
+                      ? s.strategy.reuse.episode_length * s.strategy.reuse.batch
+                      : s.T;
+    const double rows = std::max<double>(s.T, E);
+    const double bytes = 2.0 * rows * p * sizeof(double) + 4.0 * double(p) * p * sizeof(double);
+    const double limit = MemoryLimitBytes();
+    if (bytes > limit)
+      Fail("the regression would need about " + std::to_string(static_cast<long long>(std::ceil(bytes / 1e9))) +
+           " GB (T = " + std::to_string(s.T) + " rows x p = " + std::to_string(p) + " unknowns), above the limit of " +
+           std::to_string(static_cast<long long>(limit / 1e9)) + " GB (set EPINET_MAX_MEMORY_GB to raise it)");
+  }
+  if (s.lesion) {
+    std::set<int> seen;
+    for (int u : s.lesion->units) {
+      if (u < 0 || u >= s.n)
+        Fail("lesion unit " + std::to_string(u) + " is out of range [0, " + std::to_string(s.n) + ")");
+      if (!seen.insert(u).second) Fail("lesion unit " + std::to_string(u) + " is listed twice");
+    }
+  }
+}
+
 // The generic MJCF plant (docs/method.md §9): MuJoCo only, discount annealing from W0 = 0 with
 // small-signal data by default.
 Settings ResolveMjcf(const Config& c, Settings s, const ResolveOptions& options) {
@@ -318,32 +371,8 @@ Settings ResolveMjcf(const Config& c, Settings s, const ResolveOptions& options)
   if (!(s.cost_u.minCoeff() > 0)) Fail("config key \"cost.u\" must be positive (R must be positive definite)");
   if (!(s.initial_spread.maxCoeff() > 0)) Fail("config key \"initial_spread\" must have a positive entry");
 
-  if (!(s.dt > 0)) Fail("dt must be positive, got " + std::to_string(s.dt));
-  if (!(s.gamma > 0 && s.gamma <= 1)) Fail("gamma must lie in (0, 1], got " + std::to_string(s.gamma));
-  if (!(s.sigma2 >= 0)) Fail("sigma2 must be non-negative, got " + std::to_string(s.sigma2));
-  if (!(s.tol > 0)) Fail("tol must be positive, got " + std::to_string(s.tol));
-  if (!(s.divergence_bound > 0)) Fail("divergence_bound must be positive");
-  if (!(s.fall_angle_deg > 0)) Fail("fall_angle must be positive (degrees)");
-  const int p = s.feature_count();
-  if (s.T < p && !options.allow_underdetermined)
-    Fail("T = " + std::to_string(s.T) + " is below the number of unknowns p = " + std::to_string(p) +
-         " (n = " + std::to_string(s.n) + ", m = " + std::to_string(m) + "): the regression would be under-determined");
   if (s.W0 == InitialPolicy::kNominal) Fail("W0 \"nominal\" is defined for the cart-pole only");
-  if (s.W0 == InitialPolicy::kMatrix && (s.W0_matrix.rows() != s.n || s.W0_matrix.cols() != s.state_dim()))
-    Fail("W0 has shape " + std::to_string(s.W0_matrix.rows()) + "×" + std::to_string(s.W0_matrix.cols()) +
-         ", expected n × n' = " + std::to_string(s.n) + "×" + std::to_string(s.state_dim()));
-  if (!(s.strategy.anneal.gamma0 >= 0 && s.strategy.anneal.gamma0 <= s.gamma))
-    Fail("gamma0 must lie in (0, gamma] (0 = chosen from data), got " + std::to_string(s.strategy.anneal.gamma0));
-  if (s.strategy.kind == Strategy::kReuse && s.strategy.recover_enabled())
-    Fail("\"recover\" is offered with strategy \"anneal\" or \"paper\", not \"reuse\"");
-  if (s.lesion) {
-    std::set<int> seen;
-    for (int u : s.lesion->units) {
-      if (u < 0 || u >= s.n)
-        Fail("lesion unit " + std::to_string(u) + " is out of range [0, " + std::to_string(s.n) + ")");
-      if (!seen.insert(u).second) Fail("lesion unit " + std::to_string(u) + " is listed twice");
-    }
-  }
+  CheckCommon(s, options, " (n = " + std::to_string(s.n) + ", m = " + std::to_string(m) + ")");
   return s;
 }
 
@@ -394,62 +423,18 @@ Settings Resolve(const Config& c, const ResolveOptions& options) {
   s.theta0_max_deg = c.theta0_max_deg.value_or(small_signal ? kMujocoSmallSignalTheta0Deg : 10.0);
   s.W0 = c.W0.value_or(!cart ? InitialPolicy::kZero : (mujoco ? InitialPolicy::kPaper : InitialPolicy::kNominal));
 
-  if (!(s.dt > 0)) Fail("dt must be positive, got " + std::to_string(s.dt));
-  if (!(s.gamma > 0 && s.gamma <= 1)) Fail("gamma must lie in (0, 1], got " + std::to_string(s.gamma));
-  if (!(s.sigma2 >= 0)) Fail("sigma2 must be non-negative, got " + std::to_string(s.sigma2));
-  if (!(s.tol > 0)) Fail("tol must be positive, got " + std::to_string(s.tol));
-  if (!(s.divergence_bound > 0)) Fail("divergence_bound must be positive");
   if (!(s.theta0_max_deg >= 0 && s.theta0_max_deg < 180)) Fail("theta0_max must lie in [0, 180) degrees");
   if (!cart && !(s.pointmass.mass > 0)) Fail("physics.mass must be positive");
   if (cart) {
     const auto& cp = s.cartpole;
     if (!(cp.M > 0 && cp.mp > 0 && cp.l > 0)) Fail("physics.M, physics.mp and physics.l must be positive");
   }
-  if (s.T < 1) Fail("T must be a positive episode length, got " + std::to_string(s.T));
-  const int p = s.feature_count();
-  if (s.T < p && !options.allow_underdetermined)
-    Fail("T = " + std::to_string(s.T) + " is below the number of unknowns p = " + std::to_string(p) +
-         " (n = " + std::to_string(s.n) + "): the regression would be under-determined");
-  if (!(s.fall_angle_deg > 0)) Fail("fall_angle must be positive (degrees)");
   if (s.W0 == InitialPolicy::kNominal && !cart) Fail("W0 \"nominal\" is defined for the cart-pole only");
-  if (s.W0 == InitialPolicy::kMatrix && (s.W0_matrix.rows() != s.n || s.W0_matrix.cols() != s.state_dim()))
-    Fail("W0 has shape " + std::to_string(s.W0_matrix.rows()) + "×" + std::to_string(s.W0_matrix.cols()) +
-         ", expected n × n' = " + std::to_string(s.n) + "×" + std::to_string(s.state_dim()));
-  if (!(s.strategy.anneal.gamma0 >= 0 && s.strategy.anneal.gamma0 <= s.gamma))
-    Fail("gamma0 must lie in (0, gamma] (0 = chosen from data), got " + std::to_string(s.strategy.anneal.gamma0));
-  if (s.strategy.kind == Strategy::kReuse && s.strategy.recover_enabled())
-    Fail("\"recover\" is offered with strategy \"anneal\" or \"paper\", not \"reuse\"");
-  if (s.strategy.kind == Strategy::kReuse) {
-    const int E = s.strategy.reuse.episode_length > 0 ? s.strategy.reuse.episode_length : s.T;
-    if (E * s.strategy.reuse.batch < p)
-      Fail("reuse: batch × episode_length = " + std::to_string(E * s.strategy.reuse.batch) +
-           " is below the number of unknowns p = " + std::to_string(p));
-    if (s.strategy.reuse.batch > s.strategy.reuse.max_episodes)
-      Fail("reuse: batch must not exceed " + std::to_string(s.strategy.reuse.max_episodes) + " episodes");
-  }
-  {
-    // The regression is a rows × p matrix, copied once by the QR solve (docs/method.md §2).
-    const int E = s.strategy.kind == Strategy::kReuse && s.strategy.reuse.episode_length > 0
-                      ? s.strategy.reuse.episode_length * s.strategy.reuse.batch
-                      : s.T;
-    const double rows = std::max<double>(s.T, E);
-    const double bytes = 2.0 * rows * p * sizeof(double) + 4.0 * double(p) * p * sizeof(double);
-    const double limit = MemoryLimitBytes();
-    if (bytes > limit)
-      Fail("the regression would need about " + std::to_string(static_cast<long long>(std::ceil(bytes / 1e9))) +
-           " GB (T = " + std::to_string(s.T) + " rows x p = " + std::to_string(p) + " unknowns), above the limit of " +
-           std::to_string(static_cast<long long>(limit / 1e9)) + " GB (set EPINET_MAX_MEMORY_GB to raise it)");
-  }
+  CheckCommon(s, options, " (n = " + std::to_string(s.n) + ")");
   if (s.lesion) {
-    std::set<int> seen;
-    for (int u : s.lesion->units) {
-      if (u < 0 || u >= s.n)
-        Fail("lesion unit " + std::to_string(u) + " is out of range [0, " + std::to_string(s.n) + ")");
-      if (!seen.insert(u).second) Fail("lesion unit " + std::to_string(u) + " is listed twice");
-    }
     // With every unit lesioned no input reaches the plant: the cart-pole's open loop is
     // unstable (docs/method.md §4), so no admissible policy and no W* exist.
-    if (cart && static_cast<int>(seen.size()) == s.n)
+    if (cart && static_cast<int>(s.lesion->units.size()) == s.n)
       Fail("lesioning all " + std::to_string(s.n) + " units leaves the cart-pole with no input: it cannot be stabilised");
   }
   return s;
