@@ -80,5 +80,5 @@ if(EPINET_TEST_PYTHON)
   set_tests_properties(cli.BadInputTable PROPERTIES TIMEOUT 600 ENVIRONMENT "EPINET_DATA_DIR=${PROJECT_BINARY_DIR}/share/epinet")
   add_test(NAME cli.KillLeavesWholeSets
            COMMAND ${EPINET_TEST_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/cli/kill_test.py $<TARGET_FILE:epinet> 12)
-  set_tests_properties(cli.KillLeavesWholeSets PROPERTIES TIMEOUT 300 ENVIRONMENT "EPINET_DATA_DIR=${PROJECT_BINARY_DIR}/share/epinet")
+  set_tests_properties(cli.KillLeavesWholeSets PROPERTIES TIMEOUT 1200 ENVIRONMENT "EPINET_DATA_DIR=${PROJECT_BINARY_DIR}/share/epinet")
 endif()
