@@ -22,6 +22,21 @@ Settings ResolveSettings(Config c, const ResolveOptions& options) {
   return Resolve(c, options);
 }
 
+namespace {
+
+// Both plant kinds compute W* for the map MuJoCo steps and record its linearisation.
+void UseMujocoReference(const MujocoLinearization& lin, Problem& pr, json& info) {
+  pr.reference = lin.mujoco;
+  pr.reference_name = "mujoco_discrete";
+  info["A_c"] = MatrixToJson(lin.continuous.Ac);
+  info["B_c"] = MatrixToJson(lin.continuous.Bc);
+  info["A_d_mujoco"] = MatrixToJson(lin.mujoco.Ad);
+  info["B_d_mujoco"] = MatrixToJson(lin.mujoco.Bd);
+  info["rho_A_d_mujoco"] = SpectralRadius(lin.mujoco.Ad);
+}
+
+}  // namespace
+
 MujocoBackend::MujocoBackend(const Settings& s)
     : path_(s.model.empty() ? DefaultModelPath(s.plant) : s.model), plant_(s.plant) {
   model_ = LoadMujocoModel(path_);
@@ -68,13 +83,7 @@ void MujocoBackend::Prepare(Problem& pr) const {
     info["unmapped_joints"] = unmapped;
     pr.continuous = lin_.continuous;
     pr.paper = lin_.euler;
-    pr.reference = lin_.mujoco;
-    pr.reference_name = "mujoco_discrete";
-    info["A_c"] = MatrixToJson(lin_.continuous.Ac);
-    info["B_c"] = MatrixToJson(lin_.continuous.Bc);
-    info["A_d_mujoco"] = MatrixToJson(lin_.mujoco.Ad);
-    info["B_d_mujoco"] = MatrixToJson(lin_.mujoco.Bd);
-    info["rho_A_d_mujoco"] = SpectralRadius(lin_.mujoco.Ad);
+    UseMujocoReference(lin_, pr, info);
     info["rho_A_d_euler"] = SpectralRadius(pr.paper.Ad);
     pr.backend_info = info;
     BuildInitialPolicy(pr);
@@ -109,13 +118,7 @@ void MujocoBackend::Prepare(Problem& pr) const {
   }
   info["paper_physics_from"] = paper_from_model ? "model" : "config";
   pr.paper = DiscretizeEuler(pr.continuous, s.dt);
-  pr.reference = lin_.mujoco;
-  pr.reference_name = "mujoco_discrete";
-  info["A_c"] = MatrixToJson(lin_.continuous.Ac);
-  info["B_c"] = MatrixToJson(lin_.continuous.Bc);
-  info["A_d_mujoco"] = MatrixToJson(lin_.mujoco.Ad);
-  info["B_d_mujoco"] = MatrixToJson(lin_.mujoco.Bd);
-  info["rho_A_d_mujoco"] = SpectralRadius(lin_.mujoco.Ad);
+  UseMujocoReference(lin_, pr, info);
   info["rho_A_d_paper"] = SpectralRadius(pr.paper.Ad);
   info["rel_diff_paper_vs_mujoco"] = RelativeDifference(pr.paper, lin_.mujoco);
   pr.backend_info = info;
