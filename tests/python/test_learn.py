@@ -77,6 +77,17 @@ def test_save_writes_the_files_of_cli(cli, tmp_path):
     d = r.to_dict()
     np.testing.assert_array_equal(d["W"], r.W)
     assert d["config"]["n"] == 10 and d["status"] == r.status and d["iterations_run"] == r.iterations_run
+    # to_dict holds result.json (one writer for both): every key, the same values.
+    res = load_json(tmp_path / "py" / "result.json")
+    assert d["iterations_run"] == res.pop("iterations")
+    for key, value in res.items():
+        if key == "task":
+            for k, v in value.items():
+                assert d["task"][k] == v, k
+        elif isinstance(value, list):
+            np.testing.assert_array_equal(np.asarray(d[key], dtype=float), np.asarray(value, dtype=float), err_msg=key)
+        else:
+            assert d[key] == value, key
 
 
 def discounted_dare(A, B, Q, R, gamma, W0, iters=60):

@@ -54,12 +54,6 @@ MujocoBackend::MujocoBackend(const Settings& s)
   lin_ = Linearize(model_.get(), map_, s.dt);
 }
 
-namespace {
-
-std::vector<double> Vec(const Eigen::VectorXd& v) { return std::vector<double>(v.data(), v.data() + v.size()); }
-
-}  // namespace
-
 void MujocoBackend::Prepare(Problem& pr) const {
   Settings& s = pr.settings;
   const mjModel* m = model_.get();
@@ -72,10 +66,7 @@ void MujocoBackend::Prepare(Problem& pr) const {
     info["actuators"] = map_.actuator_names;
     info["timestep"] = m->opt.timestep;
     info["substeps"] = lin_.substeps;
-    info["operating_point"] = {{"source", op_.source},       {"qpos", Vec(op_.qpos)},
-                               {"qvel", Vec(Eigen::VectorXd::Zero(m->nv))}, {"ctrl", Vec(op_.ctrl)},
-                               {"qacc_residual", op_.qacc_residual}, {"given_qpos", Vec(op_.given_qpos)},
-                               {"given_qacc_residual", op_.given_residual}};
+    info["operating_point"] = OperatingPointJson(op_);
     std::vector<std::string> unmapped;
     for (int j = 0; j < m->njnt; ++j)
       if (std::find(map_.joints.begin(), map_.joints.end(), j) == map_.joints.end())

@@ -164,13 +164,8 @@ void CheckWritableOutput(const std::string& dir) {
     throw ConfigError("cannot create output directory " + dir + " (" + parent.string() + " is not a writable directory)");
 }
 
-void WriteLearnOutputs(const std::string& dir, const LearnReport& rep) {
-  const Problem& pr = rep.problem;
+json ProblemJson(const Problem& pr) {
   const Settings& s = pr.settings;
-  EnsureDirectory(dir);
-  const std::string d = dir + "/";
-  WriteFileAtomic(d + "config.json", SettingsToJson(s).dump(2) + "\n");
-
   const AugmentedSystem sys = pr.PaperSystem();
   json prob;
   prob["plant"] = s.plant;
@@ -199,24 +194,13 @@ void WriteLearnOutputs(const std::string& dir, const LearnReport& rep) {
   prob["Omega0_mean"] = std::vector<double>(pr.D.mean.data(), pr.D.mean.data() + pr.D.mean.size());
   prob["Omega0_half_width"] =
       std::vector<double>(pr.D.half_width.data(), pr.D.half_width.data() + pr.D.half_width.size());
-  WriteFileAtomic(d + "problem.json", prob.dump(2) + "\n");
+  return prob;
+}
 
+json LearnResultJson(const LearnReport& rep) {
+  const Problem& pr = rep.problem;
+  const Settings& s = pr.settings;
   const bool mjcf = s.plant == PlantKind::kMjcf;
-  std::ostringstream csv;
-  csv << "k,gamma,samples,W_rel_err,dH_rel,H_eval_err,J_ratio,episode_cost,lesioned,rank,cond_estimate,seconds,solver"
-      << (mjcf ? ",ctrl_clamped,joint_limit\n" : "\n");
-  for (size_t i = 0; i < rep.learn.history.size(); ++i) {
-    const IterationRecord& r = rep.learn.history[i];
-    const IterationMetrics& m = rep.metrics[i];
-    csv << r.k << ',' << CsvNumber(r.gamma) << ',' << r.samples << ',' << CsvNumber(m.W_rel_err) << ','
-        << CsvNumber(r.dH_rel) << ',' << CsvNumber(m.H_eval_err) << ',' << CsvNumber(m.J_ratio) << ','
-        << CsvNumber(r.episode_cost) << ',' << (r.lesioned ? 1 : 0) << ',' << r.rank << ','
-        << CsvNumber(r.cond_estimate) << ',' << CsvNumber(r.seconds) << ',' << ToString(r.solver_used);
-    if (mjcf) csv << ',' << rep.limits_per_iteration[i].ctrl_clamped << ',' << rep.limits_per_iteration[i].joint_limit;
-    csv << '\n';
-  }
-  WriteFileAtomic(d + "iterations.csv", csv.str());
-
   json res;
   res["version"] = version();
   res["git_commit"] = git_commit();
@@ -279,7 +263,33 @@ void WriteLearnOutputs(const std::string& dir, const LearnReport& rep) {
   }
   res["wall_s"] = rep.wall_s;
   res["learn_s"] = rep.learn.wall_s;
-  WriteFileAtomic(d + "result.json", res.dump(2) + "\n");
+  return res;
+}
+
+void WriteLearnOutputs(const std::string& dir, const LearnReport& rep) {
+  const Problem& pr = rep.problem;
+  const Settings& s = pr.settings;
+  EnsureDirectory(dir);
+  const std::string d = dir + "/";
+  WriteFileAtomic(d + "config.json", SettingsToJson(s).dump(2) + "\n");
+  WriteFileAtomic(d + "problem.json", ProblemJson(pr).dump(2) + "\n");
+
+  const bool mjcf = s.plant == PlantKind::kMjcf;
+  std::ostringstream csv;
+  csv << "k,gamma,samples,W_rel_err,dH_rel,H_eval_err,J_ratio,episode_cost,lesioned,rank,cond_estimate,seconds,solver"
+      << (mjcf ? ",ctrl_clamped,joint_limit\n" : "\n");
+  for (size_t i = 0; i < rep.learn.history.size(); ++i) {
+    const IterationRecord& r = rep.learn.history[i];
+    const IterationMetrics& m = rep.metrics[i];
+    csv << r.k << ',' << CsvNumber(r.gamma) << ',' << r.samples << ',' << CsvNumber(m.W_rel_err) << ','
+        << CsvNumber(r.dH_rel) << ',' << CsvNumber(m.H_eval_err) << ',' << CsvNumber(m.J_ratio) << ','
+        << CsvNumber(r.episode_cost) << ',' << (r.lesioned ? 1 : 0) << ',' << r.rank << ','
+        << CsvNumber(r.cond_estimate) << ',' << CsvNumber(r.seconds) << ',' << ToString(r.solver_used);
+    if (mjcf) csv << ',' << rep.limits_per_iteration[i].ctrl_clamped << ',' << rep.limits_per_iteration[i].joint_limit;
+    csv << '\n';
+  }
+  WriteFileAtomic(d + "iterations.csv", csv.str());
+  WriteFileAtomic(d + "result.json", LearnResultJson(rep).dump(2) + "\n");
 }
 
 std::string LearnSummary(const LearnReport& rep) {

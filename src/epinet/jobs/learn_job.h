@@ -54,6 +54,14 @@ LearnReport RunLearn(const Settings& resolved);
 // Known-model metrics of a learner run on `problem` (W* per lesion state, H_W, J ratios).
 std::vector<IterationMetrics> ComputeIterationMetrics(const Problem& problem, const LearnResult& r);
 
+// problem.json: the problem as learned (plant, sizes, A, B, Q, R, W0, b, the reference, the
+// initial-state distribution and, for MuJoCo, the backend's information).
+nlohmann::json ProblemJson(const Problem& problem);
+
+// result.json: status, W, W*, errors, J, the task check and, for a generic MJCF plant, the
+// operating point and limit activity. Python's LearnResult.to_dict() is built from it.
+nlohmann::json LearnResultJson(const LearnReport& report);
+
 // Writes the four output files into `dir` (created if needed), each atomically.
 void WriteLearnOutputs(const std::string& dir, const LearnReport& report);
 

@@ -95,14 +95,7 @@ nlohmann::json LinearizeReportJson(const LinearizeReport& r) {
   j["actuators"] = r.map.actuator_names;
   j["state"] = "[qpos - q*; qvel] of the joints; input = ctrl - ctrl* of the actuators";
   j["reference"] = r.op.source + " refined to the nearest equilibrium (q*, zero velocity, ctrl*)";
-  auto vec = [](const Eigen::VectorXd& v) { return std::vector<double>(v.data(), v.data() + v.size()); };
-  j["operating_point"] = {{"source", r.op.source},
-                          {"qpos", vec(r.op.qpos)},
-                          {"ctrl", vec(r.op.ctrl)},
-                          {"qacc_residual", r.op.qacc_residual},
-                          {"given_qpos", vec(r.op.given_qpos)},
-                          {"given_qacc_residual", r.op.given_residual},
-                          {"given_is_equilibrium", r.op.was_equilibrium()}};
+  j["operating_point"] = OperatingPointJson(r.op);
   j["dt"] = L.dt;
   j["timestep"] = r.timestep;
   j["substeps"] = L.substeps;

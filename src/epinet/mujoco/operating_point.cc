@@ -48,6 +48,7 @@ std::string Num(double v) {
 
 OperatingPoint StartingPoint(const mjModel* m, const std::string& keyframe) {
   OperatingPoint op;
+  op.nv = m->nv;
   op.qpos = Eigen::Map<const Eigen::VectorXd>(m->qpos0, m->nq);
   op.ctrl = Eigen::VectorXd::Zero(m->nu);
   if (!keyframe.empty()) {
@@ -129,6 +130,18 @@ OperatingPoint FindEquilibrium(const mjModel* m, OperatingPoint op, double tol) 
   for (int c = 0; c < ns; ++c)
     op.pose_change = std::max(op.pose_change, std::abs(q(s.qpos_adr[c]) - op.given_qpos(s.qpos_adr[c])));
   return op;
+}
+
+nlohmann::json OperatingPointJson(const OperatingPoint& op) {
+  auto vec = [](const Eigen::VectorXd& v) { return std::vector<double>(v.data(), v.data() + v.size()); };
+  return {{"source", op.source},
+          {"qpos", vec(op.qpos)},
+          {"qvel", std::vector<double>(static_cast<std::size_t>(op.nv), 0.0)},
+          {"ctrl", vec(op.ctrl)},
+          {"qacc_residual", op.qacc_residual},
+          {"given_qpos", vec(op.given_qpos)},
+          {"given_qacc_residual", op.given_residual},
+          {"given_is_equilibrium", op.was_equilibrium()}};
 }
 
 }  // namespace epinet

@@ -5,6 +5,7 @@
 #pragma once
 
 #include <Eigen/Dense>
+#include <nlohmann/json.hpp>
 #include <string>
 
 #include "epinet/mujoco/model.h"
@@ -19,6 +20,7 @@ struct OperatingPoint {
   Eigen::VectorXd qpos;          // nq, the refined pose q*
   Eigen::VectorXd ctrl;          // nu, the operating control ctrl* (the keyframe's, else 0)
   Eigen::VectorXd given_qpos;    // nq, the pose before refinement
+  int nv = 0;                    // the model's velocity dimension (qvel is zero there)
   double given_residual = 0.0;   // max |qacc| at the given pose
   double qacc_residual = 0.0;    // max |qacc| at q*
   int iterations = 0;            // Gauss–Newton steps taken
@@ -37,6 +39,11 @@ OperatingPoint StartingPoint(const mjModel* m, const std::string& keyframe);
 // by actuators (e.g. against gravity) needs its holding control in a keyframe.
 // @throws ConfigError if no equilibrium is reached (max |qacc| ≤ tol) within 100 steps.
 OperatingPoint FindEquilibrium(const mjModel* m, OperatingPoint start, double tol = kEquilibriumTol);
+
+// The operating point as written to problem.json, result.json and linearize's output: source,
+// qpos (q*), qvel (zero, nv entries), ctrl (ctrl*), qacc_residual, given_qpos,
+// given_qacc_residual and given_is_equilibrium.
+nlohmann::json OperatingPointJson(const OperatingPoint& op);
 
 // max |qacc| over the slide/hinge dofs at (qpos, qvel = 0, ctrl).
 double QaccResidual(const mjModel* m, const Eigen::VectorXd& qpos, const Eigen::VectorXd& ctrl);

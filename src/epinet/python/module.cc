@@ -96,26 +96,11 @@ Settings ResolveArgs(const RunArgs& a) {
   return ResolveSettings(c);  // an MJCF plant's defaults depend on its model
 }
 
+// problem.json's content (matrices as NumPy arrays), plus `backend_info` (problem.json's "mujoco",
+// None for the linear backend) and the reference system even when it is the paper's.
 py::dict ProblemDict(const Problem& pr) {
-  const AugmentedSystem sys = pr.PaperSystem();
-  py::dict d;
-  d["plant"] = ToString(pr.settings.plant);
-  d["backend"] = ToString(pr.settings.backend);
-  d["n"] = pr.n;
-  d["m"] = pr.m;
-  d["dt"] = pr.settings.dt;
-  d["gamma"] = pr.settings.gamma;
-  d["T"] = pr.settings.T;
-  d["sigma2"] = pr.settings.sigma2;
-  d["seed"] = pr.settings.seed;
-  d["p"] = pr.settings.feature_count();
-  d["A"] = sys.A;
-  d["B"] = sys.B;
-  d["Q"] = pr.cost.Q;
-  d["R"] = pr.cost.R;
-  d["W0"] = pr.W0;
-  d["b"] = pr.b;
-  d["reference"] = pr.reference_name;
+  py::dict d = FromJson(ProblemJson(pr), true);
+  if (d.contains("mujoco")) PyDict_DelItemString(d.ptr(), "mujoco");
   const AugmentedSystem ref = pr.ReferenceSystem();
   d["A_reference"] = ref.A;
   d["B_reference"] = ref.B;
@@ -198,39 +183,23 @@ struct PyLearnResult {
     return d;
   }
 
+  // result.json's content (matrices as NumPy arrays; its episode count as `iterations_run`), with
+  // the W* of the intact plant and the lesion fields always present, the task's generic fields and
+  // trajectory merged into `task`, and the resolved config, the problem and the per-iteration
+  // columns.
   py::dict ToDict() const {
     const LearnReport& p = r();
-    py::dict d;
-    d["version"] = version();
-    d["status"] = ToString(p.learn.status);
-    d["message"] = p.learn.message;
-    d["iterations_run"] = p.learn.iterations;
-    d["W"] = p.learn.W;
-    d["W_star"] = p.W_star;
-    d["W_star_paper"] = p.W_star_paper;
+    py::dict d = FromJson(LearnResultJson(p), true);
+    d["iterations_run"] = d["iterations"];
     d["W_star_intact"] = p.W_star_intact;
-    d["W_rel_err"] = p.W_rel_err;
-    d["W_rel_err_paper"] = p.W_rel_err_paper;
-    d["J"] = p.J;
-    d["J_star"] = p.J_star;
-    d["J_ratio"] = p.J_ratio;
-    d["rho_closed_loop"] = p.rho_closed_loop;
-    d["task_success"] = p.task.success;
-    d["task"] = Task();
     d["lesion_units"] = p.final_lesion;
     d["lesion_episode"] = p.learn.lesion_episode;
-    d["wall_s"] = p.wall_s;
-    d["learn_s"] = p.learn.wall_s;
+    py::dict task = Task();
+    for (auto item : py::dict(d["task"])) task[item.first] = item.second;
+    d["task"] = task;
     d["config"] = FromJson(SettingsToJson(p.problem.settings), true);
     d["problem"] = ProblemDict(p.problem);
     d["iterations"] = Iterations();
-    if (p.problem.settings.plant == PlantKind::kMjcf) {  // as result.json
-      d["operating_point"] = FromJson(p.problem.backend_info["operating_point"], true);
-      py::dict lim;
-      lim["ctrl_clamped_steps"] = p.limits.ctrl_clamped;
-      lim["joint_limit_steps"] = p.limits.joint_limit;
-      d["limits"] = lim;
-    }
     return d;
   }
 };
@@ -425,7 +394,8 @@ PYBIND11_MODULE(epinet, m) {
                              "one ndarray per column of iterations.csv (k, gamma, samples, W_rel_err, …)")
       .def_property_readonly("wall_s", [](const PyLearnResult& r) { return r.r().wall_s; },
                              "seconds of the C++ run (problem, learning, metrics, task check)")
-      .def("to_dict", &PyLearnResult::ToDict, "Everything above as a plain dict of ndarrays and numbers.")
+      .def("to_dict", &PyLearnResult::ToDict, "result.json's content as a plain dict of ndarrays and numbers (its episode count as\n"
+           "`iterations_run`), with `config`, `problem` and the per-iteration columns as `iterations`.")
       .def("save", &Save, "dir"_a,
            "Write config.json, problem.json, iterations.csv and result.json into DIR, the files of\n"
            "`epinet learn --out DIR` (the same writer).")
