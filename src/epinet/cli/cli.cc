@@ -95,6 +95,7 @@ int RunCli(int argc, char** argv) {
   commands.push_back(AddRenderCommand(app));
 #endif
   commands.push_back(AddReproduceCommand(app));
+  commands.push_back(AddSweepCommand(app));
   commands.push_back(AddMergeCommand(app));
 
   AddStrictChecks(&app);

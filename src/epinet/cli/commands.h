@@ -17,6 +17,7 @@ struct Subcommand {
 Subcommand AddLearnCommand(CLI::App& app);      // cli_learn.cc
 Subcommand AddReproduceCommand(CLI::App& app);  // cli_reproduce.cc
 Subcommand AddMergeCommand(CLI::App& app);      // cli_reproduce.cc
+Subcommand AddSweepCommand(CLI::App& app);      // sweep_command.cc
 Subcommand AddLinearizeCommand(CLI::App& app);  // cli_mujoco.cc
 Subcommand AddGapCommand(CLI::App& app);        // cli_mujoco.cc
 Subcommand AddDemoCommand(CLI::App& app);       // demo_command.cc

@@ -15,6 +15,7 @@
 #include "epinet/core/strict.h"
 #include "epinet/jobs/learn_job.h"
 #include "epinet/studies/reproduce.h"
+#include "epinet/studies/sweep.h"
 
 #ifdef EPINET_WITH_RENDER
 #include "epinet/jobs/render_job.h"
@@ -142,7 +143,7 @@ Subcommand AddMergeCommand(CLI::App& app) {
   auto out = std::make_shared<std::string>("runs/reproduce");
   auto no_report = std::make_shared<bool>(false);
   auto allow_partial = std::make_shared<bool>(false);
-  CLI::App* c = app.add_subcommand("merge", "Join the shards of a reproduce run and make its report.");
+  CLI::App* c = app.add_subcommand("merge", "Join the shards of a reproduce or sweep run and make its report (sweep: summary and figures).");
   c->add_option("dirs", *dirs, "shard directories")->required();
   c->add_option("--out", *out, "merged output directory (default runs/reproduce)");
   c->add_flag("--no-report", *no_report, "write the CSVs only");
@@ -155,14 +156,21 @@ Subcommand AddMergeCommand(CLI::App& app) {
                 throw ConfigError("--out " + *out + " is one of the shards being merged");
             }
             OutputSet set(*out, "--out");
-            MergeShards(*dirs, set.staging(), *allow_partial);
-            const std::string report_error = *no_report ? "" : MakeReport(set.staging());
+            const nlohmann::json merged = MergeShards(*dirs, set.staging(), *allow_partial);
+            // Sweep shards (epinet sweep --shard): the summary over the joined runs and a figure
+            // per axis; reproduce shards: the report.
+            const bool sweep = merged.value("kind", "") == "sweep";
+            if (sweep) WriteSweepSummary(set.staging());
+            if (sweep) WriteFileAtomic(set.staging() + "/grid.json", merged["grid"].dump(2) + "\n");
+            const std::string report_error =
+                *no_report ? "" : sweep ? MakeSweepFigures(set.staging()) : MakeReport(set.staging());
             const bool report = !*no_report;
             set.Commit();  // the merged CSVs stand without the report
             if (!report_error.empty())
               throw std::runtime_error("the report step failed: " + report_error + " (the CSVs are in " + *out + "/)");
             std::cout << "epinet merge: " << dirs->size() << " shards into " << *out << "/\n";
-            if (report) std::cout << "  report: " << *out << "/report.md\n";
+            if (report && !sweep) std::cout << "  report: " << *out << "/report.md\n";
+            if (sweep) std::cout << "  runs.csv, summary.csv" << (report ? ", figures" : "") << " in " << *out << "/\n";
             return 0;
           }};
 }

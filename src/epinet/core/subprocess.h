@@ -12,6 +12,7 @@ struct ProcessResult {
   int exit_code = -1;    // the exit status, or 128 + signal
   std::string output;    // stdout and stderr together (when captured)
   std::string error;
+  long max_rss_kb = -1;  // the child's peak resident set size (wait4's ru_maxrss), once it ran
 };
 
 // Runs argv[0] (looked up on PATH unless it contains '/') with argv and waits for it.

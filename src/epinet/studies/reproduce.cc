@@ -21,6 +21,7 @@
 #include "epinet/learning/quadratic_features.h"
 #include "epinet/backends/factory.h"
 #include "epinet/studies/beyond_paper.h"
+#include "epinet/studies/run_pool.h"
 #include "epinet/setup/settings.h"
 #include "epinet/core/io.h"
 #include "epinet/core/strict.h"
@@ -283,15 +284,6 @@ TableRows Gap(bool quick) {
   return t;
 }
 
-std::string Eta(double s) {
-  char b[32];
-  if (s < 90)
-    std::snprintf(b, sizeof b, "%.0f s", s);
-  else
-    std::snprintf(b, sizeof b, "%.1f min", s / 60);
-  return b;
-}
-
 }  // namespace
 
 TableRows ConvergenceTables(const LearnReport& rep, const PlantBackend& backend, bool detail) {
@@ -477,47 +469,15 @@ int RunReproduce(const ReproduceOptions& opt) {
   for (size_t i = 0; i < runs.size(); ++i)
     if (static_cast<int>(i % opt.shard_count) == opt.shard_index) mine.push_back(i);
   std::vector<TableRows> results(runs.size());
-  std::vector<std::string> errors(runs.size());
-  const int jobs = std::max(1, opt.jobs > 0 ? opt.jobs : static_cast<int>(std::thread::hardware_concurrency()));
-  std::atomic<size_t> next{0}, done{0};
-  std::mutex print_mutex;
   const auto t0 = std::chrono::steady_clock::now();
-  // On a terminal a progress bar; otherwise (a log file, a batch job) a line every tenth.
-  ProgressBar bar("reproduce", static_cast<long long>(mine.size()), "runs", opt.progress);
-  size_t last_printed = 0;
-  auto report_progress = [&](size_t finished, const std::string& exp) {
-    if (!opt.progress) return;
-    if (bar.active()) return bar.Update(static_cast<long long>(finished), exp);
-    std::lock_guard<std::mutex> lock(print_mutex);
-    const double el = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    const double eta = finished ? el / finished * (mine.size() - finished) : 0.0;
-    if (finished != mine.size() && finished - last_printed < std::max<size_t>(1, mine.size() / 10)) return;
-    last_printed = finished;
-    std::fprintf(stderr, "reproduce: %-15s %zu/%zu runs, %s elapsed, ETA %s   \n", exp.c_str(), finished,
-                 mine.size(), Eta(el).c_str(), Eta(eta).c_str());
-    std::fflush(stderr);
-  };
-  auto worker = [&] {
-    // Runs already fill the cores: one thread per least-squares solve (θ does not change).
-    const ScopedLstsqThreads lstsq_threads(jobs > 1 ? 1 : 0);
-    for (;;) {
-      const size_t j = next.fetch_add(1);
-      if (j >= mine.size()) return;
-      const size_t i = mine[j];
-      try {
-        results[i] = runs[i].run();
-      } catch (const std::exception& e) {
-        errors[i] = e.what();
-      }
-      report_progress(done.fetch_add(1) + 1, runs[i].experiment);
-    }
-  };
-  std::vector<std::thread> pool;
-  for (int k = 0; k < std::min<int>(jobs, static_cast<int>(mine.size())); ++k) pool.emplace_back(worker);
-  for (auto& th : pool) th.join();
-  bar.Finish();
-  for (size_t i : mine)
-    if (!errors[i].empty()) throw std::runtime_error("run " + std::to_string(i) + " (" + runs[i].experiment + "): " + errors[i]);
+  const std::vector<std::string> errors = RunPool(mine.size(), {"reproduce", opt.jobs, opt.progress}, [&](size_t j) {
+    const size_t i = mine[j];
+    results[i] = runs[i].run();
+    return runs[i].experiment;
+  });
+  for (size_t j = 0; j < mine.size(); ++j)
+    if (!errors[j].empty())
+      throw std::runtime_error("run " + std::to_string(mine[j]) + " (" + runs[mine[j]].experiment + "): " + errors[j]);
 
   std::set<std::string> experiments;
   for (const auto& r : runs) experiments.insert(r.experiment);
@@ -531,16 +491,40 @@ namespace {
 
 [[noreturn]] void MergeFail(const std::string& msg) { throw ConfigError(msg); }
 
+// A shard's kind: "reproduce" (no "kind" key, as reproduce writes it) or "sweep" (sweep.h).
+std::string ManifestKind(const json& m, const std::string& path) {
+  if (!m.is_object()) MergeFail(path + ": not a JSON object");
+  if (!m.contains("kind")) return "reproduce";
+  if (!m["kind"].is_string() || (m["kind"] != "sweep" && m["kind"] != "reproduce"))
+    MergeFail(path + ": key \"kind\" must be \"reproduce\" or \"sweep\", got " + m["kind"].dump());
+  return m["kind"].get<std::string>();
+}
+
+// The CSV header (without "run,") of a table of this shard: reproduce's fixed tables, or the
+// headers a sweep records in its manifest (its columns are the grid's axes).
+std::string ShardHeader(const json& m, const std::string& table) {
+  if (m.contains("kind") && m["kind"] == "sweep") return m["headers"][table].get<std::string>();
+  return TableHeaders().at(table);
+}
+
 // The fields of a manifest that merge relies on, with their types (a shard's manifest.json).
 void CheckManifestSchema(const json& m, const std::string& path) {
-  if (!m.is_object()) MergeFail(path + ": not a JSON object");
+  const bool sweep = ManifestKind(m, path) == "sweep";
   auto need = [&](const char* key, bool ok, const char* type) {
     if (!m.contains(key)) MergeFail(path + ": missing key \"" + key + "\"");
     if (!ok) MergeFail(path + ": key \"" + key + "\" must be " + type + ", got " + m[key].dump());
   };
-  need("quick", m.contains("quick") && m["quick"].is_boolean(), "true or false");
-  need("backends", m.contains("backends") && m["backends"].is_array(), "an array");
-  need("experiments", m.contains("experiments") && m["experiments"].is_array(), "an array");
+  if (sweep) {
+    need("grid_digest", m.contains("grid_digest") && m["grid_digest"].is_string(), "a string");
+    need("headers", m.contains("headers") && m["headers"].is_object(), "an object {table: header}");
+    need("columns", m.contains("columns") && m["columns"].is_array(), "an array");
+    for (const auto& [t, h] : m["headers"].items())
+      if (!h.is_string() || h.get<std::string>().empty()) MergeFail(path + ": header of table \"" + t + "\" must be a string");
+  } else {
+    need("quick", m.contains("quick") && m["quick"].is_boolean(), "true or false");
+    need("backends", m.contains("backends") && m["backends"].is_array(), "an array");
+    need("experiments", m.contains("experiments") && m["experiments"].is_array(), "an array");
+  }
   need("shard_index", m.contains("shard_index") && m["shard_index"].is_number_integer(), "an integer");
   need("shard_count", m.contains("shard_count") && m["shard_count"].is_number_integer(), "an integer");
   need("runs_total", m.contains("runs_total") && m["runs_total"].is_number_integer(), "an integer");
@@ -555,7 +539,7 @@ void CheckManifestSchema(const json& m, const std::string& path) {
     MergeFail(path + ": shard_index " + std::to_string(index) + " is outside [0, " + std::to_string(count) + ")");
   if (total < 0 || total > 100000000) MergeFail(path + ": runs_total out of range");
   for (const auto& t : m["tables"]) {
-    if (!t.is_string() || !TableHeaders().count(t.get<std::string>()))
+    if (!t.is_string() || !(sweep ? m["headers"].contains(t.get<std::string>()) : TableHeaders().count(t.get<std::string>())))
       MergeFail(path + ": unknown table " + t.dump() + " in \"tables\"");
     if (!m["rows"].contains(t.get<std::string>()) || !m["rows"][t.get<std::string>()].is_number_unsigned())
       MergeFail(path + ": \"rows\" has no count for table " + t.dump());
@@ -564,7 +548,7 @@ void CheckManifestSchema(const json& m, const std::string& path) {
 
 }  // namespace
 
-void MergeShards(const std::vector<std::string>& dirs, const std::string& out, bool allow_partial) {
+json MergeShards(const std::vector<std::string>& dirs, const std::string& out, bool allow_partial) {
   if (dirs.empty()) throw ConfigError("merge needs at least one shard directory");
   json first;
   std::string first_path;
@@ -585,7 +569,19 @@ void MergeShards(const std::vector<std::string>& dirs, const std::string& out, b
       first = m;
       first_path = mpath;
     }
-    for (const char* k : {"quick", "backends", "experiments", "shard_count", "runs_total"})
+    if (ManifestKind(m, mpath) != ManifestKind(first, first_path))
+      MergeFail(mpath + ": a " + ManifestKind(m, mpath) + " shard, but " + first_path + " is a " +
+                ManifestKind(first, first_path) + " shard");
+    const bool sweep = ManifestKind(m, mpath) == "sweep";
+    // The settings every shard must share: reproduce's options, or the sweep's grid.
+    const std::vector<const char*> same = sweep ? std::vector<const char*>{"grid_digest", "headers", "columns", "shard_count", "runs_total"}
+                                                : std::vector<const char*>{"quick", "backends", "experiments", "shard_count", "runs_total"};
+    if (sweep)
+      for (const auto& [t, h] : m["headers"].items()) {
+        (void)h;
+        rows[t];  // a sweep's tables are written even when a shard has no rows
+      }
+    for (const char* k : same)
       if (m[k] != first[k])
         MergeFail(mpath + ": \"" + k + "\" is " + m[k].dump() + ", but " + first_path + " has " + first[k].dump());
     const long long index = m["shard_index"].get<long long>(), count = m["shard_count"].get<long long>();
@@ -609,7 +605,7 @@ void MergeShards(const std::vector<std::string>& dirs, const std::string& out, b
       std::istringstream lines(text);
       std::string line;
       std::getline(lines, line);
-      const std::string header = "run," + TableHeaders().at(table);
+      const std::string header = "run," + ShardHeader(m, table);
       if (line != header) MergeFail(cpath + ":1: header is \"" + line + "\", expected \"" + header + "\"");
       const size_t columns = static_cast<size_t>(std::count(header.begin(), header.end(), ',')) + 1;
       long long n = 0;
@@ -660,7 +656,7 @@ void MergeShards(const std::vector<std::string>& dirs, const std::string& out, b
   for (auto& [table, r] : rows) {
     std::stable_sort(r.begin(), r.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
     std::ostringstream body;
-    body << "run," << TableHeaders().at(table) << '\n';
+    body << "run," << ShardHeader(first, table) << '\n';
     for (const auto& x : r) body << x.second << '\n';
     WriteFileAtomic(out + "/" + table + ".csv", body.str());
     written.push_back(table);
@@ -680,6 +676,7 @@ void MergeShards(const std::vector<std::string>& dirs, const std::string& out, b
     m["merged_shard_count"] = count;
   }
   WriteFileAtomic(out + "/manifest.json", m.dump(2) + "\n");
+  return m;
 }
 
 std::string MakeReport(const std::string& dir) {

@@ -11,6 +11,8 @@
 #include <string>
 #include <vector>
 
+#include <nlohmann/json.hpp>
+
 #include "epinet/core/kinds.h"
 
 namespace epinet {
@@ -65,8 +67,11 @@ void WriteTables(const ReproduceOptions& opt, const std::vector<std::string>& ex
 // (an integer of this shard, in no other shard), the row counts against the manifest, the
 // runs against runs_in_shard, and the shard set complete — unless `allow_partial`, which
 // merges fewer and marks the manifest "partial": true with "missing_shards".
+// Shards of `epinet sweep` (manifest "kind": "sweep") are merged the same way, with the table
+// headers their manifests record and the grid digest in place of reproduce's options. Returns
+// the merged manifest.
 // @throws ConfigError naming the file (and line) of the first fault.
-void MergeShards(const std::vector<std::string>& dirs, const std::string& out, bool allow_partial = false);
+nlohmann::json MergeShards(const std::vector<std::string>& dirs, const std::string& out, bool allow_partial = false);
 
 // Runs scripts/report.py on `dir` (figures, report.md, report.html). Returns "" on success
 // (the script's warnings, such as figures left out for want of matplotlib, go to stderr), else

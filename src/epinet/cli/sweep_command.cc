@@ -1,0 +1,151 @@
+// `epinet sweep`: a grid of learn runs (studies/sweep.h, docs/sweeps.md).
+#include <filesystem>
+#include <iostream>
+#include <memory>
+#include <string>
+
+#include "epinet/cli/commands.h"
+#include "epinet/core/io.h"
+#include "epinet/core/output_set.h"
+#include "epinet/core/strict.h"
+#include "epinet/core/subprocess.h"
+#include "epinet/studies/sweep.h"
+
+namespace epinet {
+namespace {
+
+namespace fs = std::filesystem;
+
+struct SweepFlags {
+  std::string grid, out = "runs/sweep", shard, partition, time, mem;
+  int jobs = 0, shards = 0, throttle = 0, cpus = 0;
+  bool resume = false, keep_runs = false, isolate = false, dry_run = false, quiet = false, no_plot = false;
+  bool slurm = false, submit = false;
+};
+
+// sbatch --parsable prints "ID" or "ID;CLUSTER".
+std::string Submit(const std::vector<std::string>& argv) {
+  const ProcessResult r = RunProcess(argv, /*capture=*/true);
+  if (!r.started) throw std::runtime_error(r.error + " (is Slurm installed? the scripts are written; run submit.sh later)");
+  std::string id = r.output.substr(0, r.output.find_first_of(";\r\n"));
+  if (r.exit_code != 0 || id.empty() || id.find_first_not_of("0123456789") != std::string::npos)
+    throw std::runtime_error("sbatch failed (status " + std::to_string(r.exit_code) + "): " + LastLine(r.output));
+  return id;
+}
+
+int DoSlurm(const SweepFlags& f, const SweepPlan& plan, const std::string& grid_text) {
+  if (!f.shard.empty()) throw ConfigError("--slurm makes the shards itself: give --shards N, not --shard");
+  if (f.shards < 1 || f.shards > 100000) throw ConfigError("--slurm needs --shards N with N in [1, 100000]");
+  if (f.throttle < 0 || f.throttle > 100000) throw ConfigError("--throttle must lie in [0, 100000] (0 = no limit)");
+  if (f.cpus < 0 || f.cpus > 4096) throw ConfigError("--cpus must lie in [1, 4096]");
+  const std::string out = fs::absolute(f.out).lexically_normal().string();
+  // #SBATCH lines are not parsed by a shell and cannot quote: the paths they hold must be plain.
+  if (out.find_first_not_of("ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789/._+-") != std::string::npos)
+    throw ConfigError("--slurm needs an --out path of letters, digits and /._+- only (#SBATCH lines cannot quote), got " + out);
+  for (const auto& [flag, v] : {std::pair<const char*, std::string>{"--partition", f.partition}, {"--time", f.time}, {"--mem", f.mem}})
+    if (v.find_first_not_of("ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789:._,-") != std::string::npos)
+      throw ConfigError(std::string(flag) + " \"" + v + "\" has characters an #SBATCH line cannot hold");
+  (void)plan;
+  SlurmOptions o;
+  o.out = out;
+  o.grid_text = grid_text;
+  o.epinet = fs::read_symlink("/proc/self/exe").string();
+  o.shards = f.shards;
+  o.throttle = f.throttle;
+  o.cpus = f.cpus > 0 ? f.cpus : 1;
+  o.partition = f.partition;
+  if (!f.time.empty()) o.time = f.time;
+  if (!f.mem.empty()) o.mem = f.mem;
+  o.keep_runs = f.keep_runs;
+  o.isolate = f.isolate;
+  OutputSet set(out + "/slurm", "--out");
+  o.staging = set.staging();
+  WriteSlurmScripts(o);
+  set.Commit();
+  if (!f.quiet)
+    std::cout << "epinet sweep: " << plan.runs.size() << " runs in " << f.shards << " shards; Slurm scripts in " << out
+              << "/slurm/ (array.sbatch, merge.sbatch, submit.sh); shards go to " << out << "/shards/K, the merge to "
+              << out << "/merged/\n";
+  if (!f.submit) return 0;
+  const std::string array = Submit({"sbatch", "--parsable", out + "/slurm/array.sbatch"});
+  const std::string merge = Submit({"sbatch", "--parsable", "--dependency=afterok:" + array, out + "/slurm/merge.sbatch"});
+  std::cout << "submitted: array job " << array << " (" << f.shards << " tasks), merge job " << merge << " (afterok:" << array
+            << ")\n";
+  return 0;
+}
+
+int DoSweep(const SweepFlags& f) {
+  if (f.jobs < 0 || f.jobs > 4096) throw ConfigError("--jobs must lie in [0, 4096] (0 = all cores), got " + std::to_string(f.jobs));
+  if (!f.slurm) {
+    if (f.submit) throw ConfigError("--submit needs --slurm");
+    if (f.shards || f.throttle || f.cpus || !f.partition.empty() || !f.time.empty() || !f.mem.empty())
+      throw ConfigError("--shards, --throttle, --cpus, --partition, --time and --mem are options of --slurm");
+  }
+  int k = 1, n = 1;
+  if (!f.shard.empty()) ParseShard(f.shard, "--shard", k, n);
+  const SweepPlan plan = PlanSweepFile(f.grid);  // every point resolved: bad input exits 2 here
+  if (f.dry_run) {
+    std::cout << SweepDryRun(plan, k - 1, n, f.jobs);
+    return 0;
+  }
+  if (f.slurm) return DoSlurm(f, plan, plan.grid.dump(2) + "\n");
+  OutputSet set(f.out, "--out");
+  SweepOptions o;
+  o.out = f.out;
+  o.staging = set.staging();
+  o.jobs = f.jobs;
+  o.shard_index = k - 1;
+  o.shard_count = n;
+  o.resume = f.resume;
+  o.keep_runs = f.keep_runs;
+  o.isolate = f.isolate;
+  o.progress = !f.quiet;
+  const SweepOutcome r = RunSweep(plan, o);
+  const bool whole = n == 1;
+  if (whole) WriteSweepSummary(o.staging);
+  const std::string plot_error = whole && !f.no_plot ? MakeSweepFigures(o.staging) : "";
+  set.Commit();
+  std::error_code ec;
+  fs::remove_all(SweepPointsDir(f.out), ec);  // the set is in place: the finished points are no longer needed
+  if (!plot_error.empty())
+    throw std::runtime_error("the figure step failed: " + plot_error + " (the CSVs are in " + f.out + "/)");
+  if (f.quiet) return 0;
+  std::cout << "epinet sweep: " << r.runs << " runs (" << r.runs - r.failed << " converged, " << r.failed << " not";
+  if (r.resumed) std::cout << "; " << r.resumed << " taken from the interrupted run";
+  std::cout << ") in " << r.wall_s << " s; runs.csv" << (whole ? ", summary.csv" : "") << " in " << f.out << "/\n";
+  if (!whole) std::cout << "  shard " << k << "/" << n << ": join the shards with epinet merge\n";
+  return 0;
+}
+
+}  // namespace
+
+Subcommand AddSweepCommand(CLI::App& app) {
+  auto f = std::make_shared<SweepFlags>();
+  CLI::App* c = app.add_subcommand(
+      "sweep", "Run a grid of learn configs (docs/sweeps.md) and write runs.csv, summary.csv and a figure per axis.");
+  c->add_option("grid", f->grid,
+                "GRID.json: {\"base\": {learn config}, \"axes\": [{\"KEY\": [values] | {\"range\": [a, b, step]}}, "
+                "{\"zip\": {\"K1\": [...], \"K2\": [...]}}], \"seeds\": N, \"seed\": S, \"T_per_p\": r}")
+      ->required();
+  c->add_option("--out", f->out, "output directory (default runs/sweep)");
+  c->add_option("--jobs", f->jobs, "parallel runs (default: all cores); results do not depend on it");
+  c->add_option("--shard", f->shard, "K/N: run the K-th of N disjoint slices (join them with epinet merge)");
+  c->add_flag("--resume", f->resume, "reuse the runs an interrupted sweep into the same --out finished (verified)");
+  c->add_flag("--keep-runs", f->keep_runs, "also keep each run's learn output in DIR/runs/ID/");
+  c->add_flag("--isolate", f->isolate,
+              "run each point in its own epinet learn process and record its peak RSS (timing.csv peak_rss_kb)");
+  c->add_flag("--dry-run", f->dry_run, "print the number of runs and an estimated cost; write nothing");
+  c->add_flag("--no-plot", f->no_plot, "do not run scripts/plot_sweep.py");
+  c->add_flag("--quiet", f->quiet, "no progress (bar or lines) and no summary on success");
+  c->add_flag("--slurm", f->slurm, "write DIR/slurm/ (a job array of --shards tasks and a merge job) instead of running");
+  c->add_flag("--submit", f->submit, "with --slurm: submit both with sbatch and print the job ids");
+  c->add_option("--shards", f->shards, "with --slurm: the number of array tasks (shards)");
+  c->add_option("--throttle", f->throttle, "with --slurm: at most M array tasks at once (--array=1-N%M)");
+  c->add_option("--cpus", f->cpus, "with --slurm: --cpus-per-task of each array task (its --jobs; default 1)");
+  c->add_option("--partition", f->partition, "with --slurm: the partition (default: the cluster's)");
+  c->add_option("--time", f->time, "with --slurm: time limit per task (default 01:00:00)");
+  c->add_option("--mem", f->mem, "with --slurm: memory per task (default 2G)");
+  return {c, [f] { return DoSweep(*f); }};
+}
+
+}  // namespace epinet
