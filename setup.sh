@@ -19,6 +19,7 @@ PACKAGES=(
   python3-pytest             # its tests (tests/python)
   chromium                   # headless browser: the report.html test (tests/report)
   python3-scipy libopenblas0-pthread   # bench/peer.py: the SciPy peer (qr_multiply, gelsy) on an optimised BLAS
+  slurm-wlm munge            # tests/slurm: a private localhost Slurm runs the epinet sweep --slurm test
 )
 
 missing=()

@@ -26,6 +26,7 @@ epinet_add_test(test_config setup/settings_test.cc LIBS epinet_setup)
 epinet_add_test(test_cli cli/cli_test.cc LIBS epinet_jobs)
 epinet_add_test(test_strategies studies/strategies_test.cc LIBS epinet_studies)
 epinet_add_test(test_reproduce studies/reproduce_test.cc LIBS epinet_studies)
+epinet_add_test(test_sweep studies/sweep_test.cc LIBS epinet_studies)
 if(EPINET_RENDER)
   epinet_add_test(test_render render/render_test.cc LIBS epinet_render epinet_mujoco)
   epinet_add_test(test_render_cli cli/render_cli_test.cc LIBS epinet_jobs)
@@ -81,4 +82,17 @@ if(EPINET_TEST_PYTHON)
   add_test(NAME cli.KillLeavesWholeSets
            COMMAND ${EPINET_TEST_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/cli/kill_test.py $<TARGET_FILE:epinet> 12)
   set_tests_properties(cli.KillLeavesWholeSets PROPERTIES TIMEOUT 1200 ENVIRONMENT "EPINET_DATA_DIR=${PROJECT_BINARY_DIR}/share/epinet")
+  # epinet sweep killed midway and resumed: the same runs.csv as an uninterrupted sweep.
+  add_test(NAME cli.SweepKillAndResume
+           COMMAND ${EPINET_TEST_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/cli/sweep_resume_test.py $<TARGET_FILE:epinet>)
+  set_tests_properties(cli.SweepKillAndResume PROPERTIES TIMEOUT 300 ENVIRONMENT "EPINET_DATA_DIR=${PROJECT_BINARY_DIR}/share/epinet")
 endif()
+
+# epinet sweep on a real Slurm: a private single-node cluster on localhost (tests/slurm/
+# slurm_local.sh), a 4-shard sweep submitted with --slurm --submit, its merge compared byte for
+# byte with a single-process sweep. Skipped (77) where Slurm cannot be started (not root, no
+# slurm-wlm/munge).
+add_test(NAME slurm.SweepArrayAndMerge
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/slurm/sweep_slurm_test.sh $<TARGET_FILE:epinet> ${CMAKE_CURRENT_BINARY_DIR}/slurm-state)
+set_tests_properties(slurm.SweepArrayAndMerge PROPERTIES TIMEOUT 180 SKIP_RETURN_CODE 77 LABELS slurm RUN_SERIAL FALSE
+                     ENVIRONMENT "EPINET_DATA_DIR=${PROJECT_BINARY_DIR}/share/epinet")

@@ -1,0 +1,103 @@
+#!/usr/bin/env python3
+"""Kill + resume test of `epinet sweep`: a sweep killed with SIGKILL once some runs have finished,
+then restarted with --resume, writes a runs.csv byte-identical to an uninterrupted sweep, having
+redone only the runs that were not finished (the manifest's "resumed" count). The killed run
+leaves the output directory as it was (here: absent). Finished runs of another grid are not
+taken: changing the grid and resuming redoes everything.
+
+Usage: sweep_resume_test.py EPINET [SEED]
+"""
+import json
+import os
+import random
+import shutil
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+
+GRID = {"base": {"plant": "pointmass", "max_iter": 12}, "T_per_p": 2, "seeds": 3, "seed": 11,
+        "axes": [{"n": [12, 14, 16]}]}
+
+
+def main():
+    epinet = os.path.abspath(sys.argv[1])
+    rng = random.Random(int(sys.argv[2]) if len(sys.argv) > 2 else 5)
+    work = tempfile.mkdtemp(prefix="epinet-sweep-resume-")
+    failures = []
+    try:
+        grid = os.path.join(work, "grid.json")
+        with open(grid, "w") as f:
+            json.dump(GRID, f)
+        common = [epinet, "sweep", grid, "--jobs", "1", "--quiet", "--no-plot"]
+        ref = os.path.join(work, "ref")
+        subprocess.run(common + ["--out", ref], check=True)
+        ref_csv = open(os.path.join(ref, "runs.csv"), "rb").read()
+        total = ref_csv.count(b"\n") - 1
+        points = os.path.join(work, ".out.sweep-points")
+        out = os.path.join(work, "out")
+        for trial in range(2):
+            shutil.rmtree(out, ignore_errors=True)
+            shutil.rmtree(points, ignore_errors=True)
+            p = subprocess.Popen(common + ["--out", out], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+            want = rng.randint(1, total - 2)
+            t0 = time.monotonic()
+            while time.monotonic() - t0 < 60 and p.poll() is None:
+                done = [n for n in os.listdir(points) if n.endswith(".point")] if os.path.isdir(points) else []
+                if len(done) >= want:
+                    break
+                time.sleep(0.005)
+            if p.poll() is not None:
+                failures.append(f"trial {trial}: the sweep finished before it could be killed")
+                continue
+            p.send_signal(signal.SIGKILL)
+            p.wait()
+            done = len([n for n in os.listdir(points) if n.endswith(".point")])
+            if os.path.exists(out):
+                failures.append(f"trial {trial}: the killed sweep left {out} behind")
+            r = subprocess.run(common + ["--out", out, "--resume"], capture_output=True, text=True)
+            if r.returncode != 0:
+                failures.append(f"trial {trial}: --resume exited {r.returncode}: {r.stderr.strip()}")
+                continue
+            got = open(os.path.join(out, "runs.csv"), "rb").read()
+            resumed = json.load(open(os.path.join(out, "manifest.json")))["resumed"]
+            if got != ref_csv:
+                failures.append(f"trial {trial}: runs.csv after kill + resume differs from the uninterrupted run")
+            if resumed != done or not 0 < resumed < total:
+                failures.append(f"trial {trial}: {resumed} runs resumed, {done} were finished when killed (of {total})")
+            if os.path.exists(points):
+                failures.append(f"trial {trial}: the points area was not removed after the set was committed")
+            print(f"trial {trial}: killed after {done}/{total} runs; --resume redid {total - resumed}; runs.csv identical")
+
+        # Points of another grid (max_iter changed) are not reused.
+        shutil.rmtree(out, ignore_errors=True)
+        subprocess.run(common + ["--out", out, "--shard", "1/1"], check=True)
+        os.makedirs(points, exist_ok=True)
+        other = dict(GRID, base={"plant": "pointmass", "max_iter": 13})
+        with open(grid, "w") as f:
+            json.dump(other, f)
+        p = subprocess.Popen(common + ["--out", out], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        t0 = time.monotonic()
+        while p.poll() is None and time.monotonic() - t0 < 60:
+            if os.path.isdir(points) and len([n for n in os.listdir(points) if n.endswith(".point")]) >= 2:
+                break
+            time.sleep(0.005)
+        p.send_signal(signal.SIGKILL)
+        p.wait()
+        with open(grid, "w") as f:
+            json.dump(GRID, f)
+        subprocess.run(common + ["--out", out, "--resume"], check=True)
+        if json.load(open(os.path.join(out, "manifest.json")))["resumed"] != 0:
+            failures.append("runs of another grid were taken by --resume")
+        if open(os.path.join(out, "runs.csv"), "rb").read() != ref_csv:
+            failures.append("runs.csv after resuming over another grid's points differs")
+    finally:
+        shutil.rmtree(work, ignore_errors=True)
+    for f in failures:
+        print("FAIL " + f)
+    return 1 if failures else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
