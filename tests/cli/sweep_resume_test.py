@@ -18,7 +18,7 @@ import tempfile
 import time
 
 GRID = {"base": {"plant": "pointmass", "max_iter": 12}, "T_per_p": 2, "seeds": 3, "seed": 11,
-        "axes": [{"n": [12, 14, 16]}]}
+        "axes": [{"n": [10, 12, 14]}]}
 
 
 def main():
@@ -31,6 +31,12 @@ def main():
         with open(grid, "w") as f:
             json.dump(GRID, f)
         common = [epinet, "sweep", grid, "--jobs", "1", "--quiet", "--no-plot"]
+        # --dry-run: the count and an estimate, nothing written.
+        before = sorted(os.listdir(work))
+        r = subprocess.run([epinet, "sweep", grid, "--dry-run", "--out", os.path.join(work, "dry")],
+                           capture_output=True, text=True)
+        if r.returncode != 0 or "9 runs (3 points x 3 seeds)" not in r.stdout or sorted(os.listdir(work)) != before:
+            failures.append(f"--dry-run: exit {r.returncode}, output {r.stdout!r}, wrote {set(os.listdir(work)) - set(before)}")
         ref = os.path.join(work, "ref")
         subprocess.run(common + ["--out", ref], check=True)
         ref_csv = open(os.path.join(ref, "runs.csv"), "rb").read()
@@ -88,8 +94,9 @@ def main():
         with open(grid, "w") as f:
             json.dump(GRID, f)
         subprocess.run(common + ["--out", out, "--resume"], check=True)
-        if json.load(open(os.path.join(out, "manifest.json")))["resumed"] != 0:
-            failures.append("runs of another grid were taken by --resume")
+        m = json.load(open(os.path.join(out, "manifest.json")))
+        if m["resumed"] != 0 or m["resume_rejected"] < 2:
+            failures.append(f"runs of another grid: {m['resumed']} taken, {m['resume_rejected']} rejected by --resume")
         if open(os.path.join(out, "runs.csv"), "rb").read() != ref_csv:
             failures.append("runs.csv after resuming over another grid's points differs")
     finally:

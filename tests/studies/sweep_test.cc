@@ -226,5 +226,30 @@ TEST_F(SweepRuns, RunEqualsEpinetLearn) {
   }
 }
 
+// --keep-runs: each run's learn output, the same run as its runs.csv row; the points area it was
+// built in is gone once the set is assembled.
+TEST_F(SweepRuns, KeepRunsWritesEachLearnOutput) {
+  const SweepPlan plan = PlanSweep(json::parse(R"({"base": {"max_iter": 20}, "T_per_p": 2, "axes": [{"n": [2, 3]}]})"), "g");
+  SweepOptions o;
+  o.out = (dir_ / "k").string();
+  o.staging = (dir_ / "k.staging").string();
+  o.keep_runs = true;
+  o.progress = false;
+  RunSweep(plan, o);
+  const std::string csv = Slurp(dir_ / "k.staging/runs.csv");
+  for (int id : {0, 1}) {
+    const json res = ReadJsonFile((dir_ / ("k.staging/runs/" + std::to_string(id)) / "result.json").string());
+    const json cfg = ReadJsonFile((dir_ / ("k.staging/runs/" + std::to_string(id)) / "config.json").string());
+    EXPECT_EQ(cfg["n"], 2 + id);
+    EXPECT_EQ(cfg["seed"], plan.runs[id].settings.seed);
+    EXPECT_NE(csv.find("\n" + std::to_string(id) + "," + std::to_string(2 + id) + ",0," +
+                       std::to_string(plan.runs[id].settings.seed) + ",converged," +
+                       std::to_string(res["iterations"].get<int>()) + "," + CsvNumber(res["W_rel_err"].get<double>()) + ","),
+              std::string::npos)
+        << csv;
+  }
+  EXPECT_FALSE(fs::exists(SweepPointsDir(o.out) + "/runs"));
+}
+
 }  // namespace
 }  // namespace epinet

@@ -153,13 +153,12 @@ double JsonReal(const json& v) {
 
 // One run in its own `epinet learn` process: the same job through its command line, with the
 // child's peak resident set size from wait4.
-Measured RunIsolated(const SweepRun& r, const std::string& scratch) {
+Measured RunIsolated(const SweepRun& r, const std::string& scratch, const std::string& self) {
   const std::string cfg = scratch + "/" + std::to_string(r.id) + ".json";
   const std::string out = scratch + "/" + std::to_string(r.id) + ".out";
   std::error_code ec;
   fs::remove_all(out, ec);
   WriteFileAtomic(cfg, r.config.dump(2) + "\n");
-  const std::string self = fs::read_symlink("/proc/self/exe").string();
   const ProcessResult p = RunProcess({self, "learn", "--config", cfg, "--out", out, "--quiet"}, /*capture=*/true);
   if (!p.started || p.exit_code != 0)
     throw std::runtime_error("epinet learn of run " + std::to_string(r.id) + " failed: " +
@@ -470,11 +469,19 @@ SweepOutcome RunSweep(const SweepPlan& plan, const SweepOptions& o) {
                       (!o.keep_runs || fs::is_regular_file(points + "/runs/" + std::to_string(i) + "/result.json", ec));
     if (have) ++outcome.resumed;
     else todo.push_back(i);
+    if (!have && o.resume && fs::exists(PointFile(points, i), ec)) ++outcome.rejected;
   }
+  if (o.resume && o.progress)
+    std::fprintf(stderr, "sweep: --resume: %zu of %zu runs already finished%s\n", outcome.resumed, mine.size(),
+                 outcome.rejected ? (", " + std::to_string(outcome.rejected) +
+                                     " finished by another grid or build are redone").c_str()
+                                  : "");
   CountMujocoWarnings();  // diverging runs on MuJoCo warn; the runs detect divergence themselves
+  // This program, for --isolate: its children run the same build as the sweep does.
+  const std::string self = o.isolate ? fs::read_symlink("/proc/self/exe").string() : "";
   const std::vector<std::string> errors = RunPool(todo.size(), {"sweep", o.jobs, o.progress}, [&](size_t k) {
     const SweepRun& r = plan.runs[todo[k]];
-    const Measured m = o.isolate ? RunIsolated(r, points + "/scratch")
+    const Measured m = o.isolate ? RunIsolated(r, points + "/scratch", self)
                                  : RunInProcess(r, o.keep_runs ? points + "/runs/" + std::to_string(r.id) : "");
     rows[r.id] = Rows(r, plan, m);
     WriteFileAtomic(PointFile(points, r.id), PointText(plan, rows[r.id]));
@@ -518,6 +525,7 @@ SweepOutcome RunSweep(const SweepPlan& plan, const SweepOptions& o) {
   m["runs_with_rows"] = mine.size();
   m["runs_failed"] = outcome.failed;
   m["resumed"] = outcome.resumed;
+  m["resume_rejected"] = outcome.rejected;
   m["isolate"] = o.isolate;
   m["wall_s"] = outcome.wall_s;
   WriteFileAtomic(o.staging + "/manifest.json", m.dump(2) + "\n");

@@ -69,6 +69,7 @@ struct SweepOptions {
 struct SweepOutcome {
   size_t runs = 0;          // runs of this shard
   size_t resumed = 0;       // of them taken from the points area
+  size_t rejected = 0;      // point files found but not taken (another grid or build, incomplete)
   size_t failed = 0;        // status other than converged
   double wall_s = 0.0;
 };
