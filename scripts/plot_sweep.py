@@ -165,6 +165,12 @@ def plot_axis(plt, d, axis, runs, columns):
                 med.append(m)
                 lo.append(m - min(vals))
                 hi.append(max(vals) - m)
+            # Points with failed runs: a grey × on the axis's floor (counted, not a value).
+            fx = [pos[v] for v, rs in groups.items() if any(not is_ok(r["status"]) for r in rs)]
+            if fx:
+                ax.plot(fx, [0.02] * len(fx), "x", color=FAIL_COLOR, ms=7, mew=1.5, ls="none",
+                        transform=ax.get_xaxis_transform(), clip_on=False,
+                        label="has failed runs" if si == 0 else None)
             if mx:
                 ax.errorbar(mx, med, yerr=[lo, hi], fmt="o-" if numeric else "o", color=color, ms=4, capsize=3,
                             label=label or None)

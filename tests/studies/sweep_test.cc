@@ -122,6 +122,7 @@ TEST(SweepGrid, BadGridsNameTheProblem) {
       {R"({"T_per_p": 2, "axes": [{"T": [100]}]})", "T_per_p"},
       {R"({"base": {"lesion": 3}, "axes": [{"lesion.units": [[0]]}]})", "not an object"},
       {R"({"axes": [{"n": [2], "T": [100]}]})", "one key"},
+      {R"({"axes": [{"joints": [["a,b"]]}]})", "CSV cell"},
   };
   for (const auto& [text, expect] : cases) {
     try {

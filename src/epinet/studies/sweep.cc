@@ -70,6 +70,14 @@ std::string PointLabel(const json& values, const std::vector<std::string>& colum
   return s.empty() ? "(the base)" : s;
 }
 
+bool CellSafe(const json& x) {
+  if (x.is_string()) return x.get<std::string>().find_first_of(",\"\n\r") == std::string::npos;
+  if (!x.is_structured()) return true;
+  for (const auto& [k, v] : x.items())
+    if ((x.is_object() && !CellSafe(json(k))) || !CellSafe(v)) return false;
+  return true;
+}
+
 // The values of one axis entry: a non-empty list, or {"range": [start, stop(, step)]}
 // (integers; stop included when the steps reach it exactly).
 std::vector<json> AxisValues(const json& v, const std::string& key, const std::string& where) {
@@ -77,7 +85,11 @@ std::vector<json> AxisValues(const json& v, const std::string& key, const std::s
   std::vector<json> out;
   if (v.is_array()) {
     if (v.empty()) fail("empty list of values");
-    for (const auto& x : v) out.push_back(x);
+    for (const auto& x : v) {
+      // Every value becomes a CSV cell (SweepCell): no text that would split or quote it.
+      if (!CellSafe(x)) fail("value " + x.dump() + " holds a comma, a quote or a line break, which a CSV cell cannot");
+      out.push_back(x);
+    }
     return out;
   }
   if (!v.is_object() || v.size() != 1 || !v.contains("range"))
@@ -275,8 +287,10 @@ std::string SweepCell(const json& v) {
     for (size_t i = 0; i < v.size(); ++i) s += (i ? ";" : "") + SweepCell(v[i]);
     return s;
   }
+  // An object (e.g. a whole "lesion"): its compact JSON without quotes, ';' for ','.
   std::string s = v.dump();
   std::replace(s.begin(), s.end(), ',', ';');
+  s.erase(std::remove(s.begin(), s.end(), '"'), s.end());
   return s;
 }
 
