@@ -115,6 +115,15 @@ def fits(runs, columns):
                 e = fit_exponent(xs, ys)
                 if e is not None:
                     out.append((axis, label, name, e, len(xs), min(xs), max(xs)))
+            # The peak RSS above that of the smallest point (the program's own baseline), which
+            # is what grows with the problem; the smallest point itself is left out.
+            if rss and all(v is not None for v in rss) and len(xs) > 3:
+                i0 = xs.index(min(xs))
+                pts = [(x, v - rss[i0]) for i, (x, v) in enumerate(zip(xs, rss)) if i != i0]
+                e = fit_exponent([p[0] for p in pts], [p[1] for p in pts])
+                if e is not None:
+                    out.append((axis, label, "peak_rss_above_smallest_kb", e, len(pts), min(p[0] for p in pts),
+                                max(p[0] for p in pts)))
     return out
 
 
@@ -129,6 +138,8 @@ def plot_axis(plt, d, axis, runs, columns):
     fig.suptitle(f"epinet sweep over {axis}: {n_ok}/{len(runs)} runs converged; values over converged runs "
                  f"(median, bar = min–max); failed runs counted, never plotted as data")
     width = 0.8 / max(1, len(series))
+    exps = {(lab, q): e for a, lab, q, e, *_ in fits(runs, columns) if a == axis}
+    fit_text = {2: [], 3: []}
     for si, (label, rows) in enumerate(series):
         color = f"C{si % 10}"
         groups = by_value(rows, axis)
@@ -174,9 +185,19 @@ def plot_axis(plt, d, axis, runs, columns):
             if mx:
                 ax.errorbar(mx, med, yerr=[lo, hi], fmt="o-" if numeric else "o", color=color, ms=4, capsize=3,
                             label=label or None)
+            want = {"s_per_iteration": ["s_per_iteration"], "memory": ["peak_rss_above_smallest_kb", "regression_bytes"]}
+            for fq in want.get(q, []):
+                if (label, fq) in exps:
+                    what = "above the smallest n's" if fq.startswith("peak") else ""
+                    fit_text[qi - 1].append((color, f"{label + ': ' if label else ''}∝ {axis}^{exps[(label, fq)]:.2f} {what}"))
+                    break
             if q == "memory" and mx and si == 0:
                 ax.set_title("peak RSS per run (MB, --isolate)" if all(kinds) else
                              "regression estimate 8(2Tp+4p²) (MB)")
+    for k, lines in fit_text.items():
+        for li, (color, text) in enumerate(lines):
+            axs[k + 1].text(0.03, 0.95 - 0.08 * li, "fit: " + text, transform=axs[k + 1].transAxes, va="top",
+                            fontsize=9, color=color)
     titles = ["runs converged (× failed)"] + [t for _, t, _ in QUANTITIES]
     for i, ax in enumerate(axs):
         if i != 4 or not ax.get_title():
