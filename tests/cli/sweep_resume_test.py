@@ -41,6 +41,14 @@ def main():
         subprocess.run(common + ["--out", ref], check=True)
         ref_csv = open(os.path.join(ref, "runs.csv"), "rb").read()
         total = ref_csv.count(b"\n") - 1
+        # --isolate (each run its own `epinet learn` process): the same runs.csv, and a peak RSS per run.
+        iso = os.path.join(work, "iso")
+        subprocess.run([epinet, "sweep", grid, "--jobs", "2", "--quiet", "--no-plot", "--out", iso, "--isolate"], check=True)
+        if open(os.path.join(iso, "runs.csv"), "rb").read() != ref_csv:
+            failures.append("--isolate gives another runs.csv than the in-process runs")
+        rss = [line.split(",")[-1] for line in open(os.path.join(iso, "timing.csv")).read().split("\n")[1:] if line]
+        if len(rss) != total or not all(v.isdigit() and int(v) > 1000 for v in rss):
+            failures.append(f"--isolate: peak_rss_kb column {rss}")
         points = os.path.join(work, ".out.sweep-points")
         out = os.path.join(work, "out")
         for trial in range(2):

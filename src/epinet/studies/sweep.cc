@@ -165,7 +165,8 @@ double JsonReal(const json& v) {
 
 // One run in its own `epinet learn` process: the same job through its command line, with the
 // child's peak resident set size from wait4.
-Measured RunIsolated(const SweepRun& r, const std::string& scratch, const std::string& self) {
+Measured RunIsolated(const SweepRun& r, const std::string& scratch, const std::string& self,
+                     const std::string& keep_dir) {
   const std::string cfg = scratch + "/" + std::to_string(r.id) + ".json";
   const std::string out = scratch + "/" + std::to_string(r.id) + ".out";
   std::error_code ec;
@@ -192,6 +193,10 @@ Measured RunIsolated(const SweepRun& r, const std::string& scratch, const std::s
     if (f.size() > 2) m.samples += std::stoll(f[2]);
   }
   m.peak_rss_kb = p.max_rss_kb;
+  if (!keep_dir.empty()) {
+    fs::remove_all(keep_dir, ec);
+    fs::rename(out, keep_dir);
+  }
   fs::remove_all(out, ec);
   fs::remove(cfg, ec);
   return m;
@@ -495,8 +500,8 @@ SweepOutcome RunSweep(const SweepPlan& plan, const SweepOptions& o) {
   const std::string self = o.isolate ? fs::read_symlink("/proc/self/exe").string() : "";
   const std::vector<std::string> errors = RunPool(todo.size(), {"sweep", o.jobs, o.progress}, [&](size_t k) {
     const SweepRun& r = plan.runs[todo[k]];
-    const Measured m = o.isolate ? RunIsolated(r, points + "/scratch", self)
-                                 : RunInProcess(r, o.keep_runs ? points + "/runs/" + std::to_string(r.id) : "");
+    const std::string keep = o.keep_runs ? points + "/runs/" + std::to_string(r.id) : "";
+    const Measured m = o.isolate ? RunIsolated(r, points + "/scratch", self, keep) : RunInProcess(r, keep);
     rows[r.id] = Rows(r, plan, m);
     WriteFileAtomic(PointFile(points, r.id), PointText(plan, rows[r.id]));
     return "run " + std::to_string(r.id);
