@@ -113,6 +113,51 @@ TEST(StopRule, StopsExactlyAtTheBoundary) {
   }
 }
 
+// The same rule ends a discount-annealing stage (docs/method.md §5): a tolerance equal to a
+// stage's recorded dH_rel raises γ right after that iteration; the next double below it keeps
+// the stage going.
+TEST(StopRule, AnnealingStageEndsExactlyAtTheBoundary) {
+  int raised = 0;
+  for (PlantKind plant : {PlantKind::kPointMass, PlantKind::kCartPole}) {
+    SCOPED_TRACE(ToString(plant));
+    Config c;
+    c.plant = plant;
+    c.seed = 4;
+    c.W0 = InitialPolicy::kZero;
+    c.strategy.kind = Strategy::kAnneal;
+    c.strategy.recover = false;
+    c.tol = 1e-300;  // no stage ends in 6 iterations
+    c.max_iter = 6;
+    const LearnReport first = RunLearn(Resolve(c));
+    const auto& h = first.learn.history;
+    ASSERT_EQ(h.size(), 6u) << first.learn.message;
+    for (const IterationRecord& r : h) ASSERT_EQ(r.gamma, h[0].gamma) << "one stage only";
+    double best = std::numeric_limits<double>::infinity();
+    int checked = 0;
+    for (int j = 1; j < 5; ++j) {
+      if (!(h[j].dH_rel < best)) continue;
+      best = h[j].dH_rel;
+      c.tol = h[j].dH_rel;
+      const LearnReport at = RunLearn(Resolve(c));
+      if (h[j].gamma < at.problem.settings.gamma) {  // a discount stage: γ is raised next
+        ASSERT_GT(at.learn.history.size(), static_cast<size_t>(j + 1)) << at.learn.message;
+        EXPECT_GT(at.learn.history[j + 1].gamma, h[j].gamma) << "tol = dH_rel of iteration " << j;
+        ++raised;
+      } else {  // already at the target γ (W0 = 0 admissible there): the run ends
+        EXPECT_EQ(at.learn.status, LearnStatus::kConverged) << at.learn.message;
+        EXPECT_EQ(at.learn.iterations, j + 1) << "tol = dH_rel of iteration " << j;
+      }
+      c.tol = std::nextafter(h[j].dH_rel, 0.0);
+      const LearnReport below = RunLearn(Resolve(c));
+      ASSERT_GT(below.learn.history.size(), static_cast<size_t>(j + 1)) << below.learn.message;
+      EXPECT_EQ(below.learn.history[j + 1].gamma, h[j].gamma) << "tol just below dH_rel of iteration " << j;
+      ++checked;
+    }
+    EXPECT_GE(checked, 2);
+  }
+  EXPECT_GE(raised, 2) << "no discount stage was ended by the rule";
+}
+
 // Every key the learner reads, set away from its default in a JSON config, reaches the
 // learner's settings; and the ones with an observable effect show it in the run.
 TEST(LearnerSettings, EveryConfigKeyReachesTheLearner) {
