@@ -289,7 +289,8 @@ def fig_convergence(F, conv):
           "Convergence: relative error of W and of the cost against the episode, per seed. Failed runs "
           f"(grey, dashed, ×; {n_fail_all} in all) are drawn apart and labelled with their status.",
           "Line plots of the relative error of W and of J against episode k, one panel pair per plant and backend; "
-          f"{plural(n_fail_all, 'failed run')} are shown as grey dashed lines with x markers.")
+          f"{plural(n_fail_all, 'failed run')} {'is' if n_fail_all == 1 else 'are'} shown as grey dashed lines with x "
+          "markers.")
 
 
 def fig_heatmaps(F, heat, conv):
@@ -412,7 +413,7 @@ def fig_activity(F, act, wel, conv):
 def fig_trajectories(F, traj, conv):
     plt = F.plt
     bks = backends_of(traj)
-    fig, axes = plt.subplots(1, 3, figsize=(16, 5))
+    fig, axes = plt.subplots(1, 3, figsize=(16, 6.5))
     ls_of = {"learned": "-", "optimal": "--"}
     not_drawn = []
     for bi, b in enumerate(bks):
@@ -451,7 +452,8 @@ def fig_trajectories(F, traj, conv):
         for ax in ([axes[0]] if p == "pointmass" else [axes[1], axes[2]]):
             ax.plot([], [], label=f"learned ({b}): NOT DRAWN — run {what}", **fail_style())
     for ax in axes:
-        ax.legend(loc="best", fontsize=10)
+        # Below the axes: inside, "best" still sat over the tick labels of p(t).
+        ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.14), fontsize=10, frameon=False)
     if not_drawn:
         fig.suptitle(f"Learned and optimal policies from the task's start; {plural(len(not_drawn), 'failed learned run')} "
                      "left out (see legend)", color="firebrick")
@@ -935,13 +937,22 @@ def fig_samples(F, runs):
     bks = sorted({k[1] for k in runs}, key=lambda b: (b != "linear", b))
     fig, axes = plt.subplots(len(bks), 2, figsize=(13, 4.4 * len(bks)), squeeze=False)
     labelled = set()
+    # How many seeds of each (plant, backend, strategy) reach 1e-8: said in the legend, so that
+    # a curve that stalls above the line is not read as a result that got there.
+    reached = defaultdict(lambda: [0, 0])
+    for (p_, b_, st, sd), pts in runs.items():
+        reached[(p_, b_, st)][1] += 1
+        reached[(p_, b_, st)][0] += any(pos(q[1]) is not None and pos(q[1]) <= 1e-8 for q in pts)
     for (p_, b_, st, sd), pts in sorted(runs.items()):
         ax = axes[bks.index(b_)][PLANTS.index(p_)]
         pts = sorted(pts)
-        lab = ("sample reuse (LSPI)" if st == "reuse" else "Algorithm 1") if (p_, b_, st) not in labelled else None
+        k, n = reached[(p_, b_, st)]
+        lab = ((("sample reuse (LSPI)" if st == "reuse" else "Algorithm 1") + f": {k}/{n} seeds reach 1e-8")
+               if (p_, b_, st) not in labelled else None)
         labelled.add((p_, b_, st))
         xy = [(q[0], pos(q[1])) for q in pts if pos(q[1]) is not None]
-        ax.loglog([q[0] for q in xy], [q[1] for q in xy], "-o" if st == "reuse" else "--",
+        # Both solid with markers: dashed lines mean failed runs elsewhere in this report.
+        ax.loglog([q[0] for q in xy], [q[1] for q in xy], "-o" if st == "reuse" else "-s",
                   color="C1" if st == "reuse" else "C0", ms=3, alpha=0.8, label=lab)
     for bi, b_ in enumerate(bks):
         for i, p_ in enumerate(PLANTS):
@@ -1381,7 +1392,15 @@ def meta_rows(manifest):
             ("shard", f"{manifest.get('shard_index', 0) + 1} of {manifest.get('shard_count', 1)}"
              if not manifest.get("merged_from") else f"merged from {len(manifest['merged_from'])} shards")]
     if "wall_s" in manifest:
-        rows.append(("wall time", f"{float(manifest['wall_s']):.1f} s"))
+        # wall_s is the time of the runs alone, measured before the report (and, in the demo,
+        # before the videos) is made: labelled as what it is, not as the command's wall time.
+        if manifest.get("command") == "demo":
+            label = "learning time (the runs; the report and videos take the rest of the demo)"
+        elif manifest.get("runs_resumed"):
+            label = f"compute time of this invocation ({manifest['runs_resumed']} runs taken from the journal)"
+        else:
+            label = "compute time of the runs (before the report)"
+        rows.append((label, f"{float(manifest['wall_s']):.1f} s"))
     if "mujoco_warnings" in manifest:
         rows.append(("MuJoCo warnings", str(manifest["mujoco_warnings"])))
     return rows

@@ -16,6 +16,7 @@ endfunction()
 
 epinet_add_test(test_core_io core/io_test.cc LIBS epinet_core)
 epinet_add_test(test_core_progress core/progress_test.cc LIBS epinet_core)
+epinet_add_test(test_core_journal core/journal_test.cc LIBS epinet_core)
 epinet_add_test(test_lqr known_model/lqr_test.cc LIBS epinet_known_model epinet_learning epinet_setup)
 epinet_add_test(test_models models/linear_model_test.cc LIBS epinet_setup)
 epinet_add_test(test_learner learning/policy_iteration_test.cc LIBS epinet_jobs)
@@ -81,4 +82,11 @@ if(EPINET_TEST_PYTHON)
   add_test(NAME cli.KillLeavesWholeSets
            COMMAND ${EPINET_TEST_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/cli/kill_test.py $<TARGET_FILE:epinet> 12)
   set_tests_properties(cli.KillLeavesWholeSets PROPERTIES TIMEOUT 1200 ENVIRONMENT "EPINET_DATA_DIR=${PROJECT_BINARY_DIR}/share/epinet")
+  add_test(NAME docs.ReadmeMatchesTheProgram
+           COMMAND ${EPINET_TEST_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/docs/readme_test.py $<TARGET_FILE:epinet>
+                   ${PROJECT_SOURCE_DIR}/README.md ${CMAKE_CURRENT_SOURCE_DIR}/data/mjcf/off_axis_pole.xml)
+  set_tests_properties(docs.ReadmeMatchesTheProgram PROPERTIES TIMEOUT 300 ENVIRONMENT "EPINET_DATA_DIR=${PROJECT_BINARY_DIR}/share/epinet")
+  add_test(NAME cli.ReproduceResume
+           COMMAND ${EPINET_TEST_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/cli/resume_test.py $<TARGET_FILE:epinet> 5)
+  set_tests_properties(cli.ReproduceResume PROPERTIES TIMEOUT 600 ENVIRONMENT "EPINET_DATA_DIR=${PROJECT_BINARY_DIR}/share/epinet")
 endif()

@@ -44,7 +44,7 @@ def main():
         ("reproduce", 8, ["reproduce", "--quick", "--only", "threshold", "--backends", "linear", "--no-report",
                           "--jobs", "1", "--shard", "1/2"],
          ["reproduce", "--quick", "--only", "threshold", "--backends", "linear", "--no-report", "--jobs", "1",
-          "--shard", "2/2"]),
+          "--shard", "2/2", "--force"]),
     ]
     if render:
         common = ["render", "--plant", "pointmass", "--policy", os.path.join(work, "pol", "result.json"),

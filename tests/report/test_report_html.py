@@ -135,6 +135,17 @@ def _one_line_error(r, *needles):
         assert n in lines[0], lines[0]
 
 
+def test_time_row_says_what_it_measures():
+    # wall_s is the runs' compute time, measured before the report (and the demo's videos): the
+    # row must not call it the command's wall time.
+    label = lambda m: [k for k, _ in report.meta_rows(m) if "time" in k]
+    assert label({"wall_s": 0.6, "command": "demo"}) == [
+        "learning time (the runs; the report and videos take the rest of the demo)"]
+    assert label({"wall_s": 3.0}) == ["compute time of the runs (before the report)"]
+    assert "12 runs taken from the journal" in label({"wall_s": 3.0, "runs_resumed": 12})[0]
+    assert not any(k == "wall time" for k, _ in report.meta_rows({"wall_s": 1.0}))
+
+
 def test_missing_csv_is_an_error_naming_it(tmp_path):
     d = _copy_fixture(tmp_path)
     os.remove(d / "convergence.csv")

@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <set>
 #include <sstream>
 
 #include <nlohmann/json.hpp>
@@ -179,6 +180,72 @@ TEST_F(Reproduce, QuickRunsEveryExperimentOnMujoco) {
   EXPECT_EQ(full.at("recovery"), 90);  // 3 timings × 3 sizes × 5 seeds × 2 subsets
   EXPECT_EQ(full.at("samples"), 20);
   EXPECT_EQ(full.at("anneal"), 5);
+}
+
+// Every run of every plan has its own journal key: a key shared by two different runs would let
+// a resumed run take one's rows for the other's.
+TEST_F(Reproduce, JournalKeysAreUniqueInEveryPlan) {
+  for (bool quick : {true, false}) {
+    ReproduceOptions o;
+    o.quick = quick;
+    o.backends = {BackendKind::kLinear, BackendKind::kMujoco};
+    std::set<std::string> keys;
+    const std::vector<ExperimentRun> runs = PlanRuns(o);
+    for (const ExperimentRun& r : runs) {
+      EXPECT_TRUE(keys.insert(r.key).second) << r.key;
+      EXPECT_EQ(r.key.rfind(r.experiment + " ", 0), 0u) << r.key;
+    }
+    EXPECT_EQ(keys.size(), runs.size());
+  }
+  // The quick and the full gap study differ, so their keys do.
+  ReproduceOptions q, f;
+  q.quick = true;
+  q.only = f.only = {"gap"};
+  q.backends = f.backends = {BackendKind::kMujoco};
+  EXPECT_NE(PlanRuns(q).at(0).key, PlanRuns(f).at(0).key);
+}
+
+// A run resumed from a journal with some records (one of them damaged) gives the same bytes as an
+// uninterrupted one, and takes the verified records instead of computing them.
+TEST_F(Reproduce, ResumedRunGivesTheSameTables) {
+  const ReproduceStats whole = RunReproduce(Options("whole", {"discount", "lesion_timing"}, 2));
+  EXPECT_EQ(whole.resumed, 0);
+  ReproduceOptions o = Options("resumed", {"discount", "lesion_timing"}, 1);
+  fs::create_directories(o.out);
+  // A journal of a run killed after a few runs: its first five records, the fourth edited and
+  // the fifth cut off.
+  std::istringstream lines(Slurp(dir_ / "whole/journal.jsonl"));
+  std::string text, line;
+  for (int k = 0; k < 5 && std::getline(lines, line); ++k) {
+    if (k == 3) line[line.find("\"tables\"") + 12] ^= 1;
+    text += k == 4 ? line.substr(0, line.size() / 2) : line + "\n";
+  }
+  std::ofstream(fs::path(o.out) / "journal.jsonl", std::ios::binary) << text;
+  const ReproduceStats r = RunReproduce(o);
+  EXPECT_EQ(r.resumed, 3);
+  EXPECT_EQ(r.journal.corrupt, 2u);
+  EXPECT_EQ(r.runs, whole.runs);
+  for (const char* f : {"lesion_timing.csv", "discount.csv", "discount_cost.csv", "journal.jsonl"})
+    EXPECT_EQ(Slurp(dir_ / "whole" / f), Slurp(dir_ / "resumed" / f)) << f;
+  auto strip = [](nlohmann::json m) {
+    for (const char* k : {"wall_s", "runs_resumed", "mujoco_warnings"}) m.erase(k);
+    return m;
+  };
+  const nlohmann::json mw = nlohmann::json::parse(Slurp(dir_ / "whole/manifest.json"));
+  const nlohmann::json mr = nlohmann::json::parse(Slurp(dir_ / "resumed/manifest.json"));
+  EXPECT_EQ(strip(mw), strip(mr));
+  EXPECT_EQ(mr["runs_resumed"], 3);
+  EXPECT_EQ(mw["files"]["discount.csv"], mr["files"]["discount.csv"]);
+
+  // Records of another build (another fingerprint) are not trusted.
+  std::string foreign = Slurp(dir_ / "whole/journal.jsonl");
+  ReproduceOptions o2 = Options("foreign", {"threshold"}, 1);
+  fs::create_directories(o2.out);
+  std::ofstream(fs::path(o2.out) / "journal.jsonl", std::ios::binary)
+      << Journal::RecordLine(PlanRuns(o2).at(0).key, "another build", nlohmann::json::parse(foreign.substr(17, foreign.find('\n') - 17))["value"]);
+  const ReproduceStats r2 = RunReproduce(o2);
+  EXPECT_EQ(r2.resumed, 0);
+  EXPECT_EQ(r2.journal.mismatch, 1u);
 }
 
 TEST_F(Reproduce, UnknownExperimentIsRejected) {

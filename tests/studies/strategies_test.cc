@@ -328,7 +328,10 @@ TEST(Strategies, ConfigKeysRoundTripAndBadValues) {
   Config back = ConfigFromJson(json::parse(SettingsToJson(Resolved(s)).dump()));
   EXPECT_EQ(SettingsToJson(Resolved(back)), SettingsToJson(Resolved(s)));
   Config d;
-  EXPECT_FALSE(SettingsToJson(Resolved(d)).contains("strategy"));  // the paper's config is unchanged
+  // config.json holds every key: the paper's strategy is named, its recovery off by default.
+  EXPECT_EQ(SettingsToJson(Resolved(d))["strategy"], "paper");
+  EXPECT_TRUE(SettingsToJson(Resolved(d))["recover"].is_null());
+  EXPECT_EQ(SettingsToJson(Resolved(d)).size(), ConfigKeys().size());
   EXPECT_TRUE(Settings{}.strategy.recover_enabled() == false);
   auto error = [](const char* text) {
     try {

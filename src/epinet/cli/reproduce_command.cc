@@ -26,7 +26,7 @@ namespace {
 
 struct ReproduceFlags {
   std::string out = "runs/reproduce", only, shard, backends = "linear,mujoco";
-  bool quick = false, no_report = false, video = false, only_given = false, quiet = false;
+  bool quick = false, no_report = false, video = false, only_given = false, quiet = false, resume = false, force = false;
   int jobs = 0;
 };
 
@@ -94,13 +94,35 @@ int DoReproduce(const ReproduceFlags& f) {
 #else
   if (f.video) throw ConfigError("--video needs the rendering library: rebuild with -DEPINET_RENDER=ON");
 #endif
+  if (f.resume && f.force)
+    throw ConfigError("--resume and --force contradict each other (--resume continues the set in --out, --force replaces it)");
   PlanRuns(o);  // validates --only before any work
-  // The whole set (CSVs, manifest, videos, figures, report) is built in a staging directory and
-  // moved into place at the end: the directory holds the old set or the new one.
-  OutputSet set(f.out, "--out");
+  // The whole set (CSVs, manifest, journal, videos, figures, report) is built in a staging
+  // directory, .OUT.partial, and moved into place at the end: the directory holds the old set or
+  // the new one. The staging directory outlives a kill, and --resume continues from its journal
+  // (docs/journal.md). All of this is checked, and the lock taken, before any run starts.
+  OutputSetOptions so;
+  so.resumable = true;
+  so.resume = f.resume;
+  so.force = f.force;
+  so.marker = "manifest.json";
+  so.resume_keeps = {"journal.jsonl"};
+  OutputSet set(f.out, "--out", so);
+  if (set.target_holds_set()) {
+    json m;
+    try {
+      m = ReadJsonFile(set.target() + "/manifest.json");
+    } catch (const std::exception&) {
+    }
+    if (!m.is_object() || !m.contains("runs_total") || !m.contains("experiments") || m.contains("command"))
+      throw ConfigError("--out " + f.out + " holds no epinet reproduce set (its manifest.json is not one); refusing to " +
+                        (f.resume ? "resume" : "replace") + " it");
+    if (f.resume) o.journal_imports.push_back(set.target() + "/journal.jsonl");
+  }
   o.out = set.staging();
   const auto t0 = std::chrono::steady_clock::now();
-  const int n = RunReproduce(o);
+  const ReproduceStats stats = RunReproduce(o);
+  const int n = stats.runs;
   const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 #ifdef EPINET_WITH_RENDER
   if (f.video) RenderVideos(o.out, o.quick, f.quiet);
@@ -111,7 +133,12 @@ int DoReproduce(const ReproduceFlags& f) {
   if (!report_error.empty())
     throw std::runtime_error("the report step failed: " + report_error + " (the CSVs are in " + f.out + "/)");
   if (f.quiet) return 0;
-  std::cout << "epinet reproduce: " << n << " runs in " << s << " s; CSVs in " << f.out << "/\n";
+  std::cout << "epinet reproduce: " << n << " runs";
+  if (f.resume) std::cout << " (" << stats.resumed << " taken from the journal)";
+  std::cout << " in " << s << " s; CSVs in " << f.out << "/\n";
+  if (stats.journal.corrupt || stats.journal.mismatch)
+    std::cout << "  journal: " << stats.journal.corrupt << " damaged record(s) and " << stats.journal.mismatch
+              << " of another build ignored (their runs were computed again)\n";
   if (report) std::cout << "  report: " << f.out << "/report.md, " << f.out << "/report.html\n";
   return 0;
 }
@@ -130,6 +157,9 @@ Subcommand AddReproduceCommand(CLI::App& app) {
   c->add_option("--only", f->only, "comma-separated experiments: " + names)->each([f](const std::string&) { f->only_given = true; });
   c->add_option("--shard", f->shard, "K/N: run the K-th of N disjoint slices (join them with epinet merge)");
   c->add_option("--backends", f->backends, "comma-separated: linear, mujoco (default both)");
+  c->add_flag("--resume", f->resume, "continue an interrupted (or finished) run into --out: runs recorded in its "
+                                     "journal and verified are not computed again (docs/journal.md)");
+  c->add_flag("--force", f->force, "replace the set already in --out (and discard an unfinished run there)");
   c->add_flag("--no-report", f->no_report, "write the CSVs only");
   c->add_flag("--quiet", f->quiet, "no progress (bar or lines) and no summary on success");
   c->add_flag("--video", f->video, "also render videos of learned, learning and lesioned episodes to DIR/videos/ "

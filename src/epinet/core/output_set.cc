@@ -8,6 +8,7 @@
 
 #include <cerrno>
 #include <climits>
+#include <algorithm>
 #include <cstring>
 #include <filesystem>
 #include <stdexcept>
@@ -124,15 +125,52 @@ OutputLock::~OutputLock() { Release(false); }
 
 }  // namespace detail
 
-OutputSet::OutputSet(const std::string& dir, const std::string& what) : lock_(dir, what, /*want_directory=*/true) {
+OutputSet::OutputSet(const std::string& dir, const std::string& what, const OutputSetOptions& options)
+    : lock_(dir, what, /*want_directory=*/true) {
   // We hold the lock: staging or aside directories of this name are left over from killed runs.
   const std::string prefix_staging = "." + lock_.name() + ".staging.", prefix_old = "." + lock_.name() + ".old.";
+  const std::string partial = lock_.parent() + "/." + lock_.name() + ".partial";
+  struct stat st {};
+  const bool partial_exists = options.resumable && ::lstat(partial.c_str(), &st) == 0;
+  if (partial_exists && !S_ISDIR(st.st_mode))
+    throw ConfigError(what + " " + dir + ": " + partial + " exists and is not a directory; remove it");
+  if (!options.marker.empty()) {
+    std::error_code ec;
+    const bool exists = fs::is_directory(lock_.target(), ec);
+    const bool empty = !exists || fs::is_empty(lock_.target(), ec);
+    target_holds_set_ = exists && fs::is_regular_file(lock_.target() + "/" + options.marker, ec);
+    if (exists && !empty && !target_holds_set_)
+      throw ConfigError(what + " " + dir + " exists and holds no epinet output set (no " + options.marker +
+                        "); refusing to replace it (remove it or name another directory)");
+    if (target_holds_set_ && !options.resume && !options.force)
+      throw ConfigError(what + " " + dir + " already holds an output set; pass --resume to continue it or --force to replace it");
+    if (partial_exists && options.resumable && !options.resume && !options.force)
+      throw ConfigError(what + " " + dir + " has an unfinished run (" + partial +
+                        "); pass --resume to continue it or --force to discard it");
+  }
   std::error_code ec;
   for (const auto& e : fs::directory_iterator(lock_.parent(), ec)) {
     const std::string n = e.path().filename().string();
     if (n.rfind(prefix_staging, 0) == 0 || n.rfind(prefix_old, 0) == 0) RemoveTree(e.path().string());
   }
-  staging_ = lock_.parent() + "/" + prefix_staging + std::to_string(::getpid());
+  if (options.resumable && options.resume && partial_exists) {
+    // Only the named files (the journal) are carried over: anything else in it (a table of an
+    // earlier plan, a figure, or the old set itself if a kill fell inside Commit) is removed, so
+    // the committed set holds exactly what this run writes.
+    staging_ = partial;
+    adopted_partial_ = true;
+    std::vector<std::string> drop;
+    for (const auto& e : fs::directory_iterator(staging_, ec)) {
+      const std::string n = e.path().filename().string();
+      if (std::find(options.resume_keeps.begin(), options.resume_keeps.end(), n) == options.resume_keeps.end() ||
+          !e.is_regular_file(ec) || e.is_symlink(ec))
+        drop.push_back(e.path().string());
+    }
+    for (const std::string& d : drop) RemoveTree(d);
+    return;
+  }
+  if (partial_exists) RemoveTree(partial);
+  staging_ = options.resumable ? partial : lock_.parent() + "/" + prefix_staging + std::to_string(::getpid());
   if (::mkdir(staging_.c_str(), 0777) != 0) {
     const int err = errno;
     throw ConfigError("cannot create output directory " + dir + " (" + what + "): " + std::strerror(err));

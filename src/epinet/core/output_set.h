@@ -15,6 +15,13 @@
 // kind (a device node, a file where a directory is wanted), and prove the parent writable by
 // creating the lock file, before any compute. Parents that had to be created are removed
 // again if the run ends without committing.
+//
+// A resumable set (OutputSetOptions::resumable: `reproduce`) stages in `.NAME.partial` instead,
+// a name without the process id that outlives a kill, so that a later run with `resume` adopts
+// the finished part (its journal, docs/journal.md) instead of removing it. Such a command also
+// names a marker file of its sets (`manifest.json`): an existing non-empty DIR without it is
+// refused (it is not a set of this command and would be deleted by the swap), and a DIR that
+// holds a set, or a `.NAME.partial` beside it, is refused unless the run resumes or forces.
 #pragma once
 
 #include <string>
@@ -42,24 +49,37 @@ class OutputLock {
 };
 }  // namespace detail
 
+struct OutputSetOptions {
+  bool resumable = false;  // stage in .NAME.partial, kept when the process dies
+  bool resume = false;     // adopt an existing .NAME.partial; an existing set may be continued
+  bool force = false;      // an existing set is replaced, an existing .NAME.partial discarded
+  std::string marker;      // the file every set of this command holds; empty: no reuse checks
+  std::vector<std::string> resume_keeps;  // files of an adopted .NAME.partial kept (the rest is removed)
+};
+
 class OutputSet {
  public:
-  // Checks `dir`, takes its lock and creates the staging directory.
+  // Checks `dir`, takes its lock and creates (or, resuming, adopts) the staging directory.
   // @throws ConfigError naming `what` (e.g. "--out") and the problem.
-  OutputSet(const std::string& dir, const std::string& what);
+  OutputSet(const std::string& dir, const std::string& what, const OutputSetOptions& options = {});
   ~OutputSet();  // without Commit(): the staging directory is removed, DIR is untouched
   OutputSet(const OutputSet&) = delete;
   OutputSet& operator=(const OutputSet&) = delete;
 
   // Where to write the files of the set (a directory that exists).
   const std::string& staging() const { return staging_; }
+  // The target (absolute) and whether it held a set (its marker) when the lock was taken.
+  const std::string& target() const { return lock_.target(); }
+  bool target_holds_set() const { return target_holds_set_; }
+  // Whether an existing .NAME.partial was adopted (resume).
+  bool adopted_partial() const { return adopted_partial_; }
   // Moves the set into place and releases the lock.  @throws std::runtime_error.
   void Commit();
 
  private:
   detail::OutputLock lock_;
   std::string staging_;
-  bool committed_ = false;
+  bool committed_ = false, target_holds_set_ = false, adopted_partial_ = false;
 };
 
 // A single output file (an MP4, a JSON): checked and locked as above; the file itself is

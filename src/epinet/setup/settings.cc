@@ -85,13 +85,24 @@ const char* ToString(InitialPolicy w) {
   return "unknown";
 }
 
-Config ConfigFromJson(const json& j, Config s) {
-  CheckKeys(j, "config",
-            {"plant", "backend", "n", "dt", "gamma", "T", "sigma2", "seed", "tol", "max_iter", "W0",
-             "lesion", "solver", "divergence_bound", "theta0_max", "physics", "target", "model", "joints",
-             "actuators", "fall_angle", "keyframe", "cost", "initial_spread",
-             // learner strategy (strategy.h)
-             "strategy", "recover", "rollout_length", "gamma0", "batch", "episode_length"});
+const std::vector<std::string>& ConfigKeys() {
+  static const std::vector<std::string> keys = {
+      "plant", "backend", "n", "dt", "gamma", "T", "sigma2", "seed", "tol", "max_iter", "W0",
+      "lesion", "solver", "divergence_bound", "theta0_max", "physics", "target", "model", "joints",
+      "actuators", "fall_angle", "keyframe", "cost", "initial_spread",
+      // learner strategy (strategy.h)
+      "strategy", "recover", "rollout_length", "gamma0", "batch", "episode_length"};
+  return keys;
+}
+
+Config ConfigFromJson(const json& j_in, Config s) {
+  CheckKeys(j_in, "config", {ConfigKeys().begin(), ConfigKeys().end()});
+  // null is "not used by this run" (config.json writes the keys of other plants and backends so):
+  // the key keeps its default. For "lesion" and "recover" null is a value of its own (none, the
+  // strategy's default) and is parsed below.
+  json j = j_in;
+  for (const std::string& k : ConfigKeys())
+    if (k != "lesion" && k != "recover" && j.contains(k) && j[k].is_null()) j.erase(k);
   if (j.contains("plant")) {
     s.plant = ParsePlantKind(GetString(j["plant"], "plant"));
     s.plant_set = true;
@@ -441,6 +452,9 @@ Settings Resolve(const Config& c, const ResolveOptions& options) {
 }
 
 json SettingsToJson(const Settings& s) {
+  // Every key of ConfigKeys(): the resolved value where the run uses it, null (the default when
+  // read back) where it belongs to another plant or backend, so that config.json fed back as
+  // --config gives the same settings and the same config.json.
   json j;
   j["plant"] = ToString(s.plant);
   j["backend"] = ToString(s.backend);
@@ -464,6 +478,9 @@ json SettingsToJson(const Settings& s) {
   j["solver"] = ToString(s.solver);
   j["divergence_bound"] = s.divergence_bound;
   auto vec = [](const Eigen::VectorXd& v) { return std::vector<double>(v.data(), v.data() + v.size()); };
+  for (const char* k : {"keyframe", "cost", "initial_spread", "target", "physics", "theta0_max", "model", "joints",
+                        "actuators", "fall_angle"})
+    j[k] = nullptr;
   if (s.plant == PlantKind::kMjcf) {
     j["keyframe"] = s.keyframe;
     j["cost"] = {{"qpos", vec(s.cost_qpos)}, {"qvel", vec(s.cost_qvel)}, {"x", vec(s.cost_x)}, {"u", vec(s.cost_u)}};
@@ -476,19 +493,15 @@ json SettingsToJson(const Settings& s) {
     const auto& c = s.cartpole;
     j["physics"] = {{"mp", c.mp}, {"l", c.l}, {"I", c.I}, {"M", c.M}, {"bf", c.bf}, {"g", c.g}};
   }
-  if (s.strategy.kind != Strategy::kPaper || s.strategy.recover) {  // "paper" alone: as before
-    j["strategy"] = ToString(s.strategy.kind);
-    j["recover"] = s.strategy.recover ? json(*s.strategy.recover) : json(nullptr);
-    if (s.strategy.kind != Strategy::kReuse) {
-      j["rollout_length"] = s.strategy.anneal.rollout_length;
-      j["gamma0"] = s.strategy.anneal.gamma0;
-    } else {
-      j["batch"] = s.strategy.reuse.batch;
-      j["episode_length"] = s.strategy.reuse.episode_length;
-    }
-  }
+  // The strategy's keys, whichever strategy runs (those of another strategy are its defaults).
+  j["strategy"] = ToString(s.strategy.kind);
+  j["recover"] = s.strategy.recover ? json(*s.strategy.recover) : json(nullptr);
+  j["rollout_length"] = s.strategy.anneal.rollout_length;
+  j["gamma0"] = s.strategy.anneal.gamma0;
+  j["batch"] = s.strategy.reuse.batch;
+  j["episode_length"] = s.strategy.reuse.episode_length;
   if (s.backend == BackendKind::kMujoco) {
-    j["model"] = s.model;
+    j["model"] = s.model.empty() ? json(nullptr) : json(s.model);  // null: the shipped models/PLANT.xml
     j["joints"] = s.joints;
     j["actuators"] = s.actuators;
     if (s.plant != PlantKind::kPointMass) j["fall_angle"] = s.fall_angle_deg;

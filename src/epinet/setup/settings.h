@@ -156,6 +156,8 @@ struct ResolveOptions {
 // Parses a JSON config on top of `base`; every key is optional.
 // @throws ConfigError naming the offending key or value.
 Config ConfigFromJson(const json& j, Config base = {});
+// Every key ConfigFromJson accepts at the top level of a config, in the order of the README's table.
+const std::vector<std::string>& ConfigKeys();
 // Reads and parses FILE.  @throws ConfigError if it is missing or malformed.
 Config ConfigFromFile(const std::string& path, Config base = {});
 // Fills the defaults that depend on other keys (T, sigma2, tol, W0, theta0_max) and checks the

@@ -23,6 +23,7 @@
 #include "epinet/studies/beyond_paper.h"
 #include "epinet/setup/settings.h"
 #include "epinet/core/io.h"
+#include "epinet/core/journal.h"
 #include "epinet/core/strict.h"
 #include "epinet/core/paths.h"
 #include "epinet/core/progress.h"
@@ -283,6 +284,18 @@ TableRows Gap(bool quick) {
   return t;
 }
 
+// The journal key of a run: its experiment and every parameter its result depends on
+// ("robustness cartpole,mujoco before percent=50 seed=1 subset=0"). Keys must differ between
+// runs (a test checks every plan); a seed is given as an integer.
+std::string KeyPart(const std::string& s) { return s; }
+std::string KeyPart(int seed) { return "seed=" + Int(seed); }
+template <class... Parts>
+std::string K(const std::string& experiment, const Parts&... parts) {
+  std::string k = experiment;
+  ((k += " " + KeyPart(parts)), ...);
+  return k;
+}
+
 std::string Eta(double s) {
   char b[32];
   if (s < 90)
@@ -375,31 +388,34 @@ std::vector<ExperimentRun> PlanRuns(const ReproduceOptions& opt) {
   const std::vector<PlantKind> plants = {PlantKind::kPointMass, PlantKind::kCartPole};
   const std::vector<LesionTiming> timings = {LesionTiming::kBefore, LesionTiming::kAtK1, LesionTiming::kAfterConvergence};
   std::vector<ExperimentRun> runs;
-  auto add = [&](const std::string& e, std::function<TableRows()> f) { runs.push_back({e, std::move(f)}); };
+  auto add = [&](const std::string& e, std::string key, std::function<TableRows()> f) {
+    runs.push_back({e, std::move(key), std::move(f)});
+  };
   // The gap study first: it is the longest single run, so the pool starts it early.
   if (selected("gap") && std::find(opt.backends.begin(), opt.backends.end(), BackendKind::kMujoco) != opt.backends.end())
-    add("gap", [q = opt.quick] { return Gap(q); });
+    add("gap", K("gap", "quick=" + Bool(opt.quick)), [q = opt.quick] { return Gap(q); });
   for (const auto& b : opt.backends)
     for (const auto& p : plants) {
       if (selected("convergence"))
-        for (int sd = 1; sd <= seeds; ++sd) add("convergence", [=] { return Convergence(p, b, sd, sd == 1); });
+        for (int sd = 1; sd <= seeds; ++sd) add("convergence", K("convergence", Key(p, b), sd, "detail=" + Bool(sd == 1)), [=] { return Convergence(p, b, sd, sd == 1); });
       if (selected("episode_length"))
         for (double r : {0.5, 0.8, 0.9, 0.95, 0.99, 1.0, 1.01, 1.05, 1.1, 1.25, 1.5, 2.0, 3.0})
-          for (int sd = 1; sd <= seeds; ++sd) add("episode_length", [=] { return EpisodeLength(p, b, r, sd); });
+          for (int sd = 1; sd <= seeds; ++sd) add("episode_length", K("episode_length", Key(p, b), "ratio=" + Num(r), sd), [=] { return EpisodeLength(p, b, r, sd); });
       if (selected("discount"))
         for (double g : {0.3, 0.5, 0.7, 0.8, 0.9, 0.95, 0.97, 0.99, 0.995, 0.999})
-          add("discount", [=] { return Discount(p, b, g); });
+          add("discount", K("discount", Key(p, b), "gamma=" + Num(g)), [=] { return Discount(p, b, g); });
       if (selected("exploration"))
         for (double s2 : {1e-8, 1e-6, 1e-4, 1e-2, 1.0})
-          for (int sd = 1; sd <= seeds; ++sd) add("exploration", [=] { return Exploration(p, b, s2, sd); });
+          for (int sd = 1; sd <= seeds; ++sd) add("exploration", K("exploration", Key(p, b), "sigma2=" + Num(s2), sd), [=] { return Exploration(p, b, s2, sd); });
       if (selected("lesion_timing"))
-        for (LesionTiming tm : timings) add("lesion_timing", [=] { return LesionTimingRun(p, b, tm); });
+        for (LesionTiming tm : timings) add("lesion_timing", K("lesion_timing", Key(p, b), ToString(tm)), [=] { return LesionTimingRun(p, b, tm); });
       if (selected("robustness"))
         for (LesionTiming tm : timings)
           for (int pc = 10; pc <= 90; pc += 10)
             for (int sd = 1; sd <= seeds; ++sd)
               for (int sub = 0; sub < subsets; ++sub)
-                add("robustness", [=] { return Robustness(p, b, tm, pc, sd, sub); });
+                add("robustness", K("robustness", Key(p, b), ToString(tm), "percent=" + Int(pc), sd, "subset=" + Int(sub)),
+                    [=] { return Robustness(p, b, tm, pc, sd, sub); });
       // Beyond the paper. Recovery on MuJoCo anneals through many unstable closed loops (~3 s a
       // run): two unit subsets per seed there keep the full study within its 10-minute budget.
       // The quick run keeps every experiment on both backends, smaller on MuJoCo: one seed, and
@@ -413,28 +429,73 @@ std::vector<ExperimentRun> PlanRuns(const ReproduceOptions& opt) {
           for (int pc : rec_percents)
             for (int sd = 1; sd <= beyond_seeds; ++sd)
               for (int sub = 0; sub < rec_subsets; ++sub)
-                add("recovery", [=] { return Robustness(p, b, tm, pc, sd, sub, true); });
+                add("recovery", K("recovery", Key(p, b), ToString(tm), "percent=" + Int(pc), sd, "subset=" + Int(sub)),
+                    [=] { return Robustness(p, b, tm, pc, sd, sub, true); });
       if (selected("samples"))
         for (Strategy st : {Strategy::kPaper, Strategy::kReuse})
-          for (int sd = 1; sd <= beyond_seeds; ++sd) add("samples", [=] { return Samples(p, b, st, sd); });
+          for (int sd = 1; sd <= beyond_seeds; ++sd) add("samples", K("samples", Key(p, b), ToString(st), sd), [=] { return Samples(p, b, st, sd); });
       if (selected("anneal") && p == PlantKind::kCartPole)
-        for (int sd = 1; sd <= beyond_seeds; ++sd) add("anneal", [=] { return AnnealFromZeroRun(b, sd); });
+        for (int sd = 1; sd <= beyond_seeds; ++sd) add("anneal", K("anneal", ToString(b), sd), [=] { return AnnealFromZeroRun(b, sd); });
     }
   if (selected("threshold"))
     for (PlantKind p : plants)
       for (int n : {2, 4, 6, 8, 10, 12, 16})
-        for (int off : {-1, 0}) add("threshold", [=] { return Threshold(p, n, off); });
+        for (int off : {-1, 0}) add("threshold", K("threshold", ToString(p), "n=" + Int(n), "offset=" + Int(off)), [=] { return Threshold(p, n, off); });
   return runs;
 }
 
-void WriteTables(const ReproduceOptions& opt, const std::vector<std::string>& experiments,
-                 const std::vector<TableRows>& results, const std::vector<size_t>& mine, size_t runs_total,
-                 double wall_s, long mujoco_warnings) {
-  EnsureDirectory(opt.out);
+namespace {
+
+// The CSV text of every table with rows among the runs `which` (run i's rows under id i).
+std::map<std::string, std::string> TableTexts(const std::vector<TableRows>& results, const std::vector<size_t>& which) {
   std::map<std::string, std::ostringstream> tables;
-  for (size_t i : mine)
+  for (size_t i : which)
     for (const auto& [table, rows] : results[i])
       for (const auto& row : rows) tables[table] << i << ',' << row << '\n';
+  std::map<std::string, std::string> text;
+  for (auto& [table, body] : tables) text[table] = body.str();
+  return text;
+}
+
+void WriteTableFile(const std::string& dir, const std::string& table, const std::string& body) {
+  WriteFileAtomic(dir + "/" + table + ".csv", "run," + TableHeaders().at(table) + "\n" + body);
+}
+
+// The journal record of a run and back (docs/journal.md). A record that does not have this
+// form is treated as missing: its run is computed again.
+nlohmann::json RunRecord(const std::string& experiment, const TableRows& rows) {
+  nlohmann::json tables = nlohmann::json::object();
+  for (const auto& [table, r] : rows) tables[table] = r;
+  return {{"experiment", experiment}, {"tables", tables}};
+}
+bool FromRecord(const nlohmann::json& v, const std::string& experiment, TableRows& out) {
+  if (!v.is_object() || v.value("experiment", "") != experiment || !v.contains("tables") || !v["tables"].is_object())
+    return false;
+  TableRows t;
+  for (const auto& [table, rows] : v["tables"].items()) {
+    if (!TableHeaders().count(table) || !rows.is_array()) return false;
+    std::vector<std::string>& dst = t[table];
+    const size_t commas = static_cast<size_t>(std::count(TableHeaders().at(table).begin(), TableHeaders().at(table).end(), ','));
+    for (const auto& r : rows) {
+      if (!r.is_string()) return false;
+      const std::string& line = r.get_ref<const std::string&>();
+      if (line.find('\n') != std::string::npos || static_cast<size_t>(std::count(line.begin(), line.end(), ',')) != commas)
+        return false;
+      dst.push_back(line);
+    }
+  }
+  out = std::move(t);
+  return true;
+}
+
+}  // namespace
+
+std::string ReproduceJournalFingerprint() { return ContentHash("epinet reproduce journal 1|" + version() + "|" + git_commit()); }
+
+void WriteTables(const ReproduceOptions& opt, const std::vector<std::string>& experiments,
+                 const std::vector<TableRows>& results, const std::vector<size_t>& mine, size_t runs_total,
+                 double wall_s, long mujoco_warnings, long runs_resumed) {
+  EnsureDirectory(opt.out);
   json manifest;
   manifest["version"] = version();
   manifest["git_commit"] = git_commit();
@@ -447,14 +508,16 @@ void WriteTables(const ReproduceOptions& opt, const std::vector<std::string>& ex
   manifest["runs_in_shard"] = mine.size();
   std::vector<std::string> written;
   json row_counts = json::object();
-  for (auto& [table, body] : tables) {
-    const std::string text = body.str();
-    WriteFileAtomic(opt.out + "/" + table + ".csv", "run," + TableHeaders().at(table) + "\n" + text);
+  json hashes = json::object();
+  for (const auto& [table, text] : TableTexts(results, mine)) {
+    WriteTableFile(opt.out, table, text);
     written.push_back(table);
     row_counts[table] = std::count(text.begin(), text.end(), '\n');
+    hashes[table + ".csv"] = ContentHash("run," + TableHeaders().at(table) + "\n" + text);
   }
   manifest["tables"] = written;
   manifest["rows"] = row_counts;
+  manifest["files"] = hashes;
   {
     std::set<size_t> with_rows;
     for (size_t i : mine)
@@ -464,10 +527,14 @@ void WriteTables(const ReproduceOptions& opt, const std::vector<std::string>& ex
   }
   manifest["mujoco_warnings"] = mujoco_warnings;
   manifest["wall_s"] = wall_s;
+  if (runs_resumed >= 0) {
+    manifest["runs_resumed"] = runs_resumed;
+    manifest["journal"] = "journal.jsonl";
+  }
   WriteFileAtomic(opt.out + "/manifest.json", manifest.dump(2) + "\n");
 }
 
-int RunReproduce(const ReproduceOptions& opt) {
+ReproduceStats RunReproduce(const ReproduceOptions& opt) {
   const std::vector<ExperimentRun> runs = PlanRuns(opt);
   // Diverging policies (a lesion, a large start) make MuJoCo warn about unstable simulations;
   // the runs detect divergence from the state, so the warnings are counted, not printed.
@@ -478,53 +545,91 @@ int RunReproduce(const ReproduceOptions& opt) {
     if (static_cast<int>(i % opt.shard_count) == opt.shard_index) mine.push_back(i);
   std::vector<TableRows> results(runs.size());
   std::vector<std::string> errors(runs.size());
+
+  // The journal: every finished run's rows, so that a killed run can be resumed (docs/journal.md).
+  EnsureDirectory(opt.out);
+  ReproduceStats stats;
+  Journal journal(opt.out + "/journal.jsonl", ReproduceJournalFingerprint());
+  for (const std::string& other : opt.journal_imports) journal.Import(other);
+  std::vector<size_t> todo;
+  std::map<std::string, size_t> remaining;  // experiment → runs of this shard not yet finished
+  for (size_t i : mine) {
+    const nlohmann::json* rec = journal.Find(runs[i].key);
+    if (rec && FromRecord(*rec, runs[i].experiment, results[i])) {
+      ++stats.resumed;
+      continue;
+    }
+    todo.push_back(i);
+    ++remaining[runs[i].experiment];
+  }
+  stats.journal = journal.counts();
+  std::set<std::string> experiments;
+  for (const auto& r : runs) experiments.insert(r.experiment);
+  std::map<std::string, std::vector<size_t>> runs_of;  // this shard's runs of each experiment
+  for (size_t i : mine) runs_of[runs[i].experiment].push_back(i);
+  std::mutex write_mutex;
+  // An experiment's tables are written into the staging directory as soon as its last run ends.
+  auto write_experiment = [&](const std::string& e) {
+    for (const auto& [table, text] : TableTexts(results, runs_of[e])) WriteTableFile(opt.out, table, text);
+  };
+  for (const auto& [e, idx] : runs_of)
+    if (!remaining.count(e)) write_experiment(e);  // wholly resumed
+
   const int jobs = std::max(1, opt.jobs > 0 ? opt.jobs : static_cast<int>(std::thread::hardware_concurrency()));
   std::atomic<size_t> next{0}, done{0};
   std::mutex print_mutex;
   const auto t0 = std::chrono::steady_clock::now();
   // On a terminal a progress bar; otherwise (a log file, a batch job) a line every tenth.
-  ProgressBar bar("reproduce", static_cast<long long>(mine.size()), "runs", opt.progress);
+  ProgressBar bar("reproduce", static_cast<long long>(todo.size()), "runs", opt.progress);
   size_t last_printed = 0;
   auto report_progress = [&](size_t finished, const std::string& exp) {
     if (!opt.progress) return;
     if (bar.active()) return bar.Update(static_cast<long long>(finished), exp);
     std::lock_guard<std::mutex> lock(print_mutex);
     const double el = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    const double eta = finished ? el / finished * (mine.size() - finished) : 0.0;
-    if (finished != mine.size() && finished - last_printed < std::max<size_t>(1, mine.size() / 10)) return;
+    const double eta = finished ? el / finished * (todo.size() - finished) : 0.0;
+    if (finished != todo.size() && finished - last_printed < std::max<size_t>(1, todo.size() / 10)) return;
     last_printed = finished;
     std::fprintf(stderr, "reproduce: %-15s %zu/%zu runs, %s elapsed, ETA %s   \n", exp.c_str(), finished,
-                 mine.size(), Eta(el).c_str(), Eta(eta).c_str());
+                 todo.size(), Eta(el).c_str(), Eta(eta).c_str());
     std::fflush(stderr);
   };
+  std::atomic<bool> failed{false};
   auto worker = [&] {
     // Runs already fill the cores: one thread per least-squares solve (θ does not change).
     const ScopedLstsqThreads lstsq_threads(jobs > 1 ? 1 : 0);
     for (;;) {
+      if (failed) return;
       const size_t j = next.fetch_add(1);
-      if (j >= mine.size()) return;
-      const size_t i = mine[j];
+      if (j >= todo.size()) return;
+      const size_t i = todo[j];
       try {
         results[i] = runs[i].run();
+        journal.Append(runs[i].key, RunRecord(runs[i].experiment, results[i]));
+        std::lock_guard<std::mutex> lock(write_mutex);
+        if (--remaining[runs[i].experiment] == 0) write_experiment(runs[i].experiment);
       } catch (const std::exception& e) {
         errors[i] = e.what();
+        failed = true;
       }
       report_progress(done.fetch_add(1) + 1, runs[i].experiment);
     }
   };
   std::vector<std::thread> pool;
-  for (int k = 0; k < std::min<int>(jobs, static_cast<int>(mine.size())); ++k) pool.emplace_back(worker);
+  for (int k = 0; k < std::min<int>(jobs, static_cast<int>(todo.size())); ++k) pool.emplace_back(worker);
   for (auto& th : pool) th.join();
   bar.Finish();
-  for (size_t i : mine)
+  for (size_t i : todo)
     if (!errors[i].empty()) throw std::runtime_error("run " + std::to_string(i) + " (" + runs[i].experiment + "): " + errors[i]);
 
-  std::set<std::string> experiments;
-  for (const auto& r : runs) experiments.insert(r.experiment);
+  std::vector<std::string> keys;
+  for (size_t i : mine) keys.push_back(runs[i].key);
+  journal.Compact(keys);  // the finished set's journal: its runs in run order
   WriteTables(opt, {experiments.begin(), experiments.end()}, results, mine, runs.size(),
               std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(),
-              MujocoWarningCount() - warnings_before);
-  return static_cast<int>(mine.size());
+              MujocoWarningCount() - warnings_before, static_cast<long>(stats.resumed));
+  stats.runs = static_cast<int>(mine.size());
+  return stats;
 }
 
 namespace {

@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "epinet/core/journal.h"
 #include "epinet/core/kinds.h"
 
 namespace epinet {
@@ -26,6 +27,15 @@ struct ReproduceOptions {
   int shard_index = 0, shard_count = 1;  // run i belongs to shard (i mod count)
   std::vector<BackendKind> backends = {BackendKind::kLinear};
   bool progress = true;
+  // Journals of earlier runs whose records may be reused besides out/journal.jsonl (resuming
+  // over a finished set: its journal). Records are checked (docs/journal.md).
+  std::vector<std::string> journal_imports;
+};
+
+struct ReproduceStats {
+  int runs = 0;         // runs of this shard
+  int resumed = 0;      // of them, taken from the journal instead of computed
+  Journal::Counts journal;  // records read: accepted, corrupt, of another build
 };
 
 // A table's rows, each a CSV line without the leading run id and newline.
@@ -33,6 +43,7 @@ using TableRows = std::map<std::string, std::vector<std::string>>;
 
 struct ExperimentRun {
   std::string experiment;
+  std::string key;  // the run's journal key: its experiment and parameters, unique in a plan
   std::function<TableRows()> run;
 };
 
@@ -45,8 +56,14 @@ const std::map<std::string, std::string>& TableHeaders();
 std::vector<ExperimentRun> PlanRuns(const ReproduceOptions& opt);
 
 // Executes this shard's runs and writes one CSV per table into opt.out (atomically), plus
-// manifest.json. Returns the number of runs executed.
-int RunReproduce(const ReproduceOptions& opt);
+// manifest.json and journal.jsonl. Each finished run is appended to opt.out/journal.jsonl at
+// once and each experiment's tables are written as soon as its last run ends; runs whose
+// record is found in that journal (or in opt.journal_imports) and verifies are not computed
+// again, so the tables are the same bytes whether or not the run was interrupted.
+ReproduceStats RunReproduce(const ReproduceOptions& opt);
+
+// The fingerprint of this build's reproduce journal records (version and git commit).
+std::string ReproduceJournalFingerprint();
 
 // The convergence experiment's rows of one finished learner run (`backend` is the one it ran
 // on): "convergence", and with `detail` "heatmap", "w_elements", "activity" and
@@ -58,7 +75,7 @@ TableRows ConvergenceTables(const LearnReport& rep, const PlantBackend& backend,
 // opt.out, each atomically: what RunReproduce writes at its end.
 void WriteTables(const ReproduceOptions& opt, const std::vector<std::string>& experiments,
                  const std::vector<TableRows>& results, const std::vector<size_t>& mine, size_t runs_total,
-                 double wall_s, long mujoco_warnings);
+                 double wall_s, long mujoco_warnings, long runs_resumed = -1);
 
 // Joins shard directories into `out`: rows of each table sorted by run id. Every shard is
 // checked first: its manifest's schema, the CSV headers, every row's field count and run id
