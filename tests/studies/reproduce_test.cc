@@ -112,6 +112,14 @@ TEST_F(Reproduce, ResultsDoNotDependOnJobsOrSharding) {
   EXPECT_EQ(m["partial"], true);
   EXPECT_EQ(m["missing_shards"], nlohmann::json::array({2}));
   EXPECT_EQ(nlohmann::json::parse(Slurp(dir_ / "merged/manifest.json"))["partial"], false);
+  {
+    // The merged manifest hashes the merged CSVs (those of the unsharded run) and names no journal.
+    const nlohmann::json mm = nlohmann::json::parse(Slurp(dir_ / "merged/manifest.json"));
+    const nlohmann::json mj = nlohmann::json::parse(Slurp(dir_ / "j1/manifest.json"));
+    EXPECT_EQ(mm["files"], mj["files"]);
+    EXPECT_FALSE(mm.contains("journal"));
+    EXPECT_EQ(mj["files"]["threshold.csv"], ContentHash(Slurp(dir_ / "j1/threshold.csv")));
+  }
   // A shard whose rows do not match its manifest is refused, naming the file.
   std::ofstream(fs::path(s2.out) / "threshold.csv", std::ios::app) << "1,pointmass,2,36,36,0,converged,0\n";
   try {

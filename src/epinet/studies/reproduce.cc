@@ -761,7 +761,7 @@ void MergeShards(const std::vector<std::string>& dirs, const std::string& out, b
   }
   EnsureDirectory(out);
   std::vector<std::string> written;
-  json row_counts = json::object();
+  json row_counts = json::object(), hashes = json::object();
   for (auto& [table, r] : rows) {
     std::stable_sort(r.begin(), r.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
     std::ostringstream body;
@@ -770,8 +770,13 @@ void MergeShards(const std::vector<std::string>& dirs, const std::string& out, b
     WriteFileAtomic(out + "/" + table + ".csv", body.str());
     written.push_back(table);
     row_counts[table] = r.size();
+    hashes[table + ".csv"] = ContentHash(body.str());
   }
   json m = first;
+  // A merged set has no journal of its own (its shards have theirs) and its own file hashes.
+  m.erase("journal");
+  m.erase("runs_resumed");
+  m["files"] = hashes;
   m["shard_index"] = 0;
   m["merged_from"] = dirs;
   m["shard_count"] = 1;
