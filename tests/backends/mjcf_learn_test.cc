@@ -67,7 +67,7 @@ INSTANTIATE_TEST_SUITE_P(Models, MjcfDefaults,
                          ::testing::Values(Case{"off_axis_pole", ""}, Case{"tendon_pointmass", ""},
                                            Case{"cart_two_poles", ""}, Case{"elbow_arm", ""},
                                            Case{"rk4_pendulum", ""}, Case{"flipped_axis", ""},
-                                           Case{"lift", "hover"}),
+                                           Case{"lift", "hover"}, Case{"elbow_acrobot", ""}),
                          [](const auto& info) { return std::string(info.param.model); });
 
 TEST_F(MjcfLearn, DefaultsFollowTheMappedJoints) {
@@ -229,6 +229,8 @@ TEST_F(MjcfCli, BadModelsExitTwoWithOneLineAndWriteNothing) {
   } cases[] = {
       {"--model " + Model("ball_joint"), "not a slide or hinge joint"},
       {"--model " + Model("no_actuator"), "no actuators"},
+      {"--model " + Model("filter_actuator"), "actuator \"lagged\" has an activation state (dyntype filter)"},
+      {"--model " + Model("filter_actuator") + " --actuators direct", "actuator \"lagged\" has an activation state"},
       {"--model " + Model("lift") + " --keyframe nope", "no keyframe named \"nope\""},
       {"--model " + Model("lift"), "no equilibrium near the operating pose"},
       {"--plant mjcf", "needs a model"},

@@ -18,6 +18,7 @@ struct RenderFlags {
   std::string episodes = "policy", lesion, out, frames;
   std::optional<long long> seed;
   bool no_overlays = false, no_skybox = false, quiet = false;
+  CLI::Option* theta0 = nullptr;
 };
 
 int DoRender(RenderFlags& f) {
@@ -28,6 +29,7 @@ int DoRender(RenderFlags& f) {
     job.seed = static_cast<std::uint64_t>(*f.seed);
   }
   job.learning = f.episodes == "learning";
+  job.theta0_set = f.theta0 && f.theta0->count() > 0;
   if (!f.lesion.empty()) job.lesion = render::ParseUnitList(f.lesion);
   job.render.overlays = !f.no_overlays;
   job.render.skybox = !f.no_skybox;
@@ -74,7 +76,10 @@ Subcommand AddRenderCommand(CLI::App& app) {
                 "default: learn first on the linear model");
   c->add_option("--config", f->job.config, "JSON settings for learning first (as epinet learn --config)");
   c->add_option("--seed", f->seed, "random seed when learning first");
-  c->add_option("--theta0", f->job.theta0_deg, "cart-pole start angle in degrees")->capture_default_str();
+  f->theta0 = c->add_option("--theta0", f->job.theta0_deg,
+                            "cart-pole start angle in degrees; plant mjcf: the first mapped hinge's start "
+                            "(default: the task's start scaled to 1 deg / 1 cm)")
+                  ->capture_default_str();
   c->add_option("--episodes", f->episodes,
                 "policy: one episode of the (learned) policy; learning: every learning episode W_0, W_1, ... "
                 "to convergence, back to back, with a title card each")

@@ -3,6 +3,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <optional>
 #include <set>
 #include <sstream>
@@ -22,6 +23,10 @@ namespace epinet::render {
 namespace {
 
 namespace fs = std::filesystem;
+
+// Plant mjcf, default render start: the task's start scaled to these amplitudes (rad, m).
+constexpr double kMjcfRenderHinge = 1.0 * kDeg;
+constexpr double kMjcfRenderSlide = 0.01;
 
 json ReadJson(const std::string& path) { return ReadJsonFile(path); }
 
@@ -279,15 +284,24 @@ RenderJobResult RunRenderJob(const RenderJobSettings& settings) {
   const double duration = job.duration_s > 0 ? job.duration_s : (cart || mjcf ? 8.0 : 10.0);
   const int T = std::max(1, static_cast<int>(std::lround(duration / pr.settings.dt)));
   Eigen::VectorXd Omega0 = TaskInitialState(pr, job.theta0_deg);
-  if (mjcf) {
-    // A visible start: the first mapped hinge at --theta0 (else the first slide at 5 cm) from
-    // the operating pose; the learned policy is the linearisation's, so keep it small.
+  if (mjcf && job.theta0_set) {
+    // --theta0: the first mapped hinge at that angle (else the first slide at 5 cm).
     Omega0.setZero();
     int first = -1;
     for (int i = 0; i < mapping.m() && first < 0; ++i)
       if (rs.mapped_is_hinge[i]) first = i;
     if (first >= 0) Omega0(first) = job.theta0_deg * kDeg;
     else Omega0(0) = 0.05;
+  } else if (mjcf) {
+    // The task check's start (every mapped joint at +initial_spread, docs/method.md §9) scaled
+    // up until its largest hinge is at 1° or its largest slide at 1 cm: visible, and still where
+    // the linearisation the policy was learned on holds.
+    double scale = std::numeric_limits<double>::infinity();
+    for (int i = 0; i < mapping.m(); ++i) {
+      const double s = std::abs(Omega0(i));
+      if (s > 0) scale = std::min(scale, (rs.mapped_is_hinge[i] ? kMjcfRenderHinge : kMjcfRenderSlide) / s);
+    }
+    if (std::isfinite(scale)) Omega0.head(mapping.m()) *= scale;
   }
 
   std::vector<RecordedEpisode> episodes;

@@ -21,6 +21,7 @@ struct RenderJobSettings {
   std::optional<std::uint64_t> seed;
   std::string policy;               // result.json of `epinet learn`; "" = learn first
   double theta0_deg = 5.0;          // cart-pole start angle (the task check's 5°)
+  bool theta0_set = false;          // plant mjcf: --theta0 given (else the scaled task start)
   bool learning = false;            // render every learning episode W_k (title card each)
   std::vector<int> lesion;          // lesioned units (columns of b zeroed)
   // When the lesion happens: "render" (only in the rendered episodes: the policy is used as

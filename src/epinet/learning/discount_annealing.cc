@@ -108,13 +108,34 @@ LearnResult RunDiscountAnnealing(Plant& plant, const CostWeights& cost, const In
   int pending = 0;             // environment steps not yet attributed to a record
   int stages = start_at_target ? 1 : 0, stage_iter = 0, recoveries = 0;
   bool first_choice = true;
+  int adaptive_steps = 0;      // stages whose γ came from the adaptive step
+  int retreats = 0;            // adaptive steps that overshot and were taken again smaller
+  double last_growth = kNaN;   // growth rate of the policy at the last choice of γ
+  double step_fraction = as.bound_step;  // of the adaptive step; halved after each retreat
+  bool stage_adaptive = false;  // the current stage's γ came from the adaptive step ...
+  double stage_from = 0.0;      // ... taken from this γ, at which W is a certified fixed point
 
   // Picks γ for the current W from its measured growth rate (step 1 / 4 of the header).
   auto choose_gamma = [&]() {
     const GrowthEstimate g = MeasureGrowthRate(plant, D, W, as.growth_length, as.growth_rollouts, ps, rng);
     pending += g.steps;
+    last_growth = g.rate;
     double next = DiscountFromGrowth(g.rate, as.margin, target);
     if (first_choice && as.gamma0 > 0) next = std::min(as.gamma0, target);
+    // Adaptive step: the margin rule cannot raise γ when the new policy's growth rate is held
+    // near 1/sqrt(γ) by a mode the discounted optimum barely controls (an open-loop mode with
+    // γ|λ|² just below 1 costs little to leave alone). Then step a fraction of the way to the
+    // admissibility bound 1/g² instead: 1 − sqrt(γ) g halves each such stage.
+    stage_adaptive = false;
+    if (!first_choice && next <= gamma && g.rate > 1.0 && std::isfinite(g.rate)) {
+      const double bound = std::min(target, 1.0 / (g.rate * g.rate));
+      if (bound > gamma) {
+        next = gamma + step_fraction * (bound - gamma);
+        stage_adaptive = true;
+        stage_from = gamma;
+        ++adaptive_steps;
+      }
+    }
     first_choice = false;
     if (certified > gamma) next = std::max(next, std::min(target, gamma + 0.9 * (certified - gamma)));
     next = std::min(next, gamma_cap);
@@ -127,6 +148,18 @@ LearnResult RunDiscountAnnealing(Plant& plant, const CostWeights& cost, const In
   };
   // The policy in use was found inadmissible at γ: anneal again from it (step 3 / recovery).
   auto fall_back = [&]() {
+    if (stage_adaptive && stage_iter == 0) {
+      // The adaptive step overshot (g, measured from finite rollouts, underestimates ρ when a
+      // second mode is close): W is still the fixed point certified at stage_from; retreat there
+      // and step again with half the fraction, below the γ that failed.
+      need_gamma = true;
+      gamma_cap = gamma;
+      gamma = stage_from;
+      step_fraction *= 0.5;
+      stage_adaptive = false;
+      ++retreats;
+      return;
+    }
     need_gamma = true;
     gamma_cap = 0.8 * gamma;
     certified = 0.0;
@@ -143,7 +176,10 @@ LearnResult RunDiscountAnnealing(Plant& plant, const CostWeights& cost, const In
     if (need_gamma) {
       if (stages >= as.max_stages) {
         result.message = "annealing used " + std::to_string(stages) + " discount stages (max_stages) at gamma = " +
-                         Num(gamma) + " without reaching the target " + Num(target);
+                         Num(gamma) + " without reaching the target " + Num(target) +
+                         "; the last policy's growth rate " + Num(last_growth) + " per step admits gamma < " +
+                         Num(last_growth > 1 ? 1.0 / (last_growth * last_growth) : target) + " (" +
+                         std::to_string(adaptive_steps) + " adaptive step(s); docs/method.md §9)";
         break;
       }
       choose_gamma();
@@ -242,6 +278,7 @@ LearnResult RunDiscountAnnealing(Plant& plant, const CostWeights& cost, const In
     finish(rec);
     if (!stop) continue;
     if (!final_phase) {  // stage fixed point: raise γ
+      if (stage_adaptive) step_fraction = std::min(as.bound_step, 2.0 * step_fraction);
       certified = CertifyFromQFunction(H_last, W, cost, gamma).gamma_bound;
       need_gamma = true;
       continue;
@@ -256,7 +293,9 @@ LearnResult RunDiscountAnnealing(Plant& plant, const CostWeights& cost, const In
       result.status = LearnStatus::kConverged;
       result.message = "met the stop rule at gamma = " + Num(target) + " after " + std::to_string(k + 1) +
                        " iterations, " + std::to_string(stages) + " discount stage(s)" +
-                       (recoveries ? ", " + std::to_string(recoveries) + " fall-back(s) to annealing" : "");
+                       (recoveries ? ", " + std::to_string(recoveries) + " fall-back(s) to annealing" : "") +
+                       (adaptive_steps ? ", " + std::to_string(adaptive_steps) + " adaptive step(s)" : "") +
+                       (retreats ? ", " + std::to_string(retreats) + " retreat(s)" : "");
       break;
     }
   }

@@ -14,7 +14,11 @@
 //      failed certificate it lowers γ and continues from the same W;
 //   4. at a stage's fixed point raises γ from the new policy's measured growth rate (and at
 //      least to the data certificate's bound), until γ_target; then continues as
-//      Algorithm 1 (episodes of T steps) to the stop rule.
+//      Algorithm 1 (episodes of T steps) to the stop rule. Where the margin rule would not
+//      raise γ (the discounted optimum leaves an open-loop mode with γ|λ|² just below 1 nearly
+//      alone, so g stays near 1/sqrt(γ)), γ moves half-way to the measured bound 1/g² (the
+//      adaptive step); an adaptive step whose first regression fails retreats to the certified
+//      γ it came from and steps again with half the fraction (docs/method.md §9).
 // Recovery: with `recover` on, an Algorithm-1 episode whose state grows past
 // detect_growth × the size of D, or a regression whose certificate fails, sends the learner
 // back to step 1 from the current W. Everything goes through the Plant interface.
@@ -36,6 +40,9 @@ struct AnnealSettings {
   double margin = 0.95;
   // First discount; 0 = chosen from the growth rate of W0's noise-free rollouts.
   double gamma0 = 0.0;
+  // When the margin rule would not raise γ at a stage's fixed point, γ moves this fraction of
+  // the way to the measured admissibility bound 1/g² instead (the adaptive step).
+  double bound_step = 0.5;
   int max_stages = 40;       // γ stages before giving up (status max_iter)
   int growth_rollouts = 4;   // noise-free rollouts from D per growth-rate measurement
   int growth_length = 60;    // their length (each stops early once ‖Ω‖ has grown 1e6-fold)

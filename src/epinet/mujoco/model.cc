@@ -198,6 +198,20 @@ JointMapping ResolveMapping(const mjModel* m, const std::vector<std::string>& jo
                       JoinNames(m, mjOBJ_ACTUATOR, m->nu) + "); choose them with --actuators");
   if (map.m() == 0) throw ConfigError("the model has no joints");
   if (map.a() == 0) throw ConfigError("the model has no actuators");
+  // The plant state is (qpos, qvel) of the mapped joints plus the network (docs/method.md §1):
+  // an actuator with its own activation state (dyntype integrator, filter, muscle or user; any
+  // actuator, mapped or not, since its activation evolves either way) would be a hidden state.
+  for (int a = 0; a < m->nu; ++a) {
+    const int dyn = m->actuator_dyntype[a];
+    if (dyn == mjDYN_NONE) continue;
+    const char* kind = dyn == mjDYN_INTEGRATOR ? "integrator"
+                       : dyn == mjDYN_FILTER   ? "filter"
+                       : dyn == mjDYN_MUSCLE   ? "muscle"
+                                               : "user";
+    throw ConfigError("actuator \"" + MujocoName(m, mjOBJ_ACTUATOR, a) + "\" has an activation state (dyntype " +
+                      kind + "), which the plant state (qpos, qvel and the network) does not carry; give it " +
+                      "dyntype none (e.g. a motor or position actuator without a filter)");
+  }
   for (int j : map.joints) {
     const int type = m->jnt_type[j];
     if (type != mjJNT_SLIDE && type != mjJNT_HINGE)

@@ -40,6 +40,14 @@ std::vector<int> JointsOfType(const mjModel* m, int type, std::vector<int>* ids 
   return adr;
 }
 
+// A geom the default scene options draw: groups 0–2 and not fully transparent.
+bool GeomVisible(const mjModel* m, int g) {
+  if (m->geom_group[g] < 0 || m->geom_group[g] > 2) return false;
+  const int mat = m->geom_matid[g];
+  const float alpha = mat >= 0 ? m->mat_rgba[4 * mat + 3] : m->geom_rgba[4 * g + 3];
+  return alpha > 0.0f;
+}
+
 }  // namespace
 
 
@@ -95,9 +103,36 @@ EpisodeRenderer::EpisodeRenderer(const mjModel* model, PlantKind kind, const Ren
     if (site >= 0) m_->site_rgba[4 * site + 3] = 0.0f;
   }
 
+  if (kind == PlantKind::kMjcf) {
+    // A user's model need not bring lights or geoms (docs/method.md §9, Rendering): without a
+    // light of its own it is lit by the headlight, raised to dm_control's levels; a moving body
+    // with mass but no drawn geom is shown as its equivalent-inertia box.
+    if (m_->nlight == 0) {
+      m_->vis.headlight.active = 1;
+      for (int k = 0; k < 3; ++k) {
+        m_->vis.headlight.ambient[k] = std::max(m_->vis.headlight.ambient[k], 0.4f);
+        m_->vis.headlight.diffuse[k] = std::max(m_->vis.headlight.diffuse[k], 0.8f);
+      }
+    }
+    std::vector<char> seen(m_->nbody, 0);
+    for (int g = 0; g < m_->ngeom; ++g)
+      if (GeomVisible(m_, g)) seen[m_->geom_bodyid[g]] = 1;
+    for (int b = 1; b < m_->nbody; ++b) {
+      if (seen[b] || m_->body_weldid[b] == 0 || !(m_->body_mass[b] > 0)) continue;
+      const mjtNum* I = m_->body_inertia + 3 * b;
+      const double mass = m_->body_mass[b];
+      Eigen::Vector3d half;
+      for (int k = 0; k < 3; ++k)
+        half(k) = 0.5 * std::sqrt(std::max(0.0, 6.0 * (I[(k + 1) % 3] + I[(k + 2) % 3] - I[k]) / mass));
+      half = half.cwiseMax(0.01);  // a point mass still shows
+      unseen_bodies_.push_back(b);
+      unseen_half_.push_back(half);
+    }
+  }
+
   mjv_defaultOption(&opt_);
   mjv_defaultScene(&scn_);
-  mjv_makeScene(m_, &scn_, m_->ngeom + kMaxPathSegments + 64);
+  mjv_makeScene(m_, &scn_, m_->ngeom + m_->nbody + kMaxPathSegments + 64);
   scn_.flags[mjRND_SHADOW] = s.shadows ? 1 : 0;
   scn_.flags[mjRND_REFLECTION] = s.reflections ? 1 : 0;
   scn_.flags[mjRND_SKYBOX] = s.skybox ? 1 : 0;
@@ -188,6 +223,13 @@ void EpisodeRenderer::FrameEpisodes(const std::vector<RecordedEpisode>& episodes
       lo = lo.cwiseMin((p.array() - r).matrix());
       hi = hi.cwiseMax((p.array() + r).matrix());
     }
+    for (size_t u = 0; u < unseen_bodies_.size(); ++u) {
+      const int b = unseen_bodies_[u];
+      const Eigen::Vector3d p(d_->xipos[3 * b], d_->xipos[3 * b + 1], d_->xipos[3 * b + 2]);
+      const double r = unseen_half_[u].norm();
+      lo = lo.cwiseMin((p.array() - r).matrix());
+      hi = hi.cwiseMax((p.array() + r).matrix());
+    }
   };
   extend(Eigen::Map<const Eigen::VectorXd>(m_->qpos0, m_->nq));
   for (const RecordedEpisode& ep : episodes) {
@@ -231,6 +273,20 @@ void EpisodeRenderer::FrameEpisodes(const std::vector<RecordedEpisode>& episodes
 
 void EpisodeRenderer::UpdateScene() {
   mjv_updateScene(m_, d_, &opt_, nullptr, &cam_, mjCAT_ALL, &scn_);
+  if (!unseen_bodies_.empty()) AddInertiaBoxes();
+}
+
+void EpisodeRenderer::AddInertiaBoxes() {
+  static const float rgba[4] = {0.85f, 0.55f, 0.25f, 1.0f};
+  for (size_t u = 0; u < unseen_bodies_.size() && scn_.ngeom < scn_.maxgeom; ++u) {
+    const int b = unseen_bodies_[u];
+    const mjtNum size[3] = {unseen_half_[u](0), unseen_half_[u](1), unseen_half_[u](2)};
+    mjvGeom* g = &scn_.geoms[scn_.ngeom++];
+    mjv_initGeom(g, mjGEOM_BOX, size, d_->xipos + 3 * b, d_->ximat + 9 * b, rgba);
+    g->category = mjCAT_DYNAMIC;
+    g->objtype = mjOBJ_BODY;
+    g->objid = b;
+  }
 }
 
 void EpisodeRenderer::AddPointMassDecor(const RecordedEpisode& ep, size_t i) {

@@ -110,6 +110,11 @@ class EpisodeRenderer {
   size_t path_frames_ = 0;
   std::vector<Eigen::Vector3d> path_;
   std::vector<size_t> path_keep_;  // indices of the thinned path
+  // Plant mjcf: moving bodies with mass but no geom the scene draws, shown as their
+  // equivalent-inertia boxes (half sizes per body), as MuJoCo's inertia visualisation does.
+  std::vector<int> unseen_bodies_;
+  std::vector<Eigen::Vector3d> unseen_half_;
+  void AddInertiaBoxes();
 };
 
 // max_t max_i |x_i(t)| over the episode, or 1 if the network never moves.
