@@ -11,6 +11,7 @@ a grey × in the basin chart, and its θ(t) is dashed and ends in a red ×; a ba
 the end of the θ0 grid is written "≥ x".
 """
 import json
+import math
 import os
 import sys
 
@@ -133,6 +134,45 @@ def plot(plt, d):
     save_figure(plt, fig, d, "gap")
 
 
+def plot_mjcf(plt, d):
+    """`epinet gap --plant mjcf`: W* of the model's linearisation from a grid of perturbations of
+    one joint, run on MuJoCo and on the linearisation (docs/method.md §9)."""
+    with open(os.path.join(d, "gap.json"), encoding="utf-8") as f:
+        info = json.load(f)
+    unit = info.get("unit", "deg")
+    col = "delta_" + unit
+    rows = read_csv(os.path.join(d, "gap.csv"), f"{col}:f,plant,returned:b,final_rel:f,max_abs_dev_{unit}:f,limit_steps:i")
+    fig, axes = plt.subplots(1, 2, figsize=(13, 4.8))
+    colors = {"mujoco": "tab:blue", "linearised": "tab:orange"}
+    for plant in ("mujoco", "linearised"):
+        pts = [r for r in rows if r["plant"] == plant]
+        ok = [r for r in pts if r["returned"]]
+        lost = [r for r in pts if not r["returned"]]
+        b = info.get("basin", {}).get(plant)
+        label = "%s (returns up to %s %s)" % (plant, "%g" % b if b is not None else "?", unit)
+        y = 1.0 if plant == "mujoco" else 0.0
+        axes[0].plot([r[col] for r in ok], [y] * len(ok), "o", color=colors[plant], ms=4, label=label)
+        axes[0].plot([r[col] for r in lost], [y] * len(lost), "x", color=FAIL_COLOR, ms=6)
+        fin = [r for r in pts if math.isfinite(r["max_abs_dev_" + unit])]  # a diverged run has inf
+        axes[1].semilogy([r[col] for r in fin], [max(abs(r["max_abs_dev_" + unit]), 1e-300) for r in fin], "o-",
+                         ms=3, color=colors[plant], label=plant)
+        fin_lost = [r for r in lost if math.isfinite(r["max_abs_dev_" + unit])]
+        axes[1].plot([r[col] for r in fin_lost], [max(abs(r["max_abs_dev_" + unit]), 1e-300) for r in fin_lost], "x",
+                     color=FAIL_COLOR, ms=6)
+    axes[0].set_yticks([0, 1], ["linearised", "MuJoCo"])
+    axes[0].set_ylim(-0.6, 1.6)
+    axes[0].set_xlabel("initial perturbation of %s (%s)" % (info.get("joint", "?"), unit))
+    axes[0].set_title("returned to the operating point (dots) or lost (×)")
+    axes[0].legend(fontsize=9, loc="upper right")
+    axes[1].set_xlabel("initial perturbation of %s (%s)" % (info.get("joint", "?"), unit))
+    axes[1].set_ylabel("max |deviation| of a mapped joint (%s)" % unit)
+    axes[1].set_title("largest deviation over the run (× lost)")
+    axes[1].legend(fontsize=9)
+    fig.suptitle("%s: W* of MuJoCo's linearisation on MuJoCo and on the linearisation" %
+                 os.path.basename(str(info.get("model", "model"))))
+    save_figure(plt, fig, d, "gap")
+
+
 def main(d):
     plt = style()
     if plt is None:
@@ -140,7 +180,10 @@ def main(d):
               "gap.csv/gap.json were written, gap.png was not" % sys.executable, file=sys.stderr)
         return 3
     try:
-        plot(plt, d)
+        if os.path.exists(os.path.join(d, "gap_trajectories.csv")):
+            plot(plt, d)
+        else:
+            plot_mjcf(plt, d)
     except ReportError as e:
         print(f"plot_gap.py: error: {e}", file=sys.stderr)
         return 1

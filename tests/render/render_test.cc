@@ -165,6 +165,38 @@ TEST(render, RowsAreTopDown) {
   EXPECT_LT(row_mean(0), row_mean(img.height - 1));
 }
 
+// A generic model with neither lights nor geoms (tests/data/mjcf/off_axis_pole.xml: inertials
+// only) is drawn as its bodies' inertia boxes under the raised headlight (docs/method.md §9):
+// the scene is not black, the pole box is lit (bright) pixels, and it moves with the hinge.
+TEST(render, GenericModelWithoutLightsOrGeomsIsVisibleAndFramed) {
+  ModelPtr m = LoadFixture("mjcf/off_axis_pole.xml");
+  ASSERT_TRUE(m);
+  ASSERT_EQ(m->nlight, 0);
+  ASSERT_EQ(m->ngeom, 0);
+  RenderSettings s = Small(96, 72);
+  s.mapped_qpos_adr = {0, 1};
+  s.mapped_names = {"slider", "hinge"};
+  s.mapped_is_hinge = {false, true};
+  s.mapped_origin = Eigen::Vector2d::Zero();
+  EpisodeRenderer r(m.get(), PlantKind::kMjcf, s);
+  const Image up = r.RenderScene(Eigen::Vector2d(0.0, 0.0));
+  // The boxes sit in the middle of the frame: count bright pixels there and at the edges.
+  auto bright = [](const Image& img, int x0, int x1) {
+    int n = 0;
+    for (int y = 0; y < img.height; ++y)
+      for (int x = x0; x < x1; ++x) {
+        const std::uint8_t* p = img.row(y) + 3 * x;
+        if (p[0] + p[1] + p[2] > 150) ++n;
+      }
+    return n;
+  };
+  const int w = up.width;
+  EXPECT_GT(bright(up, w / 3, 2 * w / 3), up.height * w / 3 / 100);  // > 1 % of the middle third lit (measured 50 of 2304)
+  EXPECT_EQ(bright(up, 0, w / 10) + bright(up, w - w / 10, w), 0);  // framed: nothing at the sides
+  const Image tilted = r.RenderScene(Eigen::Vector2d(0.0, 0.3));
+  EXPECT_GT(MeanAbsDifference(up, tilted), 0.5);
+}
+
 TEST(render, LesionedUnitsAreDrawnApart) {
   // The same frame with and without a lesion: the network bars (the bottom ~22 % of the frame)
   // of lesioned units are drawn grey, so the bar panel differs (the info text at the top names

@@ -72,8 +72,10 @@ int DoGap(const GapFlags& f) {
     OutputSet set(out, "--out");
     const MjcfGapResult r = RunMjcfGap(s, f.mjcf);
     WriteMjcfGapOutputs(set.staging(), r);
+    const std::string note = f.no_plot ? std::string() : PlotGap(set.staging());  // gap.png: scripts/plot_gap.py
     set.Commit();
     if (!f.quiet) std::cout << MjcfGapSummary(r) << "  output     " << out << "/\n";
+    if (!note.empty()) std::cerr << "epinet gap: " << note << "\n";
     return 0;
   }
   s.plant = ParsePlantKind(f.plant);

@@ -302,6 +302,25 @@ RenderJobResult RunRenderJob(const RenderJobSettings& settings) {
       if (s > 0) scale = std::min(scale, (rs.mapped_is_hinge[i] ? kMjcfRenderHinge : kMjcfRenderSlide) / s);
     }
     if (std::isfinite(scale)) Omega0.head(mapping.m()) *= scale;
+    // Shrink it by 4 at a time (at most 6 times) while the noise-free closed loop from it clamps
+    // a control or meets a joint limit within the episode: tight ctrlranges (dm_control's
+    // acrobot) end the small-signal region sooner.
+    plant.SetLesion({});
+    Eigen::VectorXd O, u;
+    for (int tries = 0; tries < 6; ++tries) {
+      const LimitCounts before = plant.limit_counts();
+      plant.Reset(Omega0);
+      O = Omega0;
+      bool finite = true;
+      for (int t = 0; t < T && finite; ++t) {
+        u = src.W * O;
+        O = plant.Step(u);
+        finite = O.allFinite();
+      }
+      const LimitCounts after = plant.limit_counts();
+      if (finite && after.ctrl_clamped == before.ctrl_clamped && after.joint_limit == before.joint_limit) break;
+      Omega0 *= 0.25;
+    }
   }
 
   std::vector<RecordedEpisode> episodes;

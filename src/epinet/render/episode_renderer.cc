@@ -246,7 +246,17 @@ void EpisodeRenderer::FrameEpisodes(const std::vector<RecordedEpisode>& episodes
   if (!(lo.array() <= hi.array()).all()) lo = hi = Eigen::Vector3d::Zero();
 
   const Eigen::Vector3d center = 0.5 * (lo + hi);
-  const Eigen::Vector3d half = (0.5 * (hi - lo)).cwiseMax(0.25);
+  // The paper plants: at least 0.25 m each way. A generic model: at least twice its largest
+  // moving part, so a small body that moves little (a 1 cm ball) still fills the view.
+  double floor = 0.25;
+  if (kind_ == PlantKind::kMjcf) {
+    floor = 0.0;
+    for (int g = 0; g < m_->ngeom; ++g)
+      if (m_->body_weldid[m_->geom_bodyid[g]] != 0 && m_->geom_type[g] != mjGEOM_PLANE) floor = std::max(floor, 2.0 * m_->geom_rbound[g]);
+    for (const Eigen::Vector3d& h : unseen_half_) floor = std::max(floor, 2.0 * h.norm());
+    if (!(floor > 0)) floor = 0.25;
+  }
+  const Eigen::Vector3d half = (0.5 * (hi - lo)).cwiseMax(floor);
   const double tan_half = std::tan(0.5 * m_->vis.global.fovy * M_PI / 180.0);
   const double aspect = double(settings_.width) / settings_.height;
   // Cart-pole: side view along +y (x to the right, z up). Point mass: top view (x right, y up).
