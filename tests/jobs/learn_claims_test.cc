@@ -246,5 +246,24 @@ TEST(Reuse, LesionAtALaterEpisodeLearnsTheLesionedOptimum) {
   }
 }
 
+// The same after convergence: the intact plant's transitions are dropped when the lesion comes.
+TEST(Reuse, LesionAfterConvergenceLearnsTheLesionedOptimum) {
+  Config c;
+  c.plant = PlantKind::kPointMass;
+  c.seed = 2;
+  c.strategy.kind = Strategy::kReuse;
+  c.lesion = LesionSchedule{{0, 4, 7}, 0, true};
+  const LearnReport rep = RunLearn(Resolve(c));
+  ASSERT_EQ(rep.learn.status, LearnStatus::kConverged) << rep.learn.message;
+  ASSERT_GT(rep.learn.lesion_episode, 0);
+  const AugmentedSystem sys = rep.problem.PaperSystem({0, 4, 7});
+  const Eigen::MatrixXd W_lesioned = DiscountedDare(sys.A, sys.B, rep.problem.cost.Q, rep.problem.cost.R, c.gamma).W;
+  EXPECT_LE(RelFro(rep.learn.W, W_lesioned), 1e-8);
+  EXPECT_TRUE(rep.task.success);
+  // Every H after the lesion is the lesioned plant's Q-function of its W, not a blend.
+  for (size_t i = 0; i < rep.learn.history.size(); ++i)
+    if (rep.learn.history[i].k > rep.learn.lesion_episode) EXPECT_LT(rep.metrics[i].H_eval_err, 1e-8) << "k = " << i;
+}
+
 }  // namespace
 }  // namespace epinet
