@@ -7,7 +7,11 @@
 #include <unistd.h>
 
 #include <cerrno>
+#include <cstdio>
 #include <cstring>
+
+#include "epinet/core/error.h"
+#include "epinet/core/paths.h"
 
 extern char** environ;
 
@@ -69,6 +73,23 @@ std::string LastLine(const std::string& output) {
   const size_t nl = output.rfind('\n', end);
   const size_t begin = nl == std::string::npos ? 0 : nl + 1;
   return output.substr(begin, end + 1 - begin);
+}
+
+std::string RunScript(const std::string& name, const std::string& dir) {
+  std::string script;
+  try {
+    script = ScriptFile(name);
+  } catch (const ConfigError& e) {
+    return e.what();
+  }
+  const ProcessResult r = RunProcess({PythonInterpreter(), script, dir}, /*capture=*/true);
+  if (!r.started) return r.error + " (./setup.sh installs Python 3)";
+  if (r.exit_code != 0) {
+    const std::string last = LastLine(r.output);
+    return last.empty() ? "scripts/" + name + " exited with status " + std::to_string(r.exit_code) : last;
+  }
+  std::fputs(r.output.c_str(), stderr);
+  return "";
 }
 
 }  // namespace epinet

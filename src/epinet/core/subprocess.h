@@ -22,4 +22,9 @@ ProcessResult RunProcess(const std::vector<std::string>& argv, bool capture);
 // The last non-empty line of a program's output (for a one-line error message).
 std::string LastLine(const std::string& output);
 
+// Runs the shipped script scripts/NAME (core/paths.h: ScriptFile, PythonInterpreter) on `dir`.
+// Returns "" on success (its output, e.g. a warning that matplotlib is missing, is passed on to
+// stderr), else one line saying why it could not run or failed.
+std::string RunScript(const std::string& name, const std::string& dir);
+
 }  // namespace epinet

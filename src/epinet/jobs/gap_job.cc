@@ -267,17 +267,8 @@ void WriteGapOutputs(const std::string& dir, const GapResult& r) {
 }
 
 std::string PlotGap(const std::string& dir) {
-  std::string script;
-  try {
-    script = ScriptFile("plot_gap.py");
-  } catch (const ConfigError& e) {
-    return std::string(e.what()) + ": gap.png not made (the CSV/JSON are written)";
-  }
-  const ProcessResult r = RunProcess({PythonInterpreter(), script, dir}, /*capture=*/true);
-  if (!r.started) return r.error + ": gap.png not made (the CSV/JSON are written)";
-  if (r.exit_code == 0) return "";
-  const std::string last = LastLine(r.output);
-  return last.empty() ? "plot_gap.py failed" : last;
+  const std::string e = RunScript("plot_gap.py", dir);
+  return e.empty() ? e : e + ": gap.png not made (the CSV/JSON are written)";
 }
 
 std::string GapSummary(const GapResult& r) {

@@ -784,21 +784,6 @@ json MergeShards(const std::vector<std::string>& dirs, const std::string& out, b
   return m;
 }
 
-std::string MakeReport(const std::string& dir) {
-  std::string script;
-  try {
-    script = ScriptFile("report.py");
-  } catch (const ConfigError& e) {
-    return e.what();
-  }
-  const ProcessResult r = RunProcess({PythonInterpreter(), script, dir}, /*capture=*/true);
-  if (!r.started) return r.error + " (./setup.sh installs Python 3)";
-  if (r.exit_code != 0) {
-    const std::string last = LastLine(r.output);
-    return last.empty() ? "scripts/report.py exited with status " + std::to_string(r.exit_code) : last;
-  }
-  std::cerr << r.output;  // its warnings (e.g. no matplotlib: a report without figures)
-  return "";
-}
+std::string MakeReport(const std::string& dir) { return RunScript("report.py", dir); }
 
 }  // namespace epinet

@@ -623,22 +623,7 @@ void WriteSweepSummary(const std::string& dir) {
   WriteFileAtomic(dir + "/summary.csv", out.str());
 }
 
-std::string MakeSweepFigures(const std::string& dir) {
-  std::string script;
-  try {
-    script = ScriptFile("plot_sweep.py");
-  } catch (const ConfigError& e) {
-    return e.what();
-  }
-  const ProcessResult r = RunProcess({PythonInterpreter(), script, dir}, /*capture=*/true);
-  if (!r.started) return r.error + " (./setup.sh installs Python 3)";
-  if (r.exit_code != 0) {
-    const std::string last = LastLine(r.output);
-    return last.empty() ? "scripts/plot_sweep.py exited with status " + std::to_string(r.exit_code) : last;
-  }
-  std::fprintf(stderr, "%s", r.output.c_str());  // its warnings (no matplotlib: no figures)
-  return "";
-}
+std::string MakeSweepFigures(const std::string& dir) { return RunScript("plot_sweep.py", dir); }
 
 std::string SweepDryRun(const SweepPlan& plan, int shard_index, int shard_count, int jobs) {
   size_t mine = 0;
