@@ -32,7 +32,8 @@ using Clock = std::chrono::steady_clock;
 int PaperT(int n) { return n == 10 ? 500 : 2 * FeatureCount(2 * 2 + n + n); }
 
 double SolveFlops(double T, double p, LstsqSolver used) {
-  return used == LstsqSolver::kCSNE ? T * p * p + p * p * p / 3 : 2 * T * p * p - 2 * p * p * p / 3;
+  return used == LstsqSolver::kCSNE || used == LstsqSolver::kMixed ? T * p * p + p * p * p / 3
+                                                                     : 2 * T * p * p - 2 * p * p * p / 3;
 }
 
 void BM_PolicyIteration(benchmark::State& state) {
@@ -60,13 +61,21 @@ void BM_PolicyIteration(benchmark::State& state) {
   lstsq.Reserve(s.T, s.feature_count(), solver);
   data.Phi.setZero(s.T, s.feature_count());
   data.y.setZero(s.T);
-  double err = 0.0, solve_s = 1e300, cond = 0.0;
+  double err = 0.0, solve_s = 1e300, cond = 0.0, gram_s = 1e300, factor_s = 1e300, refine_s = 1e300;
+  double episode_s = 1e300;
+  int corrections = 0;
   LstsqSolver used = solver;
   auto iteration = [&] {
+    const auto te = Clock::now();
     CollectEpisode(*plant, pr.cost, pr.D, W, ps, rng, data);
     const auto t0 = Clock::now();
+    episode_s = std::min(episode_s, std::chrono::duration<double>(t0 - te).count());
     const LstsqResult& ls = lstsq.Solve(data.Phi, data.y, solver);
     solve_s = std::min(solve_s, std::chrono::duration<double>(Clock::now() - t0).count());
+    gram_s = std::min(gram_s, lstsq.diagnostics().gram_s);
+    factor_s = std::min(factor_s, lstsq.diagnostics().factor_s);
+    refine_s = std::min(refine_s, lstsq.diagnostics().solve_s);
+    corrections = lstsq.diagnostics().corrections;
     const Eigen::MatrixXd H = UnpackSymmetric(ls.theta, s.state_dim() + n);
     const Eigen::MatrixXd W_next = GreedyPolicy(H, n);
     benchmark::DoNotOptimize(W_next.data());
@@ -77,7 +86,7 @@ void BM_PolicyIteration(benchmark::State& state) {
   const auto t_first = Clock::now();
   iteration();
   const double first_s = std::chrono::duration<double>(Clock::now() - t_first).count();
-  solve_s = 1e300;
+  solve_s = gram_s = factor_s = refine_s = episode_s = 1e300;
   for (auto _ : state) iteration();
   state.counters["T"] = s.T;
   state.counters["p"] = s.feature_count();
@@ -87,17 +96,25 @@ void BM_PolicyIteration(benchmark::State& state) {
   state.counters["GFLOPs"] = SolveFlops(s.T, s.feature_count(), used) / solve_s / 1e9;
   state.counters["cond"] = cond;
   state.counters["used_csne"] = used == LstsqSolver::kCSNE ? 1 : 0;
+  state.counters["used_mixed"] = used == LstsqSolver::kMixed ? 1 : 0;
+  state.counters["corrections"] = corrections;
+  // Phases of a Gram-matrix solve (minima): Gram matrix (with the equilibration), Cholesky, the
+  // solves and corrections.
+  state.counters["episode_ms"] = episode_s * 1e3;  // the episode and its features
+  state.counters["gram_ms"] = gram_s * 1e3;
+  state.counters["factor_ms"] = factor_s * 1e3;
+  state.counters["refine_ms"] = refine_s * 1e3;
   state.counters["threads"] = lstsq.threads();
   state.SetLabel(ToString(solver));
 }
 constexpr long kAuto = static_cast<long>(LstsqSolver::kAuto), kQR = static_cast<long>(LstsqSolver::kQR),
                kColPiv = static_cast<long>(LstsqSolver::kColPivQR), kNormal = static_cast<long>(LstsqSolver::kNormal),
-               kCholQR2 = static_cast<long>(LstsqSolver::kCholQR2);
+               kCholQR2 = static_cast<long>(LstsqSolver::kCholQR2), kCSNE = static_cast<long>(LstsqSolver::kCSNE);
 BENCHMARK(BM_PolicyIteration)
-    ->ArgsProduct({{10, 20}, {kAuto, kQR, kColPiv, kNormal, kCholQR2}})
+    ->ArgsProduct({{10, 20}, {kAuto, kQR, kCSNE, kColPiv, kNormal, kCholQR2}})
     ->Unit(benchmark::kMillisecond)->UseRealTime();
-BENCHMARK(BM_PolicyIteration)->ArgsProduct({{30}, {kAuto, kQR}})->Unit(benchmark::kMillisecond)->Iterations(3)->UseRealTime();
-BENCHMARK(BM_PolicyIteration)->Args({40, kAuto})->Unit(benchmark::kMillisecond)->Iterations(3)->UseRealTime();
+BENCHMARK(BM_PolicyIteration)->ArgsProduct({{30}, {kAuto, kQR, kCSNE}})->Unit(benchmark::kMillisecond)->Iterations(3)->UseRealTime();
+BENCHMARK(BM_PolicyIteration)->ArgsProduct({{40}, {kAuto, kCSNE}})->Unit(benchmark::kMillisecond)->Iterations(3)->UseRealTime();
 BENCHMARK(BM_PolicyIteration)->Args({40, kQR})->Unit(benchmark::kMillisecond)->Iterations(1)->UseRealTime();
 
 // C = A B at 2000 × 2000 with Eigen, the columns of C split over `threads` std::threads: the

@@ -2,7 +2,8 @@
 # bench/run.sh [BUILD_DIR] — the learner's per-iteration benchmark side by side with the
 # NumPy/SciPy peer (bench/peer.py), in one run. Prints, at n = 10, 20, 30, 40 (point mass,
 # T = 500 at n = 10, else 2p):
-#   * epinet's whole policy iteration with `auto` and with `qr` (bench_learner), its first
+#   * epinet's whole policy iteration with `auto` (mixed precision from p = 512 on), `csne` (the
+#     double Gram matrix) and `qr` (bench_learner), the phases of the solve, its first
 #     iteration against the later ones, the solve alone and its GFLOP/s against the machine's
 #     measured DGEMM rate (the better of Eigen on 2 threads and numpy.matmul on OpenBLAS);
 #   * SciPy's solve alone, qr_multiply + solve_triangular and lstsq(gelsy), on Debian's OpenBLAS,
@@ -52,11 +53,14 @@ print("DGEMM 2000x2000 GFLOP/s: Eigen " + ", ".join(f"{t} thread(s) {g:.1f}" for
       f"; numpy.matmul (OpenBLAS) {info['dgemm_gflops']:.1f}; machine rate used below: {dgemm:.1f}")
 print()
 print("one policy iteration, point mass (ms; ratios = peer solve time / epinet auto whole iteration)")
-hdr = (f"{'n':>3}{'T':>6}{'p':>6} | {'auto':>8}{'first/x':>8}{'solve':>8}{'GF/s':>7}{'%DGEMM':>7}{'qr':>9} |"
-       f"{'qr_mult':>9}{'gelsy':>9}{'x qr_m':>7}{'x gelsy':>8} | {'H_err auto':>10}{'qr':>9}{'qr_mult':>9}{'gelsy':>9}")
+hdr = (f"{'n':>3}{'T':>6}{'p':>6} | {'auto':>8}{'used':>6}{'first/x':>8}{'solve':>8}{'GF/s':>7}{'%DGEMM':>7}"
+       f"{'csne':>9}{'qr':>9} |{'qr_mult':>9}{'gelsy':>9}{'x qr_m':>7}{'x gelsy':>8} |"
+       f" {'H_err auto':>10}{'csne':>9}{'qr':>9}{'qr_mult':>9}{'gelsy':>9}")
 print(hdr)
+used_name = lambda b: "mixed" if b["used_mixed"] else ("csne" if b["used_csne"] else "qr")
+phases = []
 for n in sorted({k[0] for k in pi}):
-    a, q = pi.get((n, "auto")), pi.get((n, "qr"))
+    a, c, q = pi.get((n, "auto")), pi.get((n, "csne")), pi.get((n, "qr"))
     if a is None:
         continue
     qm, gy = peer.get((n, "qr_multiply")), peer.get((n, "gelsy"))
@@ -64,15 +68,22 @@ for n in sorted({k[0] for k in pi}):
     f = lambda d: f"{d['seconds'] * 1e3:>9.1f}" if d else f"{'-':>9}"
     r = lambda d, w: f"{d['seconds'] * 1e3 / t:>{w}.2f}" if d else f"{'-':>{w}}"
     e = lambda d, k="H_eval_err": f"{d[k]:>9.1e}" if d else f"{'-':>9}"
-    print(f"{n:>3}{int(a['T']):>6}{int(a['p']):>6} | {t:>8.1f}{a['first_ms'] / t:>8.2f}{a['solve_ms']:>8.1f}"
-          f"{a['GFLOPs']:>7.1f}{100 * a['GFLOPs'] / dgemm:>6.0f}%{ms(q) if q else float('nan'):>9.1f} |"
-          f"{f(qm)}{f(gy)}{r(qm, 7)}{r(gy, 8)} | {a['H_eval_err']:>10.1e}{e(q)}{e(qm)}{e(gy)}")
-    if not a["used_csne"]:
-        print(f"    (n = {n}: auto fell back to qr)")
+    print(f"{n:>3}{int(a['T']):>6}{int(a['p']):>6} | {t:>8.1f}{used_name(a):>6}{a['first_ms'] / t:>8.2f}{a['solve_ms']:>8.1f}"
+          f"{a['GFLOPs']:>7.1f}{100 * a['GFLOPs'] / dgemm:>6.0f}%{ms(c) if c else float('nan'):>9.1f}"
+          f"{ms(q) if q else float('nan'):>9.1f} |"
+          f"{f(qm)}{f(gy)}{r(qm, 7)}{r(gy, 8)} | {a['H_eval_err']:>10.1e}{e(c)}{e(q)}{e(qm)}{e(gy)}")
+    for b in (a, c):
+        if b is not None:
+            phases.append(f"n={n} {b['label']} ({used_name(b)}): episode {b['episode_ms']:.1f}, Gram {b['gram_ms']:.1f}, "
+                          f"Cholesky {b['factor_ms']:.1f}, refinement {b['refine_ms']:.1f} ms "
+                          f"({int(b['corrections'])} corrections), cond {b['cond']:.0f}")
+print("phases (minima, ms; Gram includes the equilibration and, for mixed, the conversion to float):")
+for line in phases:
+    print("  " + line)
 for n in sorted({k[0] for k in peer if k[1] == "numpy_lstsq"}):
     d = peer[(n, "numpy_lstsq")]
     print(f"numpy.linalg.lstsq whole iteration n = {n}: {d['seconds'] * 1e3:.1f} ms, H_eval_err {d['H_eval_err']:.1e}")
-other = sorted(k for k in pi if k[1] not in ("auto", "qr"))
+other = sorted(k for k in pi if k[1] not in ("auto", "qr", "csne"))
 if other:
     print("other solvers (whole iteration ms, H_eval_err): " +
           "; ".join(f"n={n} {s} {ms(pi[(n, s)]):.1f} {pi[(n, s)]['H_eval_err']:.0e}" for n, s in other))

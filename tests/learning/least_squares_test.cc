@@ -112,7 +112,10 @@ struct Regression {
   MatrixXd H_W;
   int N = 0;
 };
-Regression MakeRegression(PlantKind plant, int n, double sigma2 = 0.01, int T = 0, std::uint64_t seed = 1) {
+// half_optimal: the episode under W = W*/2 instead of W0 (the benchmark's regression, better
+// conditioned than the learner's first one from W0 = 0).
+Regression MakeRegression(PlantKind plant, int n, double sigma2 = 0.01, int T = 0, std::uint64_t seed = 1,
+                          bool half_optimal = false) {
   Config c;
   c.plant = plant;
   c.n = n;
@@ -129,15 +132,17 @@ Regression MakeRegression(PlantKind plant, int n, double sigma2 = 0.01, int T = 
   ps.T = s.T;
   ps.sigma2 = s.sigma2;
   ps.gamma = s.gamma;
+  const Eigen::MatrixXd W =
+      half_optimal ? Eigen::MatrixXd(0.5 * DiscountedDare(sys.A, sys.B, pr.cost.Q, pr.cost.R, s.gamma).W) : pr.W0;
   EpisodeData data;
-  CollectEpisode(*lin, pr.cost, pr.D, pr.W0, ps, rng, data);
+  CollectEpisode(*lin, pr.cost, pr.D, W, ps, rng, data);
   EXPECT_EQ(data.status, LearnStatus::kConverged);
   Regression r;
   r.Phi = data.Phi;
   r.y = data.y;
   r.N = s.state_dim() + n;
   r.H_W = QFunction(sys.A, sys.B, pr.cost.Q, pr.cost.R,
-                    PolicyValue(sys.A, sys.B, pr.cost.Q, pr.cost.R, pr.W0, s.gamma), s.gamma);
+                    PolicyValue(sys.A, sys.B, pr.cost.Q, pr.cost.R, W, s.gamma), s.gamma);
   return r;
 }
 double HEvalErr(const VectorXd& theta, const Regression& r) {
@@ -154,6 +159,10 @@ const Regression& CartPole10() {
 }
 const Regression& PointMass20() {
   static const Regression r = MakeRegression(PlantKind::kPointMass, 20);
+  return r;
+}
+const Regression& PointMass20Half() {
+  static const Regression r = MakeRegression(PlantKind::kPointMass, 20, 0.01, 0, 1, /*half_optimal=*/true);
   return r;
 }
 
@@ -199,8 +208,9 @@ VectorXd Oracle(const MatrixXd& Phi, const VectorXd& y) {
   return (x.array() / d.array()).matrix().cast<double>();
 }
 
-const LstsqSolver kAll[] = {LstsqSolver::kAuto, LstsqSolver::kQR,      LstsqSolver::kColPivQR,
-                            LstsqSolver::kCSNE, LstsqSolver::kCholQR2, LstsqSolver::kNormal};
+const LstsqSolver kAll[] = {LstsqSolver::kAuto,    LstsqSolver::kQR,     LstsqSolver::kColPivQR,
+                            LstsqSolver::kCSNE,    LstsqSolver::kCholQR2, LstsqSolver::kNormal,
+                            LstsqSolver::kMixed};
 
 // CollectEpisode assembles Φ column by column; it is bit for bit the matrix of the rows
 // BellmanFeatures(z_t, z'_t) (docs/method.md §2).
@@ -321,9 +331,13 @@ TEST(LstsqAccuracy, EverySolverAgainstTheOracleWellAndBadlyScaled) {
     EXPECT_LT(rw.cond_estimate, 1e4);
     EXPECT_LT(rb.cond_estimate, 10 * rw.cond_estimate);
     EXPECT_GT(rb.cond_estimate, 0.1 * rw.cond_estimate);
-    if (solver == LstsqSolver::kAuto) {
+    if (solver == LstsqSolver::kAuto) {  // p = 120 < mixed_min_unknowns
       EXPECT_EQ(rw.used, LstsqSolver::kCSNE);
       EXPECT_EQ(rb.used, LstsqSolver::kCSNE);
+    }
+    if (solver == LstsqSolver::kMixed) {
+      EXPECT_EQ(rw.used, LstsqSolver::kMixed);
+      EXPECT_EQ(rb.used, LstsqSolver::kMixed);
     }
   }
 }
@@ -367,6 +381,47 @@ TEST(LstsqFallback, IllConditionedPhiFallsBackToQR) {
   EXPECT_TRUE(a == ok.Phi) << "the semi-normal path only reads Φ";
 }
 
+// The mixed-precision path contracts by ≈ c u₃₂ κ² per correction: at κ = 1e4…1e5 it cannot
+// converge (or its float factor breaks down), `auto` and `mixed` say so and continue on the
+// double Gram matrix, whose result is as accurate as Householder QR. Below, κ = 30 stays mixed
+// and is as accurate as QR too.
+TEST(LstsqFallback, MixedPrecisionLeavesForTheDoubleGramMatrix) {
+  const int T = 400, p = 100;
+  for (double kappa : {1e4, 1e5 / 2}) {
+    const Synthetic s = MakeSynthetic(T, p, kappa, 6.0, 11);
+    const VectorXd x = Oracle(s.Phi, s.y);
+    for (LstsqSolver solver : {LstsqSolver::kAuto, LstsqSolver::kMixed}) {
+      SCOPED_TRACE(std::string(ToString(solver)) + " κ = " + std::to_string(kappa));
+      LstsqOptions o;
+      o.mixed_min_unknowns = 0;  // auto tries the mixed path at any size
+      LeastSquares ls(o);
+      MatrixXd a = s.Phi, b = s.Phi;
+      const LstsqResult res = ls.Solve(a, s.y, solver);
+      const std::string why = ls.diagnostics().mixed_fallback;
+      EXPECT_EQ(res.used, LstsqSolver::kCSNE);
+      EXPECT_NE(why, "");
+      EXPECT_STREQ(ls.diagnostics().fallback, "");
+      EXPECT_TRUE(res.full_rank);
+      EXPECT_EQ(res.rank, p);
+      const LstsqResult qr = ls.Solve(b, s.y, LstsqSolver::kQR);
+      EXPECT_LT(RelErr(res.theta, x), std::max(10 * RelErr(qr.theta, x), 1e-13));
+      EXPECT_TRUE(a == s.Phi) << "the Gram-matrix paths only read Φ";
+    }
+  }
+  const Synthetic s = MakeSynthetic(T, p, 30.0, 6.0, 11);
+  const VectorXd x = Oracle(s.Phi, s.y);
+  LstsqOptions o;
+  o.mixed_min_unknowns = 0;
+  LeastSquares ls(o);
+  MatrixXd a = s.Phi, b = s.Phi;
+  const LstsqResult res = ls.Solve(a, s.y, LstsqSolver::kAuto);
+  EXPECT_EQ(res.used, LstsqSolver::kMixed);
+  EXPECT_STREQ(ls.diagnostics().mixed_fallback, "");
+  EXPECT_GE(ls.diagnostics().corrections, 2);
+  const LstsqResult qr = ls.Solve(b, s.y, LstsqSolver::kQR);
+  EXPECT_LT(RelErr(res.theta, x), std::max(10 * RelErr(qr.theta, x), 1e-14));
+}
+
 // Exploration σ² = 0 with T ≥ p: the inputs are a linear function of the state, Φ is rank
 // deficient, every solver says so and the learner stops with `rank_deficient`.
 TEST(LstsqRank, ZeroExplorationIsRankDeficient) {
@@ -406,7 +461,7 @@ TEST(LstsqRank, NonFiniteDataIsNotFullRank) {
 // whole learner run gives the same bits under ScopedLstsqThreads(1) and (2).
 TEST(LstsqThreads, ResultDoesNotDependOnTheThreadCount) {
   const Regression& r = PointMass20();
-  for (LstsqSolver solver : {LstsqSolver::kAuto, LstsqSolver::kCSNE, LstsqSolver::kCholQR2}) {
+  for (LstsqSolver solver : {LstsqSolver::kAuto, LstsqSolver::kCSNE, LstsqSolver::kCholQR2, LstsqSolver::kMixed}) {
     VectorXd first;
     for (int threads : {1, 2, 3}) {
       LstsqOptions o;
@@ -457,10 +512,44 @@ TEST(LstsqAccuracy, AutoMatchesQROnPaperProblems) {
     MatrixXd a = c.r->Phi, b = c.r->Phi;
     const VectorXd qr = ls.Solve(a, c.r->y, LstsqSolver::kQR).theta;
     const LstsqResult& au = ls.Solve(b, c.r->y, LstsqSolver::kAuto);
+    // p = 300 stays on the double Gram matrix (LstsqOptions::mixed_min_unknowns); at p = 990
+    // the first regression from W0 = 0 is too ill-conditioned for the float factor and falls
+    // back to the double one (next test: the mixed path kept).
     EXPECT_EQ(au.used, LstsqSolver::kCSNE);
+    if (c.r->Phi.cols() >= 512) EXPECT_STRNE(ls.diagnostics().mixed_fallback, "");
     EXPECT_LT(RelErr(au.theta, qr), 2e-12);  // measured 1e-13…8e-13
     EXPECT_LT(HEvalErr(au.theta, *c.r), c.h_tol);
     EXPECT_LT(HEvalErr(qr, *c.r), c.h_tol);
+  }
+}
+
+// The benchmark's n = 20 regression (W = W*/2): `auto` keeps the mixed-precision result, which
+// is as close to the oracle and to H_W as Householder QR's, bit-identical for 1, 2 and 3 threads.
+TEST(LstsqAccuracy, MixedPrecisionOnTheBenchmarkRegression) {
+  const Regression& r = PointMass20Half();
+  const VectorXd x = Oracle(r.Phi, r.y);
+  MatrixXd b = r.Phi;
+  const VectorXd qr = LeastSquares().Solve(b, r.y, LstsqSolver::kQR).theta;
+  VectorXd first;
+  for (int threads : {1, 2, 3}) {
+    LstsqOptions o;
+    o.threads = threads;
+    LeastSquares ls(o);
+    MatrixXd a = r.Phi;
+    const LstsqResult& au = ls.Solve(a, r.y, LstsqSolver::kAuto);
+    ASSERT_EQ(au.used, LstsqSolver::kMixed) << ls.diagnostics().mixed_fallback;
+    EXPECT_TRUE(au.full_rank);
+    EXPECT_EQ(au.rank, r.Phi.cols());
+    EXPECT_GE(ls.diagnostics().corrections, 2);
+    EXPECT_LE(ls.diagnostics().correction, 1e-12);
+    EXPECT_TRUE(a == r.Phi) << "the mixed path only reads Φ";
+    EXPECT_LT(RelErr(au.theta, x), std::max(2 * RelErr(qr, x), 1e-14));
+    EXPECT_LT(HEvalErr(au.theta, r), std::max(2 * HEvalErr(qr, r), 1e-13));
+    if (threads == 1) {
+      first = au.theta;
+    } else {
+      EXPECT_TRUE(SameBits(au.theta, first)) << "threads " << threads;
+    }
   }
 }
 

@@ -71,7 +71,7 @@ TEST(Config, BadInputIsNamed) {
   EXPECT_NE(ErrorOf({{"sigma2", -1}}).find("sigma2"), std::string::npos);
   EXPECT_NE(ErrorOf({{"solver", "svd"}}).find("unknown solver"), std::string::npos);
   EXPECT_NE(ErrorOf({{"solver", "svd"}}).find("config key \"solver\": unknown solver \"svd\" (expected one of auto, qr, "
-                                             "colpiv_qr, csne, cholqr2, normal)"),
+                                             "colpiv_qr, csne, cholqr2, normal, mixed)"),
             std::string::npos);
   EXPECT_EQ(Resolve(ConfigFromJson({{"solver", "cholqr2"}})).solver, LstsqSolver::kCholQR2);
   EXPECT_EQ(Resolve(Config{}).solver, LstsqSolver::kAuto);

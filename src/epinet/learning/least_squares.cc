@@ -7,6 +7,7 @@
 #include <condition_variable>
 #include <cstdint>
 #include <cstdlib>
+#include <cstdio>
 #include <exception>
 #include <limits>
 #include <mutex>
@@ -23,6 +24,7 @@ const char* ToString(LstsqSolver s) {
     case LstsqSolver::kCSNE: return "csne";
     case LstsqSolver::kCholQR2: return "cholqr2";
     case LstsqSolver::kNormal: return "normal";
+    case LstsqSolver::kMixed: return "mixed";
   }
   return "unknown";
 }
@@ -34,10 +36,11 @@ LstsqSolver ParseLstsqSolver(const std::string& name) {
   if (name == "csne") return LstsqSolver::kCSNE;
   if (name == "cholqr2") return LstsqSolver::kCholQR2;
   if (name == "normal") return LstsqSolver::kNormal;
+  if (name == "mixed") return LstsqSolver::kMixed;
   throw std::invalid_argument("unknown solver \"" + name + "\" (expected one of " + LstsqSolverNames() + ")");
 }
 
-const char* LstsqSolverNames() { return "auto, qr, colpiv_qr, csne, cholqr2, normal"; }
+const char* LstsqSolverNames() { return "auto, qr, colpiv_qr, csne, cholqr2, normal, mixed"; }
 
 namespace {
 thread_local int t_default_threads = 0;  // ScopedLstsqThreads
@@ -165,6 +168,8 @@ namespace {
 
 using Eigen::Index;
 using Eigen::MatrixXd;
+using Eigen::MatrixXf;
+using Eigen::VectorXf;
 using Eigen::VectorXd;
 using lstsq_internal::TaskTeam;
 using lstsq_internal::Tile;
@@ -284,8 +289,9 @@ void Residual(const MatrixXd& Phi, const VectorXd& theta, const VectorXd& y, Vec
   });
 }
 
-// Lower triangle of G = XᵀX (X: T × p).
-void GramLower(const MatrixXd& X, MatrixXd& G, std::vector<Tile>& tiles, TaskTeam* team) {
+// Lower triangle of G = XᵀX (X: T × p), in X's precision.
+template <class Mat>
+void GramLower(const Mat& X, Mat& G, std::vector<Tile>& tiles, TaskTeam* team) {
   tiles.clear();
   AppendLowerTiles(0, X.cols(), tiles);
   SortTiles(tiles);
@@ -295,6 +301,58 @@ void GramLower(const MatrixXd& X, MatrixXd& G, std::vector<Tile>& tiles, TaskTea
         X.middleCols(t.r0, t.rows).transpose() * X.middleCols(t.c0, t.cols);
   });
 }
+
+// The mixed-precision method's first pass over Φ, one column at a time (column chunks): the
+// equilibration D = diag(‖φ_j‖) (the rule of LeastSquares::Equilibrate), A_f = fl₃₂(Φ D⁻¹) and
+// s = D⁻¹ Φᵀ y in double. Each column is read from memory once (it stays in L1/L2 for the
+// three uses).
+void EquilibrateToFloat(const MatrixXd& Phi, const VectorXd& y, VectorXd& inv_d, MatrixXf& Af,
+                        VectorXd& s, TaskTeam* team) {
+  if (!LargePass(Phi)) team = nullptr;
+  const Index p = Phi.cols(), nc = ChunkCount(p, kMinColChunk);
+  ParallelFor(team, nc, [&](Index i) {
+    for (Index j = ChunkBegin(p, nc, i), e = ChunkBegin(p, nc, i + 1); j < e; ++j) {
+      const auto col = Phi.col(j);
+      const double d = col.norm();
+      const double inv = (d > 0.0 && std::isfinite(d)) ? 1.0 / d : 1.0;
+      inv_d(j) = inv;
+      Af.col(j) = (col * inv).cast<float>();
+      s(j) = col.dot(y) * inv;
+    }
+  });
+}
+
+// Row blocks of the fused pass: about 256 KiB of Φ each (a multiple of 8 rows), so that a block
+// read for r_b = y_b − Φ_b v is still in L2 for Φ_bᵀ r_b.
+Index FusedBlockRows(Index p) {
+  const Index rows = (std::max<Index>(Index{32768} / std::max<Index>(p, 1), 8) / 8) * 8;
+  return std::min<Index>(rows, 512);
+}
+
+// s = Φᵀ(y − Φ v) in one pass over Φ: row chunks (a layout that depends on T only), each a run
+// of row blocks accumulated in order into its own column of `partial`; the chunks' sums are
+// added in chunk order.
+void FusedNormalResidual(const MatrixXd& Phi, const VectorXd& v, const VectorXd& y, VectorXd& r,
+                         MatrixXd& partial, VectorXd& s, TaskTeam* team) {
+  if (!LargePass(Phi)) team = nullptr;
+  const Index T = Phi.rows(), nc = partial.cols(), m = FusedBlockRows(Phi.cols());
+  ParallelFor(team, nc, [&](Index i) {
+    auto acc = partial.col(i);
+    acc.setZero();
+    for (Index b = ChunkBegin(T, nc, i), e = ChunkBegin(T, nc, i + 1); b < e; b += m) {
+      const Index rows = std::min(m, e - b);
+      auto rb = r.segment(b, rows);
+      rb = y.segment(b, rows);
+      rb.noalias() -= Phi.middleRows(b, rows) * v;
+      acc.noalias() += Phi.middleRows(b, rows).transpose() * rb;
+    }
+  });
+  s = partial.col(0);
+  for (Index i = 1; i < nc; ++i) s += partial.col(i);
+}
+
+// Chunks of the fused pass for T rows.
+Index FusedChunkCount(Index T) { return ChunkCount(T, 64); }
 
 // X := X L⁻ᵀ (row chunks), L lower triangular (the leading n × n block of `L`).
 template <class LType, class XType>
@@ -310,10 +368,11 @@ void SolveRightLowerTransposed(const LType& L, XType&& X, TaskTeam* team) {
 // In-place lower Cholesky of the n × n diagonal block of G at (off, off), right-looking and
 // recursive: L11 = chol(G11), L21 = G21 L11⁻ᵀ, G22 −= L21 L21ᵀ, L22 = chol(G22). Returns −1, or
 // the index (relative to off) of the first pivot that is not positive.
-Index CholeskyRecursive(MatrixXd& G, Index off, Index n, std::vector<Tile>& tiles, TaskTeam* team) {
+template <class Mat>
+Index CholeskyRecursive(Mat& G, Index off, Index n, std::vector<Tile>& tiles, TaskTeam* team) {
   if (n <= kCholeskyLeaf) {
     auto block = G.block(off, off, n, n);
-    return Eigen::internal::llt_inplace<double, Eigen::Lower>::blocked(block);
+    return Eigen::internal::llt_inplace<typename Mat::Scalar, Eigen::Lower>::blocked(block);
   }
   const Index n1 = SplitPoint(n), n2 = n - n1;
   const Index info = CholeskyRecursive(G, off, n1, tiles, team);
@@ -333,14 +392,16 @@ Index CholeskyRecursive(MatrixXd& G, Index off, Index n, std::vector<Tile>& tile
 }
 
 // Lower Cholesky factor of G in place; −1 on success, else the first non-positive pivot.
-Index CholeskyLower(MatrixXd& G, std::vector<Tile>& tiles, TaskTeam* team) {
+template <class Mat>
+Index CholeskyLower(Mat& G, std::vector<Tile>& tiles, TaskTeam* team) {
   return CholeskyRecursive(G, 0, G.rows(), tiles, G.rows() >= kParallelCholesky ? team : nullptr);
 }
 
 // v := (L Lᵀ)⁻¹ v.
-void CholeskySolveInPlace(const MatrixXd& L, VectorXd& v) {
-  L.triangularView<Eigen::Lower>().solveInPlace(v);
-  L.triangularView<Eigen::Lower>().adjoint().solveInPlace(v);
+template <class Mat, class Vec>
+void CholeskySolveInPlace(const Mat& L, Vec& v) {
+  L.template triangularView<Eigen::Lower>().solveInPlace(v);
+  L.template triangularView<Eigen::Lower>().adjoint().solveInPlace(v);
 }
 
 }  // namespace
@@ -402,6 +463,12 @@ void LeastSquares::Reserve(Index T, Index p, LstsqSolver solver) {
   vec_p2_.setZero(p);
   out_.theta.setZero(p);
   if (solver == LstsqSolver::kCholQR2) gram2_.setZero(p, p);
+  if (solver == LstsqSolver::kAuto || solver == LstsqSolver::kMixed) {
+    af_.setZero(T, p);
+    gram_f_.setZero(p, p);
+    vec_f_.setZero(p);
+    partial_.setZero(p, FusedChunkCount(T));
+  }
   tiles_.clear();
   AppendLowerTiles(0, p, tiles_);  // the longest task list of a solve
   tiles_.clear();
@@ -436,10 +503,16 @@ const LstsqResult& LeastSquares::Solve(MatrixXd& Phi, const VectorXd& y, LstsqSo
       break;
     case LstsqSolver::kCSNE:
     case LstsqSolver::kCholQR2:
+    case LstsqSolver::kMixed:
     case LstsqSolver::kAuto:
       // The Gram matrix of a wide (or empty) Φ is singular: QR determines the rank.
       if (T < p || p == 0) {
         diag_.fallback = "T < p: the Gram matrix is singular";
+      } else if ((solver == LstsqSolver::kMixed ||
+                  (solver == LstsqSolver::kAuto && p >= options_.mixed_min_unknowns)) &&
+                 SolveMixed(Phi, y)) {
+        out_.used = LstsqSolver::kMixed;
+        break;
       } else if (SolveGram(Phi, y, /*cholqr2=*/solver == LstsqSolver::kCholQR2,
                            /*automatic=*/solver == LstsqSolver::kAuto)) {
         out_.used = solver == LstsqSolver::kCholQR2 ? LstsqSolver::kCholQR2 : LstsqSolver::kCSNE;
@@ -639,6 +712,120 @@ bool LeastSquares::SolveSemiNormal(const MatrixXd& Phi, const VectorXd& y, bool 
     return true;
   }
   x.array() *= inv_d.array();  // θ = D⁻¹ x
+  return true;
+}
+
+// The mixed-precision semi-normal equations (docs/method.md §2): A_f = fl₃₂(Φ D⁻¹), the float
+// Gram matrix A_fᵀA_f = R_fᵀR_f (float Cholesky), and refinement in double with R_f as the
+// preconditioner: x₀ = M⁻¹ D⁻¹Φᵀy, x_k = x_{k−1} + M⁻¹ D⁻¹Φᵀ(y − ΦD⁻¹x_{k−1}), M = R_fᵀR_f. The
+// residual and its projection are formed in double from the untouched Φ (one fused pass), so
+// the fixed point is the one of the corrected semi-normal equations; M only sets the contraction
+// ρ ≈ ‖I − M⁻¹AᵀA‖ (≈ c u₃₂ κ², measured 1e-3…1e-1 on the learner's regressions). The stopping
+// rule is SolveSemiNormal's; false (with mixed_fallback) where the float factor breaks down or
+// the corrections do not converge within kMaxMixedCorrections.
+bool LeastSquares::SolveMixed(const MatrixXd& Phi, const VectorXd& y) {
+  using Clock = std::chrono::steady_clock;
+  const Index T = Phi.rows(), p = Phi.cols();
+  TaskTeam* const team = Team();
+  const auto t0 = Clock::now();
+  af_.resize(T, p);
+  gram_f_.resize(p, p);
+  vec_f_.resize(p);
+  vec_p_.resize(p);
+  vec_p2_.resize(p);
+  rhs_.resize(T);
+  partial_.resize(p, FusedChunkCount(T));
+  const VectorXd& inv_d = scale_;
+  EquilibrateToFloat(Phi, y, scale_, af_, vec_p_, team);
+  if (!vec_p_.allFinite()) {
+    diag_.mixed_fallback = "non-finite data";
+    return false;
+  }
+  GramLower(af_, gram_f_, tiles_, team);
+  const auto t1 = Clock::now();
+  diag_.gram_s = std::chrono::duration<double>(t1 - t0).count();
+  // The Cholesky factorisation in double of the float Gram matrix: a float factorisation would
+  // add its own rounding (≈ p u₃₂ ‖G‖), which measured 5× the contraction on the learner's
+  // regressions (0.1 against 0.02 at n = 20), for a saving of p³/6 flops. The factor is rounded
+  // back to float for the triangular solves of the refinement.
+  gram_.resize(p, p);
+  {
+    const Index nc = ChunkCount(p, kMinColChunk);
+    ParallelFor(p * p >= kParallelPass ? team : nullptr, nc, [&](Index i) {
+      for (Index j = ChunkBegin(p, nc, i), e = ChunkBegin(p, nc, i + 1); j < e; ++j)
+        gram_.col(j).tail(p - j) = gram_f_.col(j).tail(p - j).cast<double>();
+    });
+  }
+  const Index info = CholeskyLower(gram_, tiles_, team);
+  if (info < 0) {
+    const Index nc = ChunkCount(p, kMinColChunk);
+    ParallelFor(p * p >= kParallelPass ? team : nullptr, nc, [&](Index i) {
+      for (Index j = ChunkBegin(p, nc, i), e = ChunkBegin(p, nc, i + 1); j < e; ++j)
+        gram_f_.col(j).tail(p - j) = gram_.col(j).tail(p - j).cast<float>();
+    });
+  }
+  diag_r_ = gram_.diagonal();
+  if (info >= 0 || !diag_r_.allFinite() || !(diag_r_.minCoeff() > 0.0)) {
+    diag_.mixed_fallback = "the Cholesky factorisation of the float Gram matrix broke down";
+    return false;
+  }
+  const double rmax = diag_r_.maxCoeff(), rmin = diag_r_.minCoeff();
+  out_.cond_estimate = rmax / rmin;
+  if (!(out_.cond_estimate <= options_.auto_cond_limit)) {
+    diag_.mixed_fallback = "cond_estimate above auto_cond_limit";
+    return false;
+  }
+  const auto t2 = Clock::now();
+  diag_.factor_s = std::chrono::duration<double>(t2 - t1).count();
+
+  VectorXd& x = out_.theta;  // scaled solution until the end
+  x.setZero();
+  VectorXd& s = vec_p_;      // D⁻¹Φᵀ(y − ΦD⁻¹x); x = 0: from the first pass
+  VectorXd& delta = vec_p2_;
+  double previous = kInf;
+  bool converged = false;
+  for (int k = 0; k <= kMaxMixedCorrections; ++k) {
+    if (k > 0) {
+      delta = x.cwiseProduct(inv_d);
+      FusedNormalResidual(Phi, delta, y, rhs_, partial_, s, team);
+      s.array() *= inv_d.array();
+    }
+    // δ = M⁻¹ s in float, s scaled to unit max-norm (no overflow or underflow in float).
+    const double smax = s.cwiseAbs().maxCoeff();
+    if (!(smax > 0.0)) {
+      converged = smax == 0.0;  // the residual is orthogonal to range(Φ): x is the solution
+      break;
+    }
+    vec_f_ = (s * (1.0 / smax)).cast<float>();
+    CholeskySolveInPlace(gram_f_, vec_f_);
+    delta = vec_f_.cast<double>() * smax;
+    x += delta;
+    if (k == 0) continue;
+    const double xn = x.norm(), dn = delta.norm();
+    const double eps_k = xn > 0.0 ? dn / xn : (dn > 0.0 ? kInf : 0.0);
+    diag_.correction = eps_k;
+    diag_.corrections = k;
+    if (k == 1) diag_.first_correction = eps_k;
+    if (!std::isfinite(eps_k)) break;
+    const double contraction = k == 1 ? 1.0 : std::min(1.0, eps_k / previous);
+    if (contraction * eps_k <= kConvergedCorrection) {
+      converged = true;
+      break;
+    }
+    // Stagnating or diverging (ε₁ itself is the contraction of x₀'s error: x = 0 had error 1).
+    if ((k > 1 ? contraction : eps_k) > kMaxContraction) break;
+    // Give up early once the measured contraction cannot reach the target in the steps left.
+    if (k > 1 && eps_k * std::pow(contraction, kMaxMixedCorrections - k + 1) > kConvergedCorrection) break;
+    previous = eps_k;
+  }
+  diag_.solve_s = std::chrono::duration<double>(Clock::now() - t2).count();
+  if (!converged || !x.allFinite()) {
+    diag_.mixed_fallback = "the mixed-precision corrections did not converge";
+    return false;
+  }
+  x.array() *= inv_d.array();  // θ = D⁻¹ x
+  out_.rank = static_cast<int>(p);
+  out_.full_rank = true;
   return true;
 }
 

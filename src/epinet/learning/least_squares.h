@@ -72,11 +72,11 @@ struct Tile {
 class TaskTeam;
 }  // namespace lstsq_internal
 
-enum class LstsqSolver { kAuto, kQR, kColPivQR, kCSNE, kCholQR2, kNormal };
+enum class LstsqSolver { kAuto, kQR, kColPivQR, kCSNE, kCholQR2, kNormal, kMixed };
 const char* ToString(LstsqSolver s);
 // @throws std::invalid_argument naming the value and the accepted names.
 LstsqSolver ParseLstsqSolver(const std::string& name);
-// "auto, qr, colpiv_qr, csne, cholqr2, normal" (for messages and docs).
+// "auto, qr, colpiv_qr, csne, cholqr2, normal, mixed" (for messages and docs).
 const char* LstsqSolverNames();
 
 struct LstsqResult {
@@ -90,6 +90,10 @@ struct LstsqResult {
 struct LstsqOptions {
   // kAuto keeps the semi-normal result only while max R_ii / min R_ii ≤ this.
   double auto_cond_limit = 1e5;
+  // kAuto tries the mixed-precision path only from this many unknowns on: below it the Gram
+  // matrix costs little (p = 300: 1 ms), and the paper's n = 10 regressions are mostly too
+  // ill-conditioned for a float factor (its corrections do not contract), so auto stays "csne".
+  long mixed_min_unknowns = 512;
   // Threads of the team, the caller included; 0 = the calling thread's default
   // (ScopedLstsqThreads), else $OMP_NUM_THREADS if set, else the number of cores.
   // θ does not depend on it.
@@ -113,6 +117,9 @@ class ScopedLstsqThreads {
 // Convergence of the semi-normal corrections (see above).
 inline constexpr double kConvergedCorrection = 1e-14;
 inline constexpr double kMaxContraction = 0.25;
+// The mixed-precision refinement stops after this many corrections (or earlier, once the measured
+// contraction shows it cannot reach kConvergedCorrection within them).
+inline constexpr int kMaxMixedCorrections = 16;
 
 // What the last Solve did, for logs, tests and benchmarks.
 struct LstsqDiagnostics {
@@ -120,6 +127,7 @@ struct LstsqDiagnostics {
   double first_correction = -1.0;  // ‖δ₁‖/‖x₁‖ (≈ error of the normal equations); −1: none
   double correction = -1.0;        // ‖δ‖/‖x‖ of the last correction; −1 if none was applied
   const char* fallback = "";       // why kAuto fell back to QR ("" if it did not)
+  const char* mixed_fallback = "";  // why kAuto / kMixed left the mixed-precision path ("" if not)
   // Wall time of the phases of a Gram-matrix solve (s): G = ΦᵀΦ and its scaling, the Cholesky
   // factorisation, the solves and corrections (or CholeskyQR2's second pass).
   double gram_s = 0.0, factor_s = 0.0, solve_s = 0.0;
@@ -157,6 +165,8 @@ class LeastSquares {
   // Gram-matrix method; returns false (leaving Φ intact) where kAuto must fall back.
   bool SolveGram(Eigen::MatrixXd& Phi, const Eigen::VectorXd& y, bool cholqr2, bool automatic);
   bool SolveSemiNormal(const Eigen::MatrixXd& Phi, const Eigen::VectorXd& y, bool automatic);
+  // Mixed-precision method; returns false (Φ intact) where the double Gram path must take over.
+  bool SolveMixed(const Eigen::MatrixXd& Phi, const Eigen::VectorXd& y);
   void SolveCholQR2(Eigen::MatrixXd& Phi, const Eigen::VectorXd& y);
   void FinishFromDiagonal(Eigen::Index T, Eigen::Index p);
   bool FactorGram(Eigen::Index T, Eigen::Index p, bool automatic);
@@ -176,6 +186,10 @@ class LeastSquares {
   Eigen::VectorXd vec_p2_;      // p
   Eigen::MatrixXd gram_;        // p × p: G, its Cholesky factor (lower); normal: G
   Eigen::MatrixXd gram2_;       // p × p: CholeskyQR2's second Gram matrix
+  Eigen::MatrixXf af_;          // T × p: fl₃₂(Φ D⁻¹) (mixed)
+  Eigen::MatrixXf gram_f_;      // p × p: its Gram matrix and Cholesky factor (lower, float)
+  Eigen::VectorXf vec_f_;       // p: float right-hand side
+  Eigen::MatrixXd partial_;     // p × chunks: partial sums of the fused pass
   std::vector<lstsq_internal::Tile> tiles_;  // task list of the current parallel step
   Eigen::LDLT<Eigen::MatrixXd> ldlt_;
 };
