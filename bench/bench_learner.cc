@@ -2,6 +2,7 @@
 // point mass at n = 10 (T = 500), 20, 30 and 40 (T = 2p), by solver, as the learner runs it: one
 // LeastSquares workspace per run, reserved before the first episode (docs/method.md §2). Counters:
 //   first_ms    the first iteration of a run (after Reserve, as in the learner), timed on its own;
+//   iteration_ms the fastest later iteration (minimum, as the peer reports);
 //   solve_ms    the least-squares solve alone (minimum over the iterations);
 //   GFLOPs      the solve's flops over solve_ms, counting what the method used needs:
 //               Tp² + p³/3 for the Gram-matrix methods, 2Tp² − 2p³/3 for Householder QR;
@@ -87,7 +88,13 @@ void BM_PolicyIteration(benchmark::State& state) {
   iteration();
   const double first_s = std::chrono::duration<double>(Clock::now() - t_first).count();
   solve_s = gram_s = factor_s = refine_s = episode_s = 1e300;
-  for (auto _ : state) iteration();
+  double iteration_s = 1e300;
+  for (auto _ : state) {
+    const auto ti = Clock::now();
+    iteration();
+    iteration_s = std::min(iteration_s, std::chrono::duration<double>(Clock::now() - ti).count());
+  }
+  state.counters["iteration_ms"] = iteration_s * 1e3;  // the fastest whole iteration (shared machine)
   state.counters["T"] = s.T;
   state.counters["p"] = s.feature_count();
   state.counters["H_eval_err"] = err;

@@ -28,7 +28,7 @@ sizes=${EPINET_BENCH_SIZES:-"10 20 30 40"}
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 echo "load before: $(cut -d' ' -f1-3 /proc/loadavg) on $(nproc) cores"
-filter="BM_PolicyIteration/($(echo $sizes | tr ' ' '|'))/[01]/|BM_Dgemm|BM_Learn"
+filter="BM_PolicyIteration/($(echo $sizes | tr ' ' '|'))/[013]/|BM_Dgemm|BM_Learn"
 nice -n 5 "$bin" --benchmark_format=json --benchmark_out="$tmp/cpp.json" --benchmark_out_format=json \
   --benchmark_filter="$filter" > /dev/null
 env -u OPENBLAS_CORETYPE nice -n 5 "$py" "$here/peer.py" $sizes > "$tmp/peer.jsonl"
@@ -40,7 +40,8 @@ import json, sys
 cpp = json.load(open(sys.argv[1]))["benchmarks"]
 lines = [json.loads(l) for l in open(sys.argv[2])]
 info, peer = lines[0], {(d["n"], d["method"]): d for d in lines[1:]}
-ms = lambda b: b["real_time"] if b["time_unit"] == "ms" else b["real_time"] / 1e6
+# The fastest whole iteration (the peer reports minima too); the mean where a build lacks it.
+ms = lambda b: b.get("iteration_ms") or (b["real_time"] if b["time_unit"] == "ms" else b["real_time"] / 1e6)
 pi = {}
 for b in cpp:
     if b["name"].startswith("BM_PolicyIteration"):
@@ -52,7 +53,7 @@ print(f"peer: {info['peer']}, BLAS {info['blas']}, OPENBLAS_CORETYPE {info['OPEN
 print("DGEMM 2000x2000 GFLOP/s: Eigen " + ", ".join(f"{t} thread(s) {g:.1f}" for t, g in sorted(eigen.items())) +
       f"; numpy.matmul (OpenBLAS) {info['dgemm_gflops']:.1f}; machine rate used below: {dgemm:.1f}")
 print()
-print("one policy iteration, point mass (ms; ratios = peer solve time / epinet auto whole iteration)")
+print("one policy iteration, point mass (ms, minima; ratios = peer solve time / epinet auto whole iteration)")
 hdr = (f"{'n':>3}{'T':>6}{'p':>6} | {'auto':>8}{'used':>6}{'first/x':>8}{'solve':>8}{'GF/s':>7}{'%DGEMM':>7}"
        f"{'csne':>9}{'qr':>9} |{'qr_mult':>9}{'gelsy':>9}{'x qr_m':>7}{'x gelsy':>8} |"
        f" {'H_err auto':>10}{'csne':>9}{'qr':>9}{'qr_mult':>9}{'gelsy':>9}")

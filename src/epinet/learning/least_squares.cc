@@ -322,12 +322,10 @@ void EquilibrateToFloat(const MatrixXd& Phi, const VectorXd& y, VectorXd& inv_d,
   });
 }
 
-// Row blocks of the fused pass: about 256 KiB of Φ each (a multiple of 8 rows), so that a block
-// read for r_b = y_b − Φ_b v is still in L2 for Φ_bᵀ r_b.
-Index FusedBlockRows(Index p) {
-  const Index rows = (std::max<Index>(Index{32768} / std::max<Index>(p, 1), 8) / 8) * 8;
-  return std::min<Index>(rows, 512);
-}
+// Row blocks of the fused pass. 128 rows measured best on this machine's AVX-512 cores (n = 20:
+// 0.34 ms a pass, as fast as two streaming passes; n = 40: 13.8 ms against 14.7 ms); blocks
+// sized to stay in L2 (32 or 8 rows) were slower (0.45 ms, 19 ms): short strided columns.
+Index FusedBlockRows(Index) { return 128; }
 
 // s = Φᵀ(y − Φ v) in one pass over Φ: row chunks (a layout that depends on T only), each a run
 // of row blocks accumulated in order into its own column of `partial`; the chunks' sums are

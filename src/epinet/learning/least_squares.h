@@ -20,7 +20,15 @@
 //              team. Φ is only read.
 //  "cholqr2"   CholeskyQR2 (Fukaya, Nakatsukasa et al. 2014) from the same first factor:
 //              Q₁ = A R₁⁻¹, Q₁ᵀQ₁ = R₂ᵀR₂, R = R₂R₁; 3Tp² + 2p³/3 flops, Φ is overwritten.
-//  "auto"      "csne" when its factor and its corrections certify the result (below),
+//  "mixed"     Mixed precision (docs/method.md §2): the Gram matrix of fl₃₂(Φ D⁻¹) in float
+//              (twice the double rate), its Cholesky factor R in double, and the semi-normal
+//              corrections below with M = RᵀR (R rounded to float for the triangular solves);
+//              the residuals come from the untouched double Φ, so the result is the corrected
+//              semi-normal one. It contracts by ≈ c u₃₂ κ² per step (0.01–0.02 at n = 20), so it
+//              needs more corrections (≤ kMaxMixedCorrections); where the factor breaks down or
+//              the corrections do not converge it continues as "csne" (used = kCSNE).
+//  "auto"      "mixed" from p ≥ LstsqOptions::mixed_min_unknowns on, else (or when it does not
+//              converge) "csne" when its factor and its corrections certify the result (below),
 //              otherwise "qr" on the same Φ, bit for bit.
 //
 // The Gram-matrix methods. With G = ΦᵀΦ (one symmetric rank-k update) and D² = diag(G):
