@@ -262,7 +262,9 @@ TEST(Reuse, LesionAfterConvergenceLearnsTheLesionedOptimum) {
   EXPECT_TRUE(rep.task.success);
   // Every H after the lesion is the lesioned plant's Q-function of its W, not a blend.
   for (size_t i = 0; i < rep.learn.history.size(); ++i)
-    if (rep.learn.history[i].k > rep.learn.lesion_episode) EXPECT_LT(rep.metrics[i].H_eval_err, 1e-8) << "k = " << i;
+    if (rep.learn.history[i].k > rep.learn.lesion_episode) {
+      EXPECT_LT(rep.metrics[i].H_eval_err, 1e-8) << "k = " << i;
+    }
 }
 
 }  // namespace

@@ -113,7 +113,9 @@ TEST(LeastSquaresClaims, RankDeficientRegressionWithManyRowsIsReported) {
     EXPECT_FALSE(r.full_rank) << ToString(solver);
     // (The normal equations' √D of the vanishing pivots sits near √eps, above the threshold, so
     // only the QR solvers count the rank right here.)
-    if (solver != LstsqSolver::kNormal) EXPECT_LE(r.rank, 8) << ToString(solver);
+    if (solver != LstsqSolver::kNormal) {
+      EXPECT_LE(r.rank, 8) << ToString(solver);
+    }
   }
 }
 

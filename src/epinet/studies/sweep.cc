@@ -30,7 +30,7 @@ using json = nlohmann::json;
 
 constexpr size_t kMaxRuns = 1000000;
 // Seconds per unit of T·p² of one iteration (the regression's QR dominates): n = 40 at T = 2p
-// (p = 3570) takes about 1.05 s an iteration on the 2-core reference machine (README, Benchmarks).
+// (p = 3570) takes about 1.05 s an iteration on the 2-core reference machine (docs/benchmarks.md).
 constexpr double kSecondsPerTp2 = 1.15e-11;
 
 std::string Hex(std::uint64_t h) {
