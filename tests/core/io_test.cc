@@ -3,9 +3,12 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <atomic>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
+#include <thread>
+#include <vector>
 
 #include "epinet/core/error.h"
 #include "epinet/core/io.h"
@@ -105,6 +108,35 @@ TEST_F(IoTest, OutputSetReplacesTheOldSetWholeAndOnlyAtCommit) {
   EXPECT_EQ(Slurp(out / "new.txt"), "new\n");
   EXPECT_FALSE(fs::exists(out / "half.txt"));
   EXPECT_EQ(std::distance(fs::directory_iterator(dir_), fs::directory_iterator()), 1);
+}
+
+// Runs started at once into sibling outputs under a missing parent (the shards of a job array)
+// all create it, or find it created by another: every one of them commits.
+TEST_F(IoTest, OutputSetsCreateASharedMissingParentConcurrently) {
+  constexpr int kRuns = 8;
+  for (int round = 0; round < 20; ++round) {
+    const fs::path parent = dir_ / ("r" + std::to_string(round)) / "shards";
+    std::atomic<int> ready{0};
+    std::vector<std::string> errors(kRuns);
+    std::vector<std::thread> runs;
+    for (int k = 0; k < kRuns; ++k)
+      runs.emplace_back([&, k] {
+        ++ready;
+        while (ready < kRuns) std::this_thread::yield();
+        try {
+          OutputSet set((parent / std::to_string(k)).string(), "--out");
+          WriteFileAtomic(set.staging() + "/x.txt", std::to_string(k));
+          set.Commit();
+        } catch (const std::exception& e) {
+          errors[k] = e.what();
+        }
+      });
+    for (auto& t : runs) t.join();
+    for (int k = 0; k < kRuns; ++k) {
+      EXPECT_EQ(errors[k], "") << "round " << round << ", run " << k;
+      EXPECT_EQ(Slurp(parent / std::to_string(k) / "x.txt"), std::to_string(k));
+    }
+  }
 }
 
 TEST_F(IoTest, OutputSetRefusesSymlinksFilesAndRemovesTheParentsItCreated) {

@@ -76,6 +76,9 @@ OutputLock::OutputLock(const std::string& path, const std::string& what, bool wa
     for (auto it = missing.rbegin(); it != missing.rend(); ++it) {
       if (::mkdir(it->c_str(), 0777) != 0) {
         const int err = errno;
+        // Another run (e.g. the next shard of a job array) created it in the meantime: use it,
+        // but it is not ours to remove.
+        if (err == EEXIST && ::lstat(it->c_str(), &st) == 0 && S_ISDIR(st.st_mode)) continue;
         Release(false);
         throw ConfigError("cannot create output " + kind + " " + path + " (" + what + "): " + it->string() + ": " +
                           std::strerror(err));
