@@ -1,7 +1,8 @@
 // Time per policy iteration (episode + features + least-squares solve + greedy update) of the
 // point mass at n = 10 (T = 500), 20, 30 and 40 (T = 2p), by solver, as the learner runs it: one
 // LeastSquares workspace per run, reserved before the first episode (docs/method.md §2). Counters:
-//   first_ms    the first iteration of a run (after Reserve, as in the learner), timed on its own;
+//   first_ms    the first iteration of a run (after Reserve, as in the learner), timed on its own
+//               (`auto` starts a workspace on csne: first_csne 1; docs/method.md §2);
 //   iteration_ms the fastest later iteration (minimum, as the peer reports);
 //   solve_ms    the least-squares solve alone (minimum over the iterations);
 //   GFLOPs      the solve's flops over solve_ms, counting what the method used needs:
@@ -13,7 +14,9 @@
 // `learn` of either plant.
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
 #include <chrono>
+#include <vector>
 #include <thread>
 
 #include "epinet/jobs/learn_job.h"
@@ -62,6 +65,8 @@ void BM_PolicyIteration(benchmark::State& state) {
   lstsq.Reserve(s.T, s.feature_count(), solver);
   data.Phi.setZero(s.T, s.feature_count());
   data.y.setZero(s.T);
+  data.Z.setZero(s.T, s.state_dim() + n);
+  data.Z_next.setZero(s.T, s.state_dim() + n);
   double err = 0.0, solve_s = 1e300, cond = 0.0, gram_s = 1e300, factor_s = 1e300, refine_s = 1e300;
   double episode_s = 1e300;
   int corrections = 0;
@@ -87,6 +92,7 @@ void BM_PolicyIteration(benchmark::State& state) {
   const auto t_first = Clock::now();
   iteration();
   const double first_s = std::chrono::duration<double>(Clock::now() - t_first).count();
+  const LstsqSolver first_used = used;
   solve_s = gram_s = factor_s = refine_s = episode_s = 1e300;
   double iteration_s = 1e300;
   for (auto _ : state) {
@@ -99,6 +105,7 @@ void BM_PolicyIteration(benchmark::State& state) {
   state.counters["p"] = s.feature_count();
   state.counters["H_eval_err"] = err;
   state.counters["first_ms"] = first_s * 1e3;
+  state.counters["first_csne"] = first_used == LstsqSolver::kCSNE ? 1 : 0;
   state.counters["solve_ms"] = solve_s * 1e3;
   state.counters["GFLOPs"] = SolveFlops(s.T, s.feature_count(), used) / solve_s / 1e9;
   state.counters["cond"] = cond;
@@ -162,6 +169,40 @@ void BM_Learn(benchmark::State& state) {
   state.SetLabel(ToString(s.plant));
 }
 BENCHMARK(BM_Learn)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+// A whole learn of the point mass at n = 20 (T = 2p, W0 = 0, seed 1) as `epinet learn` runs it:
+// the first iteration against the median of the later ones (the learner's own per-iteration
+// times, as iterations.csv records them), and how many used each solver.
+void BM_LearnIterations(benchmark::State& state) {
+  Config c;
+  c.n = static_cast<int>(state.range(0));
+  c.T = PaperT(c.n);
+  double first = 0.0, later = 0.0, total = 0.0;
+  int episodes = 0, mixed = 0, csne = 0;
+  for (auto _ : state) {
+    const LearnReport rep = RunLearn(Resolve(c));
+    const auto& h = rep.learn.history;
+    std::vector<double> rest;
+    for (std::size_t k = 1; k < h.size(); ++k) rest.push_back(h[k].seconds);
+    std::sort(rest.begin(), rest.end());
+    first = h.empty() ? 0.0 : h[0].seconds;
+    later = rest.empty() ? 0.0 : rest[rest.size() / 2];
+    total = rep.learn.wall_s;
+    episodes = rep.learn.iterations;
+    mixed = csne = 0;
+    for (const auto& r : h) {
+      mixed += r.solver_used == LstsqSolver::kMixed;
+      csne += r.solver_used == LstsqSolver::kCSNE;
+    }
+  }
+  state.counters["first_ms"] = first * 1e3;
+  state.counters["later_median_ms"] = later * 1e3;
+  state.counters["learn_ms"] = total * 1e3;
+  state.counters["episodes"] = episodes;
+  state.counters["used_mixed"] = mixed;
+  state.counters["used_csne"] = csne;
+}
+BENCHMARK(BM_LearnIterations)->Arg(20)->Unit(benchmark::kMillisecond)->Iterations(3)->UseRealTime();
 
 }  // namespace
 }  // namespace epinet

@@ -69,7 +69,7 @@ for n in sorted({k[0] for k in pi}):
     f = lambda d: f"{d['seconds'] * 1e3:>9.1f}" if d else f"{'-':>9}"
     r = lambda d, w: f"{d['seconds'] * 1e3 / t:>{w}.2f}" if d else f"{'-':>{w}}"
     e = lambda d, k="H_eval_err": f"{d[k]:>9.1e}" if d else f"{'-':>9}"
-    print(f"{n:>3}{int(a['T']):>6}{int(a['p']):>6} | {t:>8.1f}{used_name(a):>6}{a['first_ms'] / t:>8.2f}{a['solve_ms']:>8.1f}"
+    print(f"{n:>3}{int(a['T']):>6}{int(a['p']):>6} | {t:>8.1f}{used_name(a):>6}{a['first_ms'] / t:>7.2f}{'c' if a.get('first_csne') else ' '}{a['solve_ms']:>8.1f}"
           f"{a['GFLOPs']:>7.1f}{100 * a['GFLOPs'] / dgemm:>6.0f}%{ms(c) if c else float('nan'):>9.1f}"
           f"{ms(q) if q else float('nan'):>9.1f} |"
           f"{f(qm)}{f(gy)}{r(qm, 7)}{r(gy, 8)} | {a['H_eval_err']:>10.1e}{e(c)}{e(q)}{e(qm)}{e(gy)}")
@@ -78,6 +78,7 @@ for n in sorted({k[0] for k in pi}):
             phases.append(f"n={n} {b['label']} ({used_name(b)}): episode {b['episode_ms']:.1f}, Gram {b['gram_ms']:.1f}, "
                           f"Cholesky {b['factor_ms']:.1f}, refinement {b['refine_ms']:.1f} ms "
                           f"({int(b['corrections'])} corrections), cond {b['cond']:.0f}")
+print("first/x: a fresh workspace's first iteration over the fastest later one (c: it ran csne, where auto starts)")
 print("phases (minima, ms; Gram includes the equilibration and, for mixed, the conversion to float):")
 for line in phases:
     print("  " + line)
@@ -89,7 +90,14 @@ if other:
     print("other solvers (whole iteration ms, H_eval_err): " +
           "; ".join(f"n={n} {s} {ms(pi[(n, s)]):.1f} {pi[(n, s)]['H_eval_err']:.0e}" for n, s in other))
 for b in cpp:
-    if b["name"].startswith("BM_Learn"):
+    if b["name"].startswith("BM_LearnIterations"):
+        n = int(b["name"].split("/")[1])
+        print(f"learn at n = {n} (W0 = 0, T = 2p), the learner's own times: first iteration {b['first_ms']:.1f} ms, "
+              f"median later {b['later_median_ms']:.1f} ms (first/later {b['first_ms'] / b['later_median_ms']:.2f}); "
+              f"{int(b['episodes'])} episodes in {b['learn_ms']:.0f} ms, {int(b['used_mixed'])} mixed, "
+              f"{int(b['used_csne'])} csne")
+for b in cpp:
+    if b["name"].startswith("BM_Learn/"):
         print(f"whole learn, {b['label']}, paper settings: {ms(b):.1f} ms, {int(b['episodes'])} episodes, "
               f"W_rel_err {b['W_rel_err']:.1e}")
 PY

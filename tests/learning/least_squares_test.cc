@@ -383,18 +383,25 @@ TEST(LstsqFallback, IllConditionedPhiFallsBackToQR) {
 
 // The mixed-precision path contracts by ≈ c u₃₂ κ² per correction: at κ = 1e4…1e5 it cannot
 // converge (or its float factor breaks down), `auto` and `mixed` say so and continue on the
-// double Gram matrix, whose result is as accurate as Householder QR. Below, κ = 30 stays mixed
-// and is as accurate as QR too.
+// double Gram matrix, whose result is as accurate as Householder QR. `auto` makes the attempt
+// only after a regression that predicted a fast contraction (here κ = 30, which stays mixed
+// and is as accurate as QR too); after the failure it predicts a slow one and does not try again.
 TEST(LstsqFallback, MixedPrecisionLeavesForTheDoubleGramMatrix) {
   const int T = 400, p = 100;
+  const Synthetic good = MakeSynthetic(T, p, 30.0, 6.0, 11);
   for (double kappa : {1e4, 1e5 / 2}) {
     const Synthetic s = MakeSynthetic(T, p, kappa, 6.0, 11);
     const VectorXd x = Oracle(s.Phi, s.y);
     for (LstsqSolver solver : {LstsqSolver::kAuto, LstsqSolver::kMixed}) {
       SCOPED_TRACE(std::string(ToString(solver)) + " κ = " + std::to_string(kappa));
       LstsqOptions o;
-      o.mixed_min_unknowns = 0;  // auto tries the mixed path at any size
+      o.mixed_min_unknowns = 0;  // auto may take the mixed path at any size
       LeastSquares ls(o);
+      if (solver == LstsqSolver::kAuto) {
+        MatrixXd g = good.Phi;
+        ASSERT_EQ(ls.Solve(g, good.y, solver).used, LstsqSolver::kCSNE) << "a new workspace starts on csne";
+        ASSERT_LE(ls.mixed_outlook(), kMixedOutlookLimit);
+      }
       MatrixXd a = s.Phi, b = s.Phi;
       const LstsqResult res = ls.Solve(a, s.y, solver);
       const std::string why = ls.diagnostics().mixed_fallback;
@@ -403,23 +410,61 @@ TEST(LstsqFallback, MixedPrecisionLeavesForTheDoubleGramMatrix) {
       EXPECT_STREQ(ls.diagnostics().fallback, "");
       EXPECT_TRUE(res.full_rank);
       EXPECT_EQ(res.rank, p);
+      EXPECT_GT(ls.mixed_outlook(), kMixedOutlookLimit) << "the csne that took over predicts a slow contraction";
+      if (solver == LstsqSolver::kAuto) {
+        MatrixXd c = s.Phi;
+        const LstsqResult again = ls.Solve(c, s.y, solver);
+        EXPECT_EQ(again.used, LstsqSolver::kCSNE);
+        EXPECT_STREQ(ls.diagnostics().mixed_fallback, "") << "no second attempt";
+        EXPECT_TRUE(SameBits(again.theta, res.theta)) << "the same csne result";
+      }
       const LstsqResult qr = ls.Solve(b, s.y, LstsqSolver::kQR);
       EXPECT_LT(RelErr(res.theta, x), std::max(10 * RelErr(qr.theta, x), 1e-13));
       EXPECT_TRUE(a == s.Phi) << "the Gram-matrix paths only read Φ";
     }
   }
-  const Synthetic s = MakeSynthetic(T, p, 30.0, 6.0, 11);
-  const VectorXd x = Oracle(s.Phi, s.y);
+  const VectorXd x = Oracle(good.Phi, good.y);
   LstsqOptions o;
   o.mixed_min_unknowns = 0;
   LeastSquares ls(o);
-  MatrixXd a = s.Phi, b = s.Phi;
-  const LstsqResult res = ls.Solve(a, s.y, LstsqSolver::kAuto);
+  MatrixXd a0 = good.Phi, a = good.Phi, b = good.Phi;
+  EXPECT_TRUE(std::isinf(ls.mixed_outlook()));
+  ls.Solve(a0, good.y, LstsqSolver::kAuto);
+  const LstsqResult res = ls.Solve(a, good.y, LstsqSolver::kAuto);
   EXPECT_EQ(res.used, LstsqSolver::kMixed);
   EXPECT_STREQ(ls.diagnostics().mixed_fallback, "");
   EXPECT_GE(ls.diagnostics().corrections, 2);
-  const LstsqResult qr = ls.Solve(b, s.y, LstsqSolver::kQR);
+  EXPECT_EQ(ls.mixed_outlook(), ls.diagnostics().first_correction) << "a mixed solve predicts from its own ε₁";
+  const LstsqResult qr = ls.Solve(b, good.y, LstsqSolver::kQR);
   EXPECT_LT(RelErr(res.theta, x), std::max(10 * RelErr(qr.theta, x), 1e-14));
+  ls.Reserve(T, p);
+  EXPECT_TRUE(std::isinf(ls.mixed_outlook())) << "Reserve starts a new problem";
+}
+
+// The mixed outlook's premise: csne's first correction scaled by u₃₂/u₆₄ predicts the mixed
+// refinement's own first correction (both ≈ c u κ²) to within a factor of 4 (measured: 1.03…1.7
+// times it) on the benchmark's n = 20 regression and on synthetic ones of κ = 10…300.
+TEST(LstsqFallback, TheMixedOutlookPredictsTheMixedContraction) {
+  std::vector<std::pair<std::string, const Regression*>> learner = {{"n = 20, W = W*/2", &PointMass20Half()}};
+  auto check = [](const std::string& what, const MatrixXd& Phi, const VectorXd& y) {
+    SCOPED_TRACE(what);
+    LstsqOptions o;
+    o.mixed_min_unknowns = 0;
+    LeastSquares csne(o), mixed(o);
+    MatrixXd a = Phi, b = Phi;
+    ASSERT_EQ(csne.Solve(a, y, LstsqSolver::kCSNE).used, LstsqSolver::kCSNE);
+    const double predicted = csne.mixed_outlook();
+    EXPECT_EQ(predicted, kMixedOverDoubleRounding * csne.diagnostics().first_correction);
+    ASSERT_EQ(mixed.Solve(b, y, LstsqSolver::kMixed).used, LstsqSolver::kMixed) << mixed.diagnostics().mixed_fallback;
+    const double measured = mixed.diagnostics().first_correction;
+    EXPECT_GT(predicted, measured / 4) << "measured " << measured;
+    EXPECT_LT(predicted, measured * 4) << "measured " << measured;
+  };
+  for (const auto& [what, r] : learner) check(what, r->Phi, r->y);
+  for (double kappa : {10.0, 100.0, 300.0}) {
+    const Synthetic s = MakeSynthetic(2000, 200, kappa, 6.0, 5);
+    check("synthetic κ = " + std::to_string(kappa), s.Phi, s.y);
+  }
 }
 
 // Exploration σ² = 0 with T ≥ p: the inputs are a linear function of the state, Φ is rank
@@ -513,11 +558,16 @@ TEST(LstsqAccuracy, AutoMatchesQROnPaperProblems) {
     const VectorXd qr = ls.Solve(a, c.r->y, LstsqSolver::kQR).theta;
     const LstsqResult& au = ls.Solve(b, c.r->y, LstsqSolver::kAuto);
     // p = 300 stays on the double Gram matrix (LstsqOptions::mixed_min_unknowns); at p = 990
-    // the first regression from W0 = 0 is too ill-conditioned for the float factor and falls
-    // back to the double one (next test: the mixed path kept).
+    // a new workspace starts on it too, and the first regression from W0 = 0 (too
+    // ill-conditioned for the float factor) predicts that a mixed attempt would fail: the next
+    // solve stays on csne without trying (next test: the mixed path taken where it pays).
     EXPECT_EQ(au.used, LstsqSolver::kCSNE);
+    EXPECT_STREQ(ls.diagnostics().mixed_fallback, "");
     if (c.r->Phi.cols() >= 512) {
-      EXPECT_STRNE(ls.diagnostics().mixed_fallback, "");
+      EXPECT_GT(ls.mixed_outlook(), kMixedOutlookLimit);
+      MatrixXd again = c.r->Phi;
+      EXPECT_EQ(ls.Solve(again, c.r->y, LstsqSolver::kAuto).used, LstsqSolver::kCSNE);
+      EXPECT_STREQ(ls.diagnostics().mixed_fallback, "");
     }
     EXPECT_LT(RelErr(au.theta, qr), 2e-12);  // measured 1e-13…8e-13
     EXPECT_LT(HEvalErr(au.theta, *c.r), c.h_tol);
@@ -525,7 +575,8 @@ TEST(LstsqAccuracy, AutoMatchesQROnPaperProblems) {
   }
 }
 
-// The benchmark's n = 20 regression (W = W*/2): `auto` keeps the mixed-precision result, which
+// The benchmark's n = 20 regression (W = W*/2): after a first csne solve predicts a fast
+// contraction, `auto` takes and keeps the mixed-precision result, which
 // is as close to the oracle and to H_W as Householder QR's, bit-identical for 1, 2 and 3 threads.
 TEST(LstsqAccuracy, MixedPrecisionOnTheBenchmarkRegression) {
   const Regression& r = PointMass20Half();
@@ -537,7 +588,9 @@ TEST(LstsqAccuracy, MixedPrecisionOnTheBenchmarkRegression) {
     LstsqOptions o;
     o.threads = threads;
     LeastSquares ls(o);
-    MatrixXd a = r.Phi;
+    MatrixXd a0 = r.Phi, a = r.Phi;
+    ASSERT_EQ(ls.Solve(a0, r.y, LstsqSolver::kAuto).used, LstsqSolver::kCSNE) << "a new workspace starts on csne";
+    ASSERT_LE(ls.mixed_outlook(), kMixedOutlookLimit);
     const LstsqResult& au = ls.Solve(a, r.y, LstsqSolver::kAuto);
     ASSERT_EQ(au.used, LstsqSolver::kMixed) << ls.diagnostics().mixed_fallback;
     EXPECT_TRUE(au.full_rank);

@@ -427,7 +427,7 @@ int TeamSize(int requested) {
 }
 }  // namespace
 
-LeastSquares::LeastSquares(LstsqOptions options) : options_(options) {
+LeastSquares::LeastSquares(LstsqOptions options) : options_(options), mixed_outlook_(kInf) {
   if (!(options_.auto_cond_limit > 0.0))
     throw std::invalid_argument("LstsqOptions::auto_cond_limit must be positive");
   if (options_.threads < 0) throw std::invalid_argument("LstsqOptions::threads must be ≥ 0");
@@ -470,6 +470,7 @@ void LeastSquares::Reserve(Index T, Index p, LstsqSolver solver) {
   tiles_.clear();
   AppendLowerTiles(0, p, tiles_);  // the longest task list of a solve
   tiles_.clear();
+  mixed_outlook_ = kInf;  // a new problem: no prediction
 }
 
 const LstsqResult& LeastSquares::Solve(MatrixXd& Phi, const VectorXd& y, LstsqSolver solver) {
@@ -478,6 +479,7 @@ const LstsqResult& LeastSquares::Solve(MatrixXd& Phi, const VectorXd& y, LstsqSo
     throw std::invalid_argument("least squares: y has " + std::to_string(y.size()) +
                                 " entries, Φ has " + std::to_string(T) + " rows");
   diag_ = LstsqDiagnostics{};
+  diag_.mixed_outlook = mixed_outlook_;
   out_.rank = 0;
   out_.cond_estimate = 0.0;
   out_.full_rank = false;
@@ -507,15 +509,21 @@ const LstsqResult& LeastSquares::Solve(MatrixXd& Phi, const VectorXd& y, LstsqSo
       if (T < p || p == 0) {
         diag_.fallback = "T < p: the Gram matrix is singular";
       } else if ((solver == LstsqSolver::kMixed ||
-                  (solver == LstsqSolver::kAuto && p >= options_.mixed_min_unknowns)) &&
+                  (solver == LstsqSolver::kAuto && p >= options_.mixed_min_unknowns &&
+                   mixed_outlook_ <= kMixedOutlookLimit)) &&
                  SolveMixed(Phi, y)) {
         out_.used = LstsqSolver::kMixed;
+        mixed_outlook_ = diag_.first_correction >= 0.0 ? diag_.first_correction : 0.0;
         break;
       } else if (SolveGram(Phi, y, /*cholqr2=*/solver == LstsqSolver::kCholQR2,
                            /*automatic=*/solver == LstsqSolver::kAuto)) {
         out_.used = solver == LstsqSolver::kCholQR2 ? LstsqSolver::kCholQR2 : LstsqSolver::kCSNE;
+        mixed_outlook_ = out_.used == LstsqSolver::kCSNE && diag_.first_correction >= 0.0
+                             ? kMixedOverDoubleRounding * diag_.first_correction
+                             : kInf;
         break;
       }
+      mixed_outlook_ = kInf;
       out_.used = LstsqSolver::kQR;
       Equilibrate(Phi);
       SolveQR(Phi, y);

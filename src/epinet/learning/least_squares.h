@@ -27,9 +27,22 @@
 //              semi-normal one. It contracts by ≈ c u₃₂ κ² per step (0.01–0.02 at n = 20), so it
 //              needs more corrections (≤ kMaxMixedCorrections); where the factor breaks down or
 //              the corrections do not converge it continues as "csne" (used = kCSNE).
-//  "auto"      "mixed" from p ≥ LstsqOptions::mixed_min_unknowns on, else (or when it does not
-//              converge) "csne" when its factor and its corrections certify the result (below),
-//              otherwise "qr" on the same Φ, bit for bit.
+//  "auto"      "mixed" from p ≥ LstsqOptions::mixed_min_unknowns on where the previous solve
+//              of the same workspace predicts that its refinement contracts fast (the mixed
+//              outlook, below), else (or when it does not converge) "csne" when its factor and
+//              its corrections certify the result (below), otherwise "qr" on the same Φ, bit
+//              for bit.
+//
+// The mixed outlook. A mixed attempt that fails costs its float Gram matrix and factor (≈ 0.7 of
+// a csne solve) for nothing, and one that needs many corrections is slower than csne; on the
+// learner's regressions both happen (n = 20: the first regression from W0 = 0 breaks the float
+// factor, and near convergence ρ reaches 0.03…0.3). Both methods measure κ²: csne's first
+// correction is ε₁ ≈ c u₆₄ κ², the mixed contraction ρ ≈ c' u₃₂ κ², so after a csne solve the
+// workspace predicts ρ̂ = (u₃₂/u₆₄) ε₁ = 2²⁹ ε₁ for the next regression (measured ρ/ε₁ = 2e8…2.5e9
+// on the learner's n = 20 regressions), after a mixed one ρ̂ = its own ε₁, and after anything
+// else (QR, a failure, a new workspace or Reserve) ρ̂ = ∞. "auto" tries "mixed" only while
+// ρ̂ ≤ kMixedOutlookLimit. The rule depends on the data only (not on timings or threads), so a
+// run's sequence of solvers, and its θ, are reproducible; `used` records which one ran.
 //
 // The Gram-matrix methods. With G = ΦᵀΦ (one symmetric rank-k update) and D² = diag(G):
 //
@@ -128,6 +141,12 @@ inline constexpr double kMaxContraction = 0.25;
 // The mixed-precision refinement stops after this many corrections (or earlier, once the measured
 // contraction shows it cannot reach kConvergedCorrection within them).
 inline constexpr int kMaxMixedCorrections = 16;
+// "auto" tries the mixed path while the predicted contraction ρ̂ (the mixed outlook above) is at
+// most this: ≈ 8 corrections to kConvergedCorrection, the break-even against csne at n = 20
+// (float Gram matrix + factor 17 ms against 23 ms in double, a correction 0.7 ms).
+inline constexpr double kMixedOutlookLimit = 0.02;
+// u₃₂ / u₆₄: csne's first correction scaled to the mixed contraction it predicts.
+inline constexpr double kMixedOverDoubleRounding = 536870912.0;  // 2²⁹
 
 // What the last Solve did, for logs, tests and benchmarks.
 struct LstsqDiagnostics {
@@ -136,6 +155,7 @@ struct LstsqDiagnostics {
   double correction = -1.0;        // ‖δ‖/‖x‖ of the last correction; −1 if none was applied
   const char* fallback = "";       // why kAuto fell back to QR ("" if it did not)
   const char* mixed_fallback = "";  // why kAuto / kMixed left the mixed-precision path ("" if not)
+  double mixed_outlook = 0.0;      // ρ̂ this solve started from (kAuto; ∞: no prediction)
   // Wall time of the phases of a Gram-matrix solve (s): G = ΦᵀΦ and its scaling, the Cholesky
   // factorisation, the solves and corrections (or CholeskyQR2's second pass).
   double gram_s = 0.0, factor_s = 0.0, solve_s = 0.0;
@@ -161,6 +181,9 @@ class LeastSquares {
   // so that the first Solve costs what later ones do. Optional.
   void Reserve(Eigen::Index T, Eigen::Index p, LstsqSolver solver = LstsqSolver::kAuto);
 
+  // The mixed outlook ρ̂ the next kAuto solve will use (∞: none; see the top of this file).
+  double mixed_outlook() const { return mixed_outlook_; }
+
   const LstsqOptions& options() const { return options_; }
   int threads() const { return threads_; }  // size of the thread team (1: none)
   const LstsqDiagnostics& diagnostics() const { return diag_; }
@@ -185,6 +208,7 @@ class LeastSquares {
   std::unique_ptr<lstsq_internal::TaskTeam> team_;  // created on the first parallel solve
   LstsqResult out_;
   LstsqDiagnostics diag_;
+  double mixed_outlook_;        // ρ̂ for the next kAuto solve
   Eigen::VectorXd scale_;       // D (p); 1/D on the Gram-matrix path
   Eigen::VectorXd diag_r_;      // |R_ii| (p)
   Eigen::VectorXd hcoeffs_;     // Householder coefficients (p)

@@ -105,8 +105,12 @@ LearnResult RunPolicyIteration(Plant& plant, const CostWeights& cost,
   // One workspace for the whole run: after Reserve no solve allocates O(Tp) or O(p²) storage.
   LeastSquares lstsq;
   lstsq.Reserve(s.T, FeatureCount(N), s.solver);
-  data.Phi.setZero(s.T, FeatureCount(N));  // touched once here, not in the first episode
+  // Touched once here, not in the first episode (Z and Z_next are written row by row: a first
+  // touch there faults a page every few rows).
+  data.Phi.setZero(s.T, FeatureCount(N));
   data.y.setZero(s.T);
+  data.Z.setZero(s.T, N);
+  data.Z_next.setZero(s.T, N);
   bool lesion_applied = !s.lesion.has_value();
   plant.SetLesion({});
   result.status = LearnStatus::kMaxIter;
