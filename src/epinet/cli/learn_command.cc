@@ -74,7 +74,7 @@ Subcommand AddLearnCommand(CLI::App& app) {
                     "JSON config; every key optional, defaults = the paper's values. Keys: plant, "
                     "backend, n, dt, gamma, T, sigma2, seed, tol, max_iter, W0 (\"zero\" | \"nominal\" | "
                     "\"paper\" | matrix), lesion {units: [...], at: k | \"converged\"}, solver (auto | qr | "
-                    "colpiv_qr | csne | cholqr2 | normal), divergence_bound, theta0_max (deg), target, physics; MuJoCo backend: model, "
+                    "colpiv_qr | csne | cholqr2 | normal | mixed), divergence_bound, theta0_max (deg), target, physics; MuJoCo backend: model, "
                     "joints, actuators, fall_angle (deg, default 90); plant mjcf: keyframe, cost {qpos, qvel, x, u} "
                     "(scalar or per entry), initial_spread (per mapped joint); learner strategy: strategy (paper = "
                     "Algorithm 1 | anneal = discount annealing, learns from W0 = \"zero\" | reuse = "

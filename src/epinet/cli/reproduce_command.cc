@@ -151,7 +151,7 @@ Subcommand AddReproduceCommand(CLI::App& app) {
   CLI::App* c = app.add_subcommand(
       "reproduce", "Run every experiment of the paper (and beyond) and write CSVs, figures and report.md.");
   c->add_option("--out", f->out, "output directory (default runs/reproduce)");
-  c->add_flag("--quick", f->quick, "fewer seeds, lesion subsets and sizes: every experiment, smaller (about a minute)");
+  c->add_flag("--quick", f->quick, "fewer seeds, lesion subsets and sizes: every experiment, smaller (a few minutes on 2 cores)");
   c->add_option("--jobs", f->jobs, "parallel runs (default: all cores); results do not depend on it");
   std::string names;
   for (const auto& n : ExperimentNames()) names += (names.empty() ? "" : ", ") + n;
