@@ -91,7 +91,13 @@ def main():
         other = dict(GRID, base={"plant": "pointmass", "max_iter": 13})
         with open(grid, "w") as f:
             json.dump(other, f)
-        p = subprocess.Popen(common + ["--out", out], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        # A sweep into a directory that holds one is refused without --resume or --force (exit 2,
+        # the set untouched); --force replaces it.
+        before = open(os.path.join(out, "runs.csv"), "rb").read()
+        r = subprocess.run(common + ["--out", out], capture_output=True, text=True)
+        if r.returncode != 2 or "--force" not in r.stderr or open(os.path.join(out, "runs.csv"), "rb").read() != before:
+            failures.append(f"a sweep into an existing set without --resume/--force: exit {r.returncode}, {r.stderr.strip()!r}")
+        p = subprocess.Popen(common + ["--out", out, "--force"], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
         t0 = time.monotonic()
         while p.poll() is None and time.monotonic() - t0 < 60:
             if os.path.isdir(points) and len([n for n in os.listdir(points) if n.endswith(".point")]) >= 2:

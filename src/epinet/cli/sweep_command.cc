@@ -19,8 +19,8 @@ namespace fs = std::filesystem;
 struct SweepFlags {
   std::string grid, out = "runs/sweep", shard, partition, time, mem;
   int jobs = 0, shards = 0, throttle = 0, cpus = 0;
-  bool resume = false, keep_runs = false, isolate = false, dry_run = false, quiet = false, no_plot = false;
-  bool slurm = false, submit = false;
+  bool resume = false, force = false, keep_runs = false, isolate = false, dry_run = false, quiet = false;
+  bool no_plot = false, slurm = false, submit = false;
 };
 
 // sbatch --parsable prints "ID" or "ID;CLUSTER".
@@ -81,6 +81,8 @@ int DoSweep(const SweepFlags& f) {
     if (f.shards || f.throttle || f.cpus || !f.partition.empty() || !f.time.empty() || !f.mem.empty())
       throw ConfigError("--shards, --throttle, --cpus, --partition, --time and --mem are options of --slurm");
   }
+  if (f.resume && f.force)
+    throw ConfigError("--resume and --force contradict each other (--resume continues the sweep in --out, --force replaces it)");
   int k = 1, n = 1;
   if (!f.shard.empty()) ParseShard(f.shard, "--shard", k, n);
   const SweepPlan plan = PlanSweepFile(f.grid);  // every point resolved: bad input exits 2 here
@@ -89,7 +91,13 @@ int DoSweep(const SweepFlags& f) {
     return 0;
   }
   if (f.slurm) return DoSlurm(f, plan, plan.grid.dump(2) + "\n");
-  OutputSet set(f.out, "--out");
+  // A directory that holds a sweep (its manifest.json) is continued (--resume) or replaced
+  // (--force), never replaced silently; any other non-empty directory is refused.
+  OutputSetOptions so;
+  so.marker = "manifest.json";
+  so.resume = f.resume;
+  so.force = f.force;
+  OutputSet set(f.out, "--out", so);
   SweepOptions o;
   o.out = f.out;
   o.staging = set.staging();
@@ -131,6 +139,7 @@ Subcommand AddSweepCommand(CLI::App& app) {
   c->add_option("--jobs", f->jobs, "parallel runs (default: all cores); results do not depend on it");
   c->add_option("--shard", f->shard, "K/N: run the K-th of N disjoint slices (join them with epinet merge)");
   c->add_flag("--resume", f->resume, "reuse the runs an interrupted sweep into the same --out finished (verified)");
+  c->add_flag("--force", f->force, "replace the sweep already in --out");
   c->add_flag("--keep-runs", f->keep_runs, "also keep each run's learn output in DIR/runs/ID/");
   c->add_flag("--isolate", f->isolate,
               "run each point in its own epinet learn process and record its peak RSS (timing.csv peak_rss_kb)");
