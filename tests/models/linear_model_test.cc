@@ -194,5 +194,47 @@ TEST(NominalW0, IsTheLqrGainOfTheStatedNominalModel) {
   EXPECT_TRUE(CompareMatrices(pr.W0, DiscountedDare(sys.A, sys.B, Q, R, 0.99).W, 1e-10, true));
 }
 
+// The task checks (docs/method.md §3, §4) need both of the cart-pole's bounds: |θ| ≤ 10° at every
+// step and |θ_T| ≤ 0.5° at the end. Under the optimal W* from 5° both hold; from 12° W* brings the
+// pole back up (the end bound holds) but it was beyond 10°; over a 3-step episode it stays
+// within 10° but has not settled. The point mass: W* ends at its target, W = 0 stays at −p_T.
+TEST(TaskCheck, CartPoleNeedsBothBoundsAndThePointMassItsTarget) {
+  Config c;
+  c.plant = PlantKind::kCartPole;
+  Rng rng(c.seed);
+  const Problem pr = BuildProblem(Resolved(c), rng);
+  const AugmentedSystem sys = pr.PaperSystem();
+  const MatrixXd W = DiscountedDare(sys.A, sys.B, pr.cost.Q, pr.cost.R, pr.settings.gamma).W;
+  auto plant = MakeLinearPlant(pr);
+  const TaskOutcome ok = RunTaskCheck(pr, *plant, W, 5.0);
+  EXPECT_FALSE(ok.diverged);
+  EXPECT_LE(ok.max_abs_theta_deg, kCartPoleMaxAngleDeg);
+  EXPECT_LE(ok.final_error, kCartPoleFinalAngleDeg);
+  EXPECT_TRUE(ok.success);
+  const TaskOutcome wide = RunTaskCheck(pr, *plant, W, 12.0);
+  EXPECT_GE(wide.max_abs_theta_deg, 12.0 - 1e-9);
+  EXPECT_LE(wide.final_error, kCartPoleFinalAngleDeg);
+  EXPECT_FALSE(wide.success) << "beyond 10° on the way";
+  Problem brief = pr;
+  brief.settings.T = 3;
+  const TaskOutcome early = RunTaskCheck(brief, *plant, W, 5.0);
+  EXPECT_LE(early.max_abs_theta_deg, kCartPoleMaxAngleDeg);
+  EXPECT_GT(early.final_error, kCartPoleFinalAngleDeg);
+  EXPECT_FALSE(early.success) << "not settled at the end";
+
+  Config m;
+  Rng rng2(m.seed);
+  const Problem pm = BuildProblem(Resolved(m), rng2);
+  const AugmentedSystem pms = pm.PaperSystem();
+  auto pm_plant = MakeLinearPlant(pm);
+  const TaskOutcome reached =
+      RunTaskCheck(pm, *pm_plant, DiscountedDare(pms.A, pms.B, pm.cost.Q, pm.cost.R, pm.settings.gamma).W);
+  EXPECT_LE(reached.final_error, PointMassTaskBound(pm.settings));
+  EXPECT_TRUE(reached.success);
+  const TaskOutcome idle = RunTaskCheck(pm, *pm_plant, MatrixXd::Zero(pm.n, pms.A.rows()));
+  EXPECT_NEAR(idle.final_error, pm.settings.target.norm(), 1e-12);
+  EXPECT_FALSE(idle.success);
+}
+
 }  // namespace
 }  // namespace epinet
