@@ -184,6 +184,15 @@ TEST_F(demo_cli, BadInputExits2AndWritesNothing) {
     EXPECT_TRUE(r.out.empty()) << r.out;
     EXPECT_TRUE(fs::is_empty(dir_ / "work"));
   }
+  // A directory of someone else's files is not replaced (the swap would delete them).
+  fs::create_directories(dir_ / "foreign");
+  { std::ofstream(dir_ / "foreign" / "notes.txt") << "mine\n"; }
+  const CliRun r = Epinet("demo --quick --out " + (dir_ / "foreign").string() + " --renders vids");
+  EXPECT_EQ(r.status, 2) << r.err;
+  EXPECT_NE(r.err.find("holds no epinet output set"), std::string::npos) << r.err;
+  EXPECT_TRUE(fs::is_empty(dir_ / "work"));
+  EXPECT_EQ(std::distance(fs::directory_iterator(dir_ / "foreign"), fs::directory_iterator{}), 1);
+  EXPECT_TRUE(fs::is_regular_file(dir_ / "foreign" / "notes.txt"));
 }
 
 // A report step that fails is a failure (exit 1, one line): the demo writes nothing, reproduce

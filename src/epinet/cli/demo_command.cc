@@ -89,7 +89,7 @@ int DoDemo(const DemoFlags& f) {
   }
 #endif
   // The runs and the report are one output set: the directory holds the old set or the new one.
-  OutputSet set(out, "--out");
+  OutputSet set(out, "--out", ReplacingSet("report/manifest.json"));
   RouteMujocoWarningsToStderr();
   const auto t0 = std::chrono::steady_clock::now();
   ProgressBar bar("demo", static_cast<long long>(runs.size()) + 1, "steps", !f.quiet);

@@ -50,7 +50,7 @@ int DoLearn(const LearnFlags& f) {
       : s.plant == PlantKind::kMjcf
           ? "runs/learn-mjcf-" + std::filesystem::path(s.model).stem().string()
           : std::string("runs/learn-") + ToString(s.plant) + "-" + ToString(s.backend);
-  OutputSet set(out, "--out");  // locked, proved writable; the files appear together at Commit
+  OutputSet set(out, "--out", ReplacingSet("result.json"));  // locked, proved writable; the files appear together at Commit
   if (s.backend == BackendKind::kMujoco) RouteMujocoWarningsToStderr();
   const std::unique_ptr<PlantBackend> backend = MakeBackend(s);  // loads and checks a MuJoCo model
   const LearnReport rep = RunLearn(s, *backend);

@@ -69,7 +69,7 @@ int DoGap(const GapFlags& f) {
     const std::string out =
         f.out.empty() ? "runs/gap-mjcf-" + std::filesystem::path(s.model).stem().string() : f.out;
     ResolveSettings(s);  // checks the config and the model before any work
-    OutputSet set(out, "--out");
+    OutputSet set(out, "--out", ReplacingSet("gap.json"));
     const MjcfGapResult r = RunMjcfGap(s, f.mjcf);
     WriteMjcfGapOutputs(set.staging(), r);
     const std::string note = f.no_plot ? std::string() : PlotGap(set.staging());  // gap.png: scripts/plot_gap.py
@@ -95,7 +95,7 @@ int DoGap(const GapFlags& f) {
     throw ConfigError("--theta0-step must be positive and give at most " + std::to_string(kMaxGapGrid) +
                       " grid angles up to --theta0-max");
   const std::string out = f.out.empty() ? std::string("runs/gap-") + ToString(s.plant) : f.out;
-  OutputSet set(out, "--out");
+  OutputSet set(out, "--out", ReplacingSet("gap.csv"));
   GapSettings g = f.gap;
   ProgressBar bar("gap", 0, "episodes", !f.quiet);
   g.progress = [&bar](long long done, long long total) { bar.Update(done, total, ""); };

@@ -185,7 +185,7 @@ Subcommand AddMergeCommand(CLI::App& app) {
               if (std::filesystem::equivalent(d, *out, ec))
                 throw ConfigError("--out " + *out + " is one of the shards being merged");
             }
-            OutputSet set(*out, "--out");
+            OutputSet set(*out, "--out", ReplacingSet("manifest.json"));
             const nlohmann::json merged = MergeShards(*dirs, set.staging(), *allow_partial);
             // Sweep shards (epinet sweep --shard): the summary over the joined runs and a figure
             // per axis; reproduce shards: the report.

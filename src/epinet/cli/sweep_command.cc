@@ -58,7 +58,7 @@ int DoSlurm(const SweepFlags& f, const SweepPlan& plan, const std::string& grid_
   if (!f.mem.empty()) o.mem = f.mem;
   o.keep_runs = f.keep_runs;
   o.isolate = f.isolate;
-  OutputSet set(out + "/slurm", "--out");
+  OutputSet set(out + "/slurm", "--out", ReplacingSet("array.sbatch"));
   o.staging = set.staging();
   WriteSlurmScripts(o);
   set.Commit();

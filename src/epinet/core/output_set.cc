@@ -145,7 +145,7 @@ OutputSet::OutputSet(const std::string& dir, const std::string& what, const Outp
     if (exists && !empty && !target_holds_set_)
       throw ConfigError(what + " " + dir + " exists and holds no epinet output set (no " + options.marker +
                         "); refusing to replace it (remove it or name another directory)");
-    if (target_holds_set_ && !options.resume && !options.force)
+    if (target_holds_set_ && !options.resume && !options.force && !options.replace)
       throw ConfigError(what + " " + dir + " already holds an output set; pass --resume to continue it or --force to replace it");
     if (partial_exists && options.resumable && !options.resume && !options.force)
       throw ConfigError(what + " " + dir + " has an unfinished run (" + partial +

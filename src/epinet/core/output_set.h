@@ -22,6 +22,9 @@
 // names a marker file of its sets (`manifest.json`): an existing non-empty DIR without it is
 // refused (it is not a set of this command and would be deleted by the swap), and a DIR that
 // holds a set, or a `.NAME.partial` beside it, is refused unless the run resumes or forces.
+// Commands whose reruns replace their previous set (learn, gap, demo, merge, render --frames,
+// the Slurm scripts) name their marker with `replace`: their own earlier set is replaced, but
+// any other non-empty directory is refused, since the swap would delete its files.
 #pragma once
 
 #include <string>
@@ -54,8 +57,17 @@ struct OutputSetOptions {
   bool resume = false;     // adopt an existing .NAME.partial; an existing set may be continued
   bool force = false;      // an existing set is replaced, an existing .NAME.partial discarded
   std::string marker;      // the file every set of this command holds; empty: no reuse checks
+  bool replace = false;    // a set of this command (its marker) is replaced without --resume/--force
   std::vector<std::string> resume_keeps;  // files of an adopted .NAME.partial kept (the rest is removed)
 };
+
+// The options of a command whose reruns replace its own set, marked by `marker`.
+inline OutputSetOptions ReplacingSet(const std::string& marker) {
+  OutputSetOptions o;
+  o.marker = marker;
+  o.replace = true;
+  return o;
+}
 
 class OutputSet {
  public:

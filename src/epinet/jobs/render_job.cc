@@ -229,7 +229,7 @@ RenderJobResult RunRenderJob(const RenderJobSettings& settings) {
   std::optional<OutputFile> video_file;
   std::optional<OutputSet> frames_set;
   if (!job.out.video_path.empty()) video_file.emplace(job.out.video_path, "--out");
-  if (!job.out.frames_dir.empty()) frames_set.emplace(job.out.frames_dir, "--frames");
+  if (!job.out.frames_dir.empty()) frames_set.emplace(job.out.frames_dir, "--frames", ReplacingSet("frame_000000.png"));
   std::optional<Source> loaded;
   if (mjcf) loaded = LoadPolicy(job);
   // The generic plant: its backend knows the mapping and the operating point.
