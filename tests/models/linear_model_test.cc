@@ -18,6 +18,20 @@ namespace {
 
 using testing::CompareMatrices;
 
+// The problem of a plant at the paper's settings (the readout from the default seed).
+Problem PaperProblem(PlantKind plant) {
+  Config c;
+  c.plant = plant;
+  Rng rng(c.seed);
+  return BuildProblem(Resolved(c), rng);
+}
+
+// W* of the problem's paper model.
+MatrixXd OptimalW(const Problem& pr) {
+  const AugmentedSystem sys = pr.PaperSystem();
+  return DiscountedDare(sys.A, sys.B, pr.cost.Q, pr.cost.R, pr.settings.gamma).W;
+}
+
 TEST(CartPole, ErratumEntryAndPaperValues) {
   const DiscretePlant d = DiscretizeEuler(CartPoleContinuous({}), 0.1);
   // A_ν(2,1): −Δt mp l b_f / den = −0.1·0.2·0.3·0.1/0.0132 = −0.0454545…
@@ -96,10 +110,7 @@ TEST(LinearPlant, LesionZeroesExactlyTheChosenColumns) {
 }
 
 TEST(NominalW0, StabilisesTheTrueCartPole) {
-  Config s;
-  s.plant = PlantKind::kCartPole;
-  Rng rng(s.seed);
-  const Problem pr = BuildProblem(Resolved(s), rng);
+  const Problem pr = PaperProblem(PlantKind::kCartPole);
   const AugmentedSystem sys = pr.PaperSystem();
   EXPECT_FALSE(IsAdmissible(sys.A, sys.B, MatrixXd::Zero(10, 14), 0.99));
   const double rho = SpectralRadius(sys.A + sys.B * pr.W0);
@@ -199,12 +210,8 @@ TEST(NominalW0, IsTheLqrGainOfTheStatedNominalModel) {
 // pole back up (the end bound holds) but it was beyond 10°; over a 3-step episode it stays
 // within 10° but has not settled. The point mass: W* ends at its target, W = 0 stays at −p_T.
 TEST(TaskCheck, CartPoleNeedsBothBoundsAndThePointMassItsTarget) {
-  Config c;
-  c.plant = PlantKind::kCartPole;
-  Rng rng(c.seed);
-  const Problem pr = BuildProblem(Resolved(c), rng);
-  const AugmentedSystem sys = pr.PaperSystem();
-  const MatrixXd W = DiscountedDare(sys.A, sys.B, pr.cost.Q, pr.cost.R, pr.settings.gamma).W;
+  const Problem pr = PaperProblem(PlantKind::kCartPole);
+  const MatrixXd W = OptimalW(pr);
   auto plant = MakeLinearPlant(pr);
   const TaskOutcome ok = RunTaskCheck(pr, *plant, W, 5.0);
   EXPECT_FALSE(ok.diverged);
@@ -222,16 +229,13 @@ TEST(TaskCheck, CartPoleNeedsBothBoundsAndThePointMassItsTarget) {
   EXPECT_GT(early.final_error, kCartPoleFinalAngleDeg);
   EXPECT_FALSE(early.success) << "not settled at the end";
 
-  Config m;
-  Rng rng2(m.seed);
-  const Problem pm = BuildProblem(Resolved(m), rng2);
-  const AugmentedSystem pms = pm.PaperSystem();
+  const Problem pm = PaperProblem(PlantKind::kPointMass);
   auto pm_plant = MakeLinearPlant(pm);
-  const TaskOutcome reached =
-      RunTaskCheck(pm, *pm_plant, DiscountedDare(pms.A, pms.B, pm.cost.Q, pm.cost.R, pm.settings.gamma).W);
+  const MatrixXd W_pm = OptimalW(pm);
+  const TaskOutcome reached = RunTaskCheck(pm, *pm_plant, W_pm);
   EXPECT_LE(reached.final_error, PointMassTaskBound(pm.settings));
   EXPECT_TRUE(reached.success);
-  const TaskOutcome idle = RunTaskCheck(pm, *pm_plant, MatrixXd::Zero(pm.n, pms.A.rows()));
+  const TaskOutcome idle = RunTaskCheck(pm, *pm_plant, MatrixXd::Zero(W_pm.rows(), W_pm.cols()));
   EXPECT_NEAR(idle.final_error, pm.settings.target.norm(), 1e-12);
   EXPECT_FALSE(idle.success);
 }

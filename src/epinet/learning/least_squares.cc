@@ -479,7 +479,6 @@ const LstsqResult& LeastSquares::Solve(MatrixXd& Phi, const VectorXd& y, LstsqSo
     throw std::invalid_argument("least squares: y has " + std::to_string(y.size()) +
                                 " entries, Φ has " + std::to_string(T) + " rows");
   diag_ = LstsqDiagnostics{};
-  diag_.mixed_outlook = mixed_outlook_;
   out_.rank = 0;
   out_.cond_estimate = 0.0;
   out_.full_rank = false;

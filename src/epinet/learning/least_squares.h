@@ -155,7 +155,6 @@ struct LstsqDiagnostics {
   double correction = -1.0;        // ‖δ‖/‖x‖ of the last correction; −1 if none was applied
   const char* fallback = "";       // why kAuto fell back to QR ("" if it did not)
   const char* mixed_fallback = "";  // why kAuto / kMixed left the mixed-precision path ("" if not)
-  double mixed_outlook = 0.0;      // ρ̂ this solve started from (kAuto; ∞: no prediction)
   // Wall time of the phases of a Gram-matrix solve (s): G = ΦᵀΦ and its scaling, the Cholesky
   // factorisation, the solves and corrections (or CholeskyQR2's second pass).
   double gram_s = 0.0, factor_s = 0.0, solve_s = 0.0;
