@@ -22,6 +22,10 @@ epinet_add_test(test_models models/linear_model_test.cc LIBS epinet_setup)
 epinet_add_test(test_learner learning/policy_iteration_test.cc LIBS epinet_jobs)
 epinet_add_test(test_least_squares learning/least_squares_test.cc LIBS epinet_jobs)
 epinet_add_test(test_least_squares_claims learning/least_squares_claims_test.cc LIBS epinet_learning)
+# Compiles least_squares.cc itself to reach its internal kernels (so it links no epinet library).
+epinet_add_test(test_least_squares_kernels learning/least_squares_kernels_test.cc
+                LIBS Eigen3::Eigen Threads::Threads)
+target_include_directories(test_least_squares_kernels PRIVATE ${PROJECT_SOURCE_DIR}/src)
 epinet_add_test(test_writers core/writers_test.cc LIBS epinet_core)
 epinet_add_test(test_config setup/settings_test.cc LIBS epinet_setup)
 epinet_add_test(test_cli cli/cli_test.cc LIBS epinet_jobs)

@@ -638,27 +638,56 @@ TEST(LstsqAccuracy, PaperSettingsLearnOnBothPlants) {
   }
 }
 
-// After Reserve no solve allocates O(p²) or O(Tp) storage (n = 20: p² doubles = 7.8 MB).
+// After Reserve no solve allocates a p × p or T × p matrix (n = 20: p² doubles = 7.8 MB), and
+// the fast solvers (auto, csne, mixed, cholqr2) allocate nothing of size at all: the packing
+// buffers of their product kernels belong to the workspace (memory fresh from the system costs a
+// page fault per 4 KiB on first touch). Without Reserve their first solve sizes the workspace and
+// the second allocates nothing.
 TEST(LstsqWorkspace, NoLargeAllocationAfterTheFirstSolve) {
 #if !EPINET_COUNT_MALLOC
   GTEST_SKIP() << "sanitizer allocator";
 #else
   const Regression& r = PointMass20();
   const size_t p = static_cast<size_t>(r.Phi.cols());
-  for (LstsqSolver solver : {LstsqSolver::kAuto, LstsqSolver::kQR, LstsqSolver::kCSNE}) {
-    LstsqOptions o;
-    o.threads = 2;
-    LeastSquares ls(o);
-    ls.Reserve(r.Phi.rows(), r.Phi.cols(), solver);
-    MatrixXd a = r.Phi;
-    g_largest_malloc = 0;
-    g_count_malloc = true;
-    ls.Solve(a, r.y, solver);
-    a = r.Phi;  // same size: no reallocation
-    ls.Solve(a, r.y, solver);
-    g_count_malloc = false;
-    // (Eigen's product and triangular-solve kernels take cache-sized blocks, ≈ 2.6 MB here.)
-    EXPECT_LT(g_largest_malloc.load(), p * p * sizeof(double) / 2) << ToString(solver);
+  constexpr size_t kSmall = 16 * 1024;  // bookkeeping, never a matrix or a packing buffer
+  for (LstsqSolver solver : {LstsqSolver::kAuto, LstsqSolver::kCSNE, LstsqSolver::kMixed,
+                             LstsqSolver::kCholQR2, LstsqSolver::kNormal, LstsqSolver::kQR,
+                             LstsqSolver::kColPivQR}) {
+    const bool fast = solver == LstsqSolver::kAuto || solver == LstsqSolver::kCSNE ||
+                      solver == LstsqSolver::kMixed || solver == LstsqSolver::kCholQR2;
+    for (bool reserve : {true, false}) {
+      LstsqOptions o;
+      o.threads = 2;
+      LeastSquares ls(o);
+      if (reserve) ls.Reserve(r.Phi.rows(), r.Phi.cols(), solver);
+      MatrixXd a = r.Phi;
+      g_largest_malloc = 0;
+      g_count_malloc = true;
+      ls.Solve(a, r.y, solver);
+      g_count_malloc = false;
+      const size_t first = g_largest_malloc.exchange(0);
+      a = r.Phi;  // same size: no reallocation
+      g_count_malloc = true;
+      ls.Solve(a, r.y, solver);
+      g_count_malloc = false;
+      const size_t second = g_largest_malloc.load();
+      const std::string what = std::string(ToString(solver)) + (reserve ? " after Reserve" : "");
+      if (fast) {
+        EXPECT_LT(second, kSmall) << what;
+        if (reserve) {
+          EXPECT_LT(first, kSmall) << what;
+        } else {
+          EXPECT_GE(first, p * p * sizeof(double)) << what << ": the first solve sizes it";
+        }
+      } else {
+        // Eigen's blocked Householder and rank-update kernels take their own blocks (QR ≈ 1.5 MB
+        // here, normal's rank update 5.3 MB).
+        EXPECT_LT(second, p * p * sizeof(double)) << what;
+        if (reserve) {
+          EXPECT_LT(first, p * p * sizeof(double)) << what;
+        }
+      }
+    }
   }
 #endif
 }

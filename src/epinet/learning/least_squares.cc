@@ -13,6 +13,7 @@
 #include <mutex>
 #include <stdexcept>
 #include <thread>
+#include <type_traits>
 
 namespace epinet {
 
@@ -64,10 +65,11 @@ namespace lstsq_internal {
 // (the remaining tasks still run).
 class TaskTeam {
  public:
-  using Task = void (*)(void* ctx, Eigen::Index i);
+  // Task i of a job, run on the thread of team slot `slot` (0: the caller, 1…: the helpers).
+  using Task = void (*)(void* ctx, Eigen::Index i, int slot);
 
   explicit TaskTeam(int threads) {
-    for (int k = 1; k < threads; ++k) helpers_.emplace_back([this] { HelperLoop(); });
+    for (int k = 1; k < threads; ++k) helpers_.emplace_back([this, k] { HelperLoop(k); });
   }
   ~TaskTeam() {
     {
@@ -96,7 +98,7 @@ class TaskTeam {
       ticket_.store(static_cast<std::uint64_t>(gen) << 32, std::memory_order_release);
     }
     wake_.notify_all();
-    Work(gen, task, ctx, static_cast<std::uint32_t>(n));
+    Work(gen, task, ctx, static_cast<std::uint32_t>(n), 0);
     // Wait for the tasks still running on helpers: spin briefly, then sleep.
     for (int spin = 0; spin < 4000; ++spin)
       if (done_.load(std::memory_order_acquire) == n) break;
@@ -111,12 +113,12 @@ class TaskTeam {
 
  private:
   // Takes tasks of job `gen` until none is left.
-  void Work(std::uint32_t gen, Task task, void* ctx, std::uint32_t n) {
+  void Work(std::uint32_t gen, Task task, void* ctx, std::uint32_t n, int slot) {
     std::uint64_t t = ticket_.load(std::memory_order_acquire);
     while (static_cast<std::uint32_t>(t >> 32) == gen && static_cast<std::uint32_t>(t) < n) {
       if (!ticket_.compare_exchange_weak(t, t + 1, std::memory_order_acq_rel)) continue;
       try {
-        task(ctx, static_cast<Eigen::Index>(static_cast<std::uint32_t>(t)));
+        task(ctx, static_cast<Eigen::Index>(static_cast<std::uint32_t>(t)), slot);
       } catch (...) {
         std::lock_guard<std::mutex> lock(mu_);
         if (!error_) error_ = std::current_exception();
@@ -129,7 +131,7 @@ class TaskTeam {
     }
   }
 
-  void HelperLoop() {
+  void HelperLoop(int slot) {
     std::uint32_t seen = 0;
     for (;;) {
       Task task;
@@ -144,7 +146,7 @@ class TaskTeam {
         ctx = ctx_;
         n = n_;
       }
-      Work(gen, task, ctx, n);
+      Work(gen, task, ctx, n, slot);
     }
   }
 
@@ -252,15 +254,155 @@ void SortTiles(std::vector<Tile>& tiles) {
   });
 }
 
-// Runs f(0), …, f(n − 1) on the team (or inline when there is none).
+// Runs f(0), …, f(n − 1) on the team (or inline when there is none); f(i, slot) where f also
+// takes the team slot of the thread that runs it (0 when inline).
 template <class F>
 void ParallelFor(TaskTeam* team, Index n, const F& f) {
+  constexpr bool kSlot = std::is_invocable_v<const F&, Index, int>;
+  const auto call = [&f](Index i, int slot) {
+    if constexpr (kSlot) f(i, slot); else f(i);
+  };
   if (team == nullptr || team->size() < 2 || n < 2) {
-    for (Index i = 0; i < n; ++i) f(i);
+    for (Index i = 0; i < n; ++i) call(i, 0);
     return;
   }
-  team->Run(n, [](void* ctx, Index i) { (*static_cast<const F*>(ctx))(i); },
+  team->Run(n,
+            [](void* ctx, Index i, int slot) {
+              const F& g = *static_cast<const F*>(ctx);
+              if constexpr (kSlot) g(i, slot); else g(i);
+            },
             const_cast<void*>(static_cast<const void*>(&f)));
+}
+
+// ---------------------------------------------------------------------------------------------
+// Packing buffers owned by the workspace.
+//
+// Eigen's matrix products and triangular solves pack blocks of their operands into buffers that
+// they take from malloc on every call once a buffer exceeds 128 KiB (the Gram matrix's tiles at
+// n = 20 need ≈ 1 MiB each). Memory fresh from the kernel costs a page fault per 4 KiB on first
+// touch, ≈ 9 µs a page on the virtual machines measured here, and glibc hands part of the heap
+// back between solves: a process's first n = 20 solve took 2200 faults (12 ms of a 16 ms Gram
+// matrix) and its second 450. The kernels below call Eigen's own routines with the blocking
+// sizes Eigen chooses for the same expression, so every entry sees the same operations (θ is
+// bit-identical to the plain expressions), but on buffers owned by the LeastSquares object: one
+// pair per team slot, sized and touched by Reserve, grown where a solve needs more. Other Eigen
+// versions use the plain expressions.
+// ---------------------------------------------------------------------------------------------
+#if EIGEN_WORLD_VERSION == 3 && EIGEN_MAJOR_VERSION == 4
+constexpr bool kOwnPacking = true;
+#else
+constexpr bool kOwnPacking = false;
+#endif
+
+// The packing buffers of one team slot's thread.
+using PackSpace = lstsq_internal::PackSpace;
+
+// Eigen's blocking sizes (gemm_blocking_space) with buffers from a PackSpace. A product
+// (kTrsm false) blocks all three dimensions with Eigen's default factor; a triangular solve on the
+// right (kTrsm true) blocks depth and rows with factor 4 and keeps the full width.
+template <class S, bool kTrsm>
+class OwnedBlocking : public Eigen::internal::level3_blocking<S, S> {
+ public:
+  OwnedBlocking(Index rows, Index cols, Index depth) {
+    this->m_mc = rows;
+    this->m_nc = cols;
+    this->m_kc = depth;
+    if constexpr (kTrsm) {
+      Index n = cols;
+      Eigen::internal::computeProductBlockingSizes<S, S, 4>(this->m_kc, this->m_mc, n, Index{1});
+    } else {
+      Eigen::internal::computeProductBlockingSizes<S, S, 1>(this->m_kc, this->m_mc, this->m_nc, Index{1});
+    }
+    size_a_ = static_cast<std::size_t>(this->m_kc * std::min(rows, this->m_mc));
+    size_b_ = static_cast<std::size_t>(this->m_kc * std::min(cols, this->m_nc));
+  }
+  // Bytes of the two buffers the kernel will use.
+  std::size_t bytes_a() const { return size_a_ * sizeof(S); }
+  std::size_t bytes_b() const { return size_b_ * sizeof(S); }
+  void Attach(PackSpace& pack) {
+    this->m_blockA = reinterpret_cast<S*>(Grow(pack.a, bytes_a()));
+    this->m_blockB = reinterpret_cast<S*>(Grow(pack.b, bytes_b()));
+  }
+
+ private:
+  // The buffer as raw, aligned storage of at least `bytes` (it only grows).
+  static double* Grow(Eigen::VectorXd& buffer, std::size_t bytes) {
+    const Index doubles = static_cast<Index>((bytes + sizeof(double) - 1) / sizeof(double));
+    if (buffer.size() < doubles) buffer.setZero(doubles);
+    return buffer.data();
+  }
+  std::size_t size_a_ = 0, size_b_ = 0;
+};
+
+// Whether Eigen evaluates a rows × cols product of depth `depth` with its blocked kernel (else
+// with a coefficient-based or matrix-vector product, left to the plain expression).
+bool BlockedProduct(Index rows, Index cols, Index depth) {
+  return kOwnPacking && rows > 1 && cols > 1 && depth > 0 &&
+         rows + cols + depth >= EIGEN_GEMM_TO_COEFFBASED_THRESHOLD;
+}
+
+// Grows `pack` to what a blocked product or right triangular solve of these sizes needs.
+template <class S, bool kTrsm>
+void ReservePack(Index rows, Index cols, Index depth, PackSpace& pack) {
+  if (!kTrsm && !BlockedProduct(rows, cols, depth)) return;
+  OwnedBlocking<S, kTrsm>(rows, cols, depth).Attach(pack);
+}
+
+// D = Aᵀ B (A: T × rows, B: T × cols, both blocks of the same column-major matrix X), as
+// `D.noalias() = A.transpose() * B` computes it.
+template <class Mat, class Dst>
+void ProductTransposedInto(const Mat& X, Index a0, Index c0, Dst&& D, PackSpace& pack) {
+  using S = typename Mat::Scalar;
+  const Index rows = D.rows(), cols = D.cols(), depth = X.rows();
+  const auto A = X.middleCols(a0, rows);
+  const auto B = X.middleCols(c0, cols);
+  if (!BlockedProduct(rows, cols, depth)) {
+    D.noalias() = A.transpose() * B;
+    return;
+  }
+  D.setZero();
+  OwnedBlocking<S, false> blocking(rows, cols, depth);
+  blocking.Attach(pack);
+  Eigen::internal::general_matrix_matrix_product<Index, S, Eigen::RowMajor, false, S, Eigen::ColMajor,
+                                                 false, Eigen::ColMajor, 1>::run(
+      rows, cols, depth, A.data(), X.outerStride(), B.data(), X.outerStride(), D.data(), 1,
+      D.outerStride(), S(1), blocking, nullptr);
+}
+
+// D −= A Bᵀ (A: rows × k, B: cols × k, column-major blocks), as `D.noalias() -= A *
+// B.transpose()` computes it.
+template <class ABlock, class Dst>
+void SubtractProductTransposed(const ABlock& A, const ABlock& B, Dst&& D, PackSpace& pack) {
+  using S = typename ABlock::Scalar;
+  const Index rows = D.rows(), cols = D.cols(), depth = A.cols();
+  if (!BlockedProduct(rows, cols, depth)) {
+    D.noalias() -= A * B.transpose();
+    return;
+  }
+  OwnedBlocking<S, false> blocking(rows, cols, depth);
+  blocking.Attach(pack);
+  Eigen::internal::general_matrix_matrix_product<Index, S, Eigen::ColMajor, false, S, Eigen::RowMajor,
+                                                 false, Eigen::ColMajor, 1>::run(
+      rows, cols, depth, A.data(), A.outerStride(), B.data(), B.outerStride(), D.data(), 1,
+      D.outerStride(), S(-1), blocking, nullptr);
+}
+
+// X := X L⁻ᵀ (L: n × n lower triangular, X: rows × n, column-major blocks), as
+// `L.triangularView<Lower>().transpose().solveInPlace<OnTheRight>(X)` computes it.
+template <class LBlock, class XBlock>
+void SolveRightLowerTransposedBlock(const LBlock& L, XBlock&& X, PackSpace& pack) {
+  using S = typename LBlock::Scalar;
+  const Index n = L.rows();
+  if (n == 0) return;
+  if constexpr (!kOwnPacking) {
+    L.template triangularView<Eigen::Lower>().transpose().template solveInPlace<Eigen::OnTheRight>(X);
+  } else {
+    OwnedBlocking<S, true> blocking(X.rows(), n, n);
+    blocking.Attach(pack);
+    Eigen::internal::triangular_solve_matrix<S, Index, Eigen::OnTheRight, Eigen::Upper, false,
+                                             Eigen::RowMajor, Eigen::ColMajor, 1>::run(
+        n, X.rows(), L.data(), L.outerStride(), X.data(), 1, X.outerStride(), blocking);
+  }
 }
 
 bool LargePass(const MatrixXd& Phi) {
@@ -291,14 +433,13 @@ void Residual(const MatrixXd& Phi, const VectorXd& theta, const VectorXd& y, Vec
 
 // Lower triangle of G = XᵀX (X: T × p), in X's precision.
 template <class Mat>
-void GramLower(const Mat& X, Mat& G, std::vector<Tile>& tiles, TaskTeam* team) {
+void GramLower(const Mat& X, Mat& G, std::vector<Tile>& tiles, TaskTeam* team, PackSpace* pack) {
   tiles.clear();
   AppendLowerTiles(0, X.cols(), tiles);
   SortTiles(tiles);
-  ParallelFor(team, static_cast<Index>(tiles.size()), [&](Index i) {
+  ParallelFor(team, static_cast<Index>(tiles.size()), [&](Index i, int slot) {
     const Tile& t = tiles[i];
-    G.block(t.r0, t.c0, t.rows, t.cols).noalias() =
-        X.middleCols(t.r0, t.rows).transpose() * X.middleCols(t.c0, t.cols);
+    ProductTransposedInto(X, t.r0, t.c0, G.block(t.r0, t.c0, t.rows, t.cols), pack[slot]);
   });
 }
 
@@ -354,12 +495,11 @@ Index FusedChunkCount(Index T) { return ChunkCount(T, 64); }
 
 // X := X L⁻ᵀ (row chunks), L lower triangular (the leading n × n block of `L`).
 template <class LType, class XType>
-void SolveRightLowerTransposed(const LType& L, XType&& X, TaskTeam* team) {
+void SolveRightLowerTransposed(const LType& L, XType&& X, TaskTeam* team, PackSpace* pack) {
   const Index m = X.rows(), nc = ChunkCount(m, kMinRowChunk);
-  ParallelFor(team, nc, [&](Index i) {
+  ParallelFor(team, nc, [&](Index i, int slot) {
     const Index b = ChunkBegin(m, nc, i), e = ChunkBegin(m, nc, i + 1);
-    auto Xi = X.middleRows(b, e - b);
-    L.template triangularView<Eigen::Lower>().transpose().template solveInPlace<Eigen::OnTheRight>(Xi);
+    SolveRightLowerTransposedBlock(L, X.middleRows(b, e - b), pack[slot]);
   });
 }
 
@@ -367,32 +507,70 @@ void SolveRightLowerTransposed(const LType& L, XType&& X, TaskTeam* team) {
 // recursive: L11 = chol(G11), L21 = G21 L11⁻ᵀ, G22 −= L21 L21ᵀ, L22 = chol(G22). Returns −1, or
 // the index (relative to off) of the first pivot that is not positive.
 template <class Mat>
-Index CholeskyRecursive(Mat& G, Index off, Index n, std::vector<Tile>& tiles, TaskTeam* team) {
+Index CholeskyRecursive(Mat& G, Index off, Index n, std::vector<Tile>& tiles, TaskTeam* team,
+                        PackSpace* pack) {
   if (n <= kCholeskyLeaf) {
     auto block = G.block(off, off, n, n);
     return Eigen::internal::llt_inplace<typename Mat::Scalar, Eigen::Lower>::blocked(block);
   }
   const Index n1 = SplitPoint(n), n2 = n - n1;
-  const Index info = CholeskyRecursive(G, off, n1, tiles, team);
+  const Index info = CholeskyRecursive(G, off, n1, tiles, team, pack);
   if (info >= 0) return info;
-  SolveRightLowerTransposed(G.block(off, off, n1, n1), G.block(off + n1, off, n2, n1), team);
+  SolveRightLowerTransposed(G.block(off, off, n1, n1), G.block(off + n1, off, n2, n1), team, pack);
   tiles.clear();
   AppendLowerTiles(0, n2, tiles);
   SortTiles(tiles);
   const auto L21 = G.block(off + n1, off, n2, n1);
-  ParallelFor(team, static_cast<Index>(tiles.size()), [&](Index i) {
+  ParallelFor(team, static_cast<Index>(tiles.size()), [&](Index i, int slot) {
     const Tile& t = tiles[i];
-    G.block(off + n1 + t.r0, off + n1 + t.c0, t.rows, t.cols).noalias() -=
-        L21.middleRows(t.r0, t.rows) * L21.middleRows(t.c0, t.cols).transpose();
+    SubtractProductTransposed(L21.middleRows(t.r0, t.rows), L21.middleRows(t.c0, t.cols),
+                              G.block(off + n1 + t.r0, off + n1 + t.c0, t.rows, t.cols), pack[slot]);
   });
-  const Index info2 = CholeskyRecursive(G, off + n1, n2, tiles, team);
+  const Index info2 = CholeskyRecursive(G, off + n1, n2, tiles, team, pack);
   return info2 >= 0 ? n1 + info2 : -1;
 }
 
 // Lower Cholesky factor of G in place; −1 on success, else the first non-positive pivot.
 template <class Mat>
-Index CholeskyLower(Mat& G, std::vector<Tile>& tiles, TaskTeam* team) {
-  return CholeskyRecursive(G, 0, G.rows(), tiles, G.rows() >= kParallelCholesky ? team : nullptr);
+Index CholeskyLower(Mat& G, std::vector<Tile>& tiles, TaskTeam* team, PackSpace* pack) {
+  return CholeskyRecursive(G, 0, G.rows(), tiles, G.rows() >= kParallelCholesky ? team : nullptr,
+                           pack);
+}
+
+// Grows every slot's buffers to what the kernels above need for a T × p problem: the Gram
+// matrix (in double and, for the mixed path, in float), CholeskyQR2's Q₁ = Φ R⁻¹ and the
+// Cholesky factorisation's steps (for each slot, since the dynamic schedule can give any task to
+// any thread; without a team, slot 0's).
+void ReserveGramPacking(Index T, Index p, bool in_float, bool cholqr2, bool parallel_cholesky,
+                        std::vector<PackSpace>& pack) {
+  std::vector<Tile> tiles;
+  AppendLowerTiles(0, p, tiles);
+  for (PackSpace& slot : pack)
+    for (const Tile& t : tiles) {
+      ReservePack<double, false>(t.rows, t.cols, T, slot);
+      if (in_float) ReservePack<float, false>(t.rows, t.cols, T, slot);
+    }
+  if (cholqr2)
+    for (Index nc = ChunkCount(T, kMinRowChunk), i = 0; i < nc; ++i)
+      for (PackSpace& slot : pack)
+        ReservePack<double, true>(ChunkBegin(T, nc, i + 1) - ChunkBegin(T, nc, i), p, p, slot);
+  // The recursion's sizes: the solve for L21 and the tiles of G22's update at each level.
+  const std::size_t slots = parallel_cholesky ? pack.size() : std::min<std::size_t>(1, pack.size());
+  const auto walk = [&](const auto& self, Index n) -> void {
+    if (n <= kCholeskyLeaf) return;
+    const Index n1 = SplitPoint(n), n2 = n - n1;
+    self(self, n1);
+    tiles.clear();
+    AppendLowerTiles(0, n2, tiles);
+    const Index nc = ChunkCount(n2, kMinRowChunk);
+    for (std::size_t k = 0; k < slots; ++k) {
+      for (Index i = 0; i < nc; ++i)
+        ReservePack<double, true>(ChunkBegin(n2, nc, i + 1) - ChunkBegin(n2, nc, i), n1, n1, pack[k]);
+      for (const Tile& t : tiles) ReservePack<double, false>(t.rows, t.cols, n1, pack[k]);
+    }
+    self(self, n2);
+  };
+  walk(walk, p);
 }
 
 // v := (L Lᵀ)⁻¹ v.
@@ -438,7 +616,22 @@ LeastSquares::~LeastSquares() = default;
 LeastSquares::LeastSquares(LeastSquares&&) noexcept = default;
 LeastSquares& LeastSquares::operator=(LeastSquares&&) noexcept = default;
 
+// Sizes every team slot's packing buffers for the Gram-matrix kernels of a T × p problem (the
+// float Gram matrix too if in_float, CholeskyQR2's Q₁ if cholqr2), unless they already are. A
+// solve calls it as well, so that a workspace without Reserve is complete after its first solve
+// whichever thread ran which task.
+void LeastSquares::ReservePacking(Index T, Index p, bool in_float, bool cholqr2) {
+  Team();
+  if (T == packed_.T && p == packed_.p && (!in_float || packed_.in_float) &&
+      (!cholqr2 || packed_.cholqr2))
+    return;
+  ReserveGramPacking(T, p, in_float, cholqr2, p >= kParallelCholesky, pack_);
+  const bool same = T == packed_.T && p == packed_.p;
+  packed_ = {T, p, in_float || (same && packed_.in_float), cholqr2 || (same && packed_.cholqr2)};
+}
+
 TaskTeam* LeastSquares::Team() {
+  if (pack_.size() < static_cast<std::size_t>(threads_)) pack_.resize(threads_);
   if (threads_ < 2) return nullptr;
   if (!team_) team_ = std::make_unique<TaskTeam>(threads_);
   return team_.get();
@@ -461,6 +654,7 @@ void LeastSquares::Reserve(Index T, Index p, LstsqSolver solver) {
   vec_p2_.setZero(p);
   out_.theta.setZero(p);
   if (solver == LstsqSolver::kCholQR2) gram2_.setZero(p, p);
+  if (solver == LstsqSolver::kNormal) ldlt_ = Eigen::LDLT<MatrixXd>(p);  // its p × p copy
   if (solver == LstsqSolver::kAuto || solver == LstsqSolver::kMixed) {
     af_.setZero(T, p);
     gram_f_.setZero(p, p);
@@ -470,6 +664,9 @@ void LeastSquares::Reserve(Index T, Index p, LstsqSolver solver) {
   tiles_.clear();
   AppendLowerTiles(0, p, tiles_);  // the longest task list of a solve
   tiles_.clear();
+  if (gram && T >= p)
+    ReservePacking(T, p, solver == LstsqSolver::kAuto || solver == LstsqSolver::kMixed,
+                   solver == LstsqSolver::kCholQR2);
   mixed_outlook_ = kInf;  // a new problem: no prediction
 }
 
@@ -612,7 +809,7 @@ void LeastSquares::SolveNormal(MatrixXd& Phi, const VectorXd& y) {
 
 bool LeastSquares::FactorGram(Index T, Index p, bool automatic) {
   TaskTeam* const team = Team();
-  const Index info = CholeskyLower(gram_, tiles_, team);
+  const Index info = CholeskyLower(gram_, tiles_, team, pack_.data());
   const Index good = info < 0 ? p : info;  // pivots computed before any breakdown
   diag_r_.head(good) = gram_.diagonal().head(good);
   diag_r_.tail(p - good).setZero();
@@ -643,10 +840,11 @@ bool LeastSquares::FactorGram(Index T, Index p, bool automatic) {
 bool LeastSquares::SolveGram(MatrixXd& Phi, const VectorXd& y, bool cholqr2, bool automatic) {
   using Clock = std::chrono::steady_clock;
   const Index T = Phi.rows(), p = Phi.cols();
+  ReservePacking(T, p, /*in_float=*/false, cholqr2);
   TaskTeam* const team = Team();
   const auto t0 = Clock::now();
   gram_.resize(p, p);
-  GramLower(Phi, gram_, tiles_, team);
+  GramLower(Phi, gram_, tiles_, team, pack_.data());
   // scale_ temporarily holds 1/D; the equilibration rule is the one of Equilibrate().
   for (Index j = 0; j < p; ++j) {
     const double s = std::sqrt(gram_(j, j));
@@ -731,6 +929,7 @@ bool LeastSquares::SolveSemiNormal(const MatrixXd& Phi, const VectorXd& y, bool 
 bool LeastSquares::SolveMixed(const MatrixXd& Phi, const VectorXd& y) {
   using Clock = std::chrono::steady_clock;
   const Index T = Phi.rows(), p = Phi.cols();
+  ReservePacking(T, p, /*in_float=*/true, /*cholqr2=*/false);
   TaskTeam* const team = Team();
   const auto t0 = Clock::now();
   af_.resize(T, p);
@@ -746,7 +945,7 @@ bool LeastSquares::SolveMixed(const MatrixXd& Phi, const VectorXd& y) {
     diag_.mixed_fallback = "non-finite data";
     return false;
   }
-  GramLower(af_, gram_f_, tiles_, team);
+  GramLower(af_, gram_f_, tiles_, team, pack_.data());
   const auto t1 = Clock::now();
   diag_.gram_s = std::chrono::duration<double>(t1 - t0).count();
   // The Cholesky factorisation in double of the float Gram matrix: a float factorisation would
@@ -761,7 +960,7 @@ bool LeastSquares::SolveMixed(const MatrixXd& Phi, const VectorXd& y) {
         gram_.col(j).tail(p - j) = gram_f_.col(j).tail(p - j).cast<double>();
     });
   }
-  const Index info = CholeskyLower(gram_, tiles_, team);
+  const Index info = CholeskyLower(gram_, tiles_, team, pack_.data());
   if (info < 0) {
     const Index nc = ChunkCount(p, kMinColChunk);
     ParallelFor(p * p >= kParallelPass ? team : nullptr, nc, [&](Index i) {
@@ -847,11 +1046,11 @@ void LeastSquares::SolveCholQR2(MatrixXd& Phi, const VectorXd& y) {
       Phi.middleCols(b, e - b).array().rowwise() *= inv_d.segment(b, e - b).transpose().array();
     });
   }
-  SolveRightLowerTransposed(gram_, Phi, team);
+  SolveRightLowerTransposed(gram_, Phi, team, pack_.data());
   // Q₁ᵀQ₁ = R₂ᵀR₂.
   gram2_.resize(p, p);
-  GramLower(Phi, gram2_, tiles_, team);
-  const Index info = CholeskyLower(gram2_, tiles_, team);
+  GramLower(Phi, gram2_, tiles_, team, pack_.data());
+  const Index info = CholeskyLower(gram2_, tiles_, team, pack_.data());
   if (info >= 0 || !gram2_.diagonal().allFinite()) {
     out_.full_rank = false;  // cannot happen for cond(R₁) ≲ u^{-1/2}
     return;

@@ -91,6 +91,10 @@ struct Tile {
   Eigen::Index r0, c0, rows, cols;
 };
 class TaskTeam;
+// Packing buffers of Eigen's product kernels for one thread of the team (raw aligned storage).
+struct PackSpace {
+  Eigen::VectorXd a, b;
+};
 }  // namespace lstsq_internal
 
 enum class LstsqSolver { kAuto, kQR, kColPivQR, kCSNE, kCholQR2, kNormal, kMixed };
@@ -161,8 +165,11 @@ struct LstsqDiagnostics {
 };
 
 // A least-squares solver that owns its workspace: after the first solve of a given (T, p) (or
-// after Reserve) it allocates no O(Tp) or O(p²) storage again. (Eigen's product kernels still
-// take cache-sized packing buffers from malloc, and colpiv_qr allocates O(p) vectors.)
+// after Reserve) it allocates no O(Tp) or O(p²) storage again, and auto, csne, mixed and cholqr2
+// allocate nothing at all: the packing buffers of their product kernels belong to the workspace
+// too, one set per thread of the team (memory fresh from the system costs a page fault per
+// 4 KiB on first touch; see least_squares.cc). qr's and normal's Eigen kernels take their own
+// blocks, and colpiv_qr allocates O(p) vectors.
 class LeastSquares {
  public:
   explicit LeastSquares(LstsqOptions options = {});
@@ -201,6 +208,7 @@ class LeastSquares {
   void FinishFromDiagonal(Eigen::Index T, Eigen::Index p);
   bool FactorGram(Eigen::Index T, Eigen::Index p, bool automatic);
   lstsq_internal::TaskTeam* Team();  // nullptr when one thread
+  void ReservePacking(Eigen::Index T, Eigen::Index p, bool in_float, bool cholqr2);
 
   LstsqOptions options_;
   int threads_ = 1;
@@ -222,6 +230,11 @@ class LeastSquares {
   Eigen::VectorXf vec_f_;       // p: float right-hand side
   Eigen::MatrixXd partial_;     // p × chunks: partial sums of the fused pass
   std::vector<lstsq_internal::Tile> tiles_;  // task list of the current parallel step
+  std::vector<lstsq_internal::PackSpace> pack_;  // per team slot: the product kernels' packing
+  struct {
+    Eigen::Index T = -1, p = -1;
+    bool in_float = false, cholqr2 = false;
+  } packed_;  // the problem pack_ is sized for
   Eigen::LDLT<Eigen::MatrixXd> ldlt_;
 };
 
