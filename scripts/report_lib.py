@@ -258,9 +258,32 @@ def style():
     return plt
 
 
+def readable_log_axes(fig):
+    """Gives every logarithmic axis of `fig` at least two labelled ticks. Over less than two
+    powers of ten matplotlib labels one tick at most (or, below a decade, crowded minor ones), which
+    gives no scale; there the ticks go to 1, 2 and 5 × 10^k, all labelled, where two or more of them
+    fall in the range."""
+    import math
+    from matplotlib.ticker import LogFormatterSciNotation, LogLocator, NullFormatter
+    for ax in fig.axes:
+        for axis, scale, lim in ((ax.xaxis, ax.get_xscale(), ax.get_xlim()), (ax.yaxis, ax.get_yscale(), ax.get_ylim())):
+            lo, hi = sorted(lim)
+            if scale != "log" or not (lo > 0 and math.isfinite(lo) and math.isfinite(hi)):
+                continue
+            ks = range(math.floor(math.log10(lo)), math.ceil(math.log10(hi)) + 1)
+            if sum(lo <= 10.0 ** k <= hi for k in ks) >= 2:
+                continue
+            if sum(lo <= m * 10.0 ** k <= hi for k in ks for m in (1, 2, 5)) < 2:
+                continue
+            axis.set_major_locator(LogLocator(base=10, subs=(1.0, 2.0, 5.0)))
+            axis.set_major_formatter(LogFormatterSciNotation(labelOnlyBase=False, minor_thresholds=(math.inf, math.inf)))
+            axis.set_minor_formatter(NullFormatter())
+
+
 def save_figure(plt, fig, d, name):
     """`name`.png (150 dpi) and `name`.svg, atomically, without timestamps (byte-identical on a
     rerun). Returns the PNG's path."""
+    readable_log_axes(fig)
     out = {}
     for ext, meta in (("png", {"Software": None}), ("svg", {"Date": None, "Creator": None})):
         path = os.path.join(d, f"{name}.{ext}")

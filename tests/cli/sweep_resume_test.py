@@ -2,8 +2,9 @@
 """Kill + resume test of `epinet sweep`: a sweep killed with SIGKILL once some runs have finished,
 then restarted with --resume, writes a runs.csv byte-identical to an uninterrupted sweep, having
 redone only the runs that were not finished (the manifest's "resumed" count). The killed run
-leaves the output directory as it was (here: absent). Finished runs of another grid are not
-taken: changing the grid and resuming redoes everything.
+leaves the output directory as it was (here: absent). Resuming a finished sweep recomputes
+nothing (its rows come from the set in --out). Finished runs of another grid are not taken, from
+point files or from a finished set: changing the grid and resuming redoes everything.
 
 Usage: sweep_resume_test.py EPINET [SEED]
 """
@@ -84,6 +85,15 @@ def main():
                 failures.append(f"trial {trial}: the points area was not removed after the set was committed")
             print(f"trial {trial}: killed after {done}/{total} runs; --resume redid {total - resumed}; runs.csv identical")
 
+        # --resume on the finished set: nothing recomputed, the same runs.csv (and timing.csv: the
+        # rows are taken over, not re-measured).
+        timing = open(os.path.join(out, "timing.csv"), "rb").read()
+        r = subprocess.run(common + ["--out", out, "--resume"], capture_output=True, text=True)
+        m = json.load(open(os.path.join(out, "manifest.json")))
+        if (r.returncode != 0 or m["resumed"] != total or open(os.path.join(out, "runs.csv"), "rb").read() != ref_csv
+                or open(os.path.join(out, "timing.csv"), "rb").read() != timing):
+            failures.append(f"--resume of a finished set: exit {r.returncode}, {m['resumed']} of {total} taken")
+
         # Points of another grid (max_iter changed) are not reused.
         shutil.rmtree(out, ignore_errors=True)
         subprocess.run(common + ["--out", out, "--shard", "1/1"], check=True)
@@ -107,12 +117,25 @@ def main():
         p.wait()
         with open(grid, "w") as f:
             json.dump(GRID, f)
+        # The set in --out is still the finished one of GRID (the --force run was killed before
+        # it replaced it): its rows are taken, the other grid's point files rejected.
         subprocess.run(common + ["--out", out, "--resume"], check=True)
         m = json.load(open(os.path.join(out, "manifest.json")))
-        if m["resumed"] != 0 or m["resume_rejected"] < 2:
-            failures.append(f"runs of another grid: {m['resumed']} taken, {m['resume_rejected']} rejected by --resume")
+        if m["resumed"] != total or m["resume_rejected"] < 2:
+            failures.append(f"runs of another grid's points: {m['resumed']} taken (want {total}, from the finished set), "
+                            f"{m['resume_rejected']} rejected by --resume")
         if open(os.path.join(out, "runs.csv"), "rb").read() != ref_csv:
             failures.append("runs.csv after resuming over another grid's points differs")
+        # A finished set of another grid is not taken either: everything is redone.
+        with open(grid, "w") as f:
+            json.dump(other, f)
+        subprocess.run(common + ["--out", out, "--force"], check=True)
+        with open(grid, "w") as f:
+            json.dump(GRID, f)
+        subprocess.run(common + ["--out", out, "--resume"], check=True)
+        m = json.load(open(os.path.join(out, "manifest.json")))
+        if m["resumed"] != 0 or open(os.path.join(out, "runs.csv"), "rb").read() != ref_csv:
+            failures.append(f"resuming over a finished set of another grid: {m['resumed']} runs taken (want 0)")
     finally:
         shutil.rmtree(work, ignore_errors=True)
     for f in failures:

@@ -119,7 +119,7 @@ int DoSweep(const SweepFlags& f) {
     throw std::runtime_error("the figure step failed: " + plot_error + " (the CSVs are in " + f.out + "/)");
   if (f.quiet) return 0;
   std::cout << "epinet sweep: " << r.runs << " runs (" << r.runs - r.failed << " converged, " << r.failed << " not";
-  if (r.resumed) std::cout << "; " << r.resumed << " taken from the interrupted run";
+  if (r.resumed) std::cout << "; " << r.resumed << " already finished, not redone";
   std::cout << ") in " << r.wall_s << " s; runs.csv" << (whole ? ", summary.csv" : "") << " in " << f.out << "/\n";
   if (!whole) std::cout << "  shard " << k << "/" << n << ": join the shards with epinet merge\n";
   return 0;
@@ -138,7 +138,7 @@ Subcommand AddSweepCommand(CLI::App& app) {
   c->add_option("--out", f->out, "output directory (default runs/sweep)");
   c->add_option("--jobs", f->jobs, "parallel runs (default: all cores); results do not depend on it");
   c->add_option("--shard", f->shard, "K/N: run the K-th of N disjoint slices (join them with epinet merge)");
-  c->add_flag("--resume", f->resume, "reuse the runs an interrupted sweep into the same --out finished (verified)");
+  c->add_flag("--resume", f->resume, "reuse the runs a sweep into the same --out finished, interrupted or complete (verified: same grid, build and shard)");
   c->add_flag("--force", f->force, "replace the sweep already in --out");
   c->add_flag("--keep-runs", f->keep_runs, "also keep each run's learn output in DIR/runs/ID/");
   c->add_flag("--isolate", f->isolate,

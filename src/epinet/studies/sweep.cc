@@ -257,6 +257,61 @@ std::string PointText(const SweepPlan& plan, const RunRows& rows) {
 
 size_t Fields(const std::string& header) { return static_cast<size_t>(std::count(header.begin(), header.end(), ',')) + 2; }
 
+// Whether `rows` (a runs.csv and a timing.csv line) are complete rows of run `id` of this plan;
+// sets rows.ok from the status column.
+bool CheckRows(const SweepPlan& plan, size_t id, RunRows& rows) {
+  const std::string prefix = std::to_string(id) + ",";
+  if (rows.runs.rfind(prefix, 0) != 0 || rows.timing.rfind(prefix, 0) != 0) return false;
+  if (Split(rows.runs, ',').size() != Fields(SweepRunsHeader(plan)) ||
+      Split(rows.timing, ',').size() != Fields(SweepTimingHeader()))
+    return false;
+  const auto f = Split(rows.runs, ',');
+  const auto h = Split("run," + SweepRunsHeader(plan), ',');
+  rows.ok = f[static_cast<size_t>(std::find(h.begin(), h.end(), "status") - h.begin())] == "converged";
+  return true;
+}
+
+// The rows of the finished sweep in `out`, by run id, where its manifest names this grid, this
+// build and this shard and its tables have this plan's headers; else none. (--resume of a
+// finished set then recomputes nothing.)
+std::map<size_t, RunRows> FinishedSetRows(const std::string& out, const SweepPlan& plan, int shard_index,
+                                          int shard_count) {
+  std::map<size_t, RunRows> rows;
+  std::error_code ec;
+  if (!fs::is_regular_file(out + "/manifest.json", ec)) return rows;
+  try {
+    const json m = ReadJsonFile(out + "/manifest.json");
+    if (m.value("kind", "") != "sweep" || m.value("grid_digest", "") != plan.digest ||
+        m.value("version", "") + " " + m.value("git_commit", "") != BuildTag() ||
+        m.value("shard_index", -1) != shard_index || m.value("shard_count", -1) != shard_count)
+      return rows;
+  } catch (const std::exception&) {
+    return rows;  // not a manifest this build can read: redo the runs
+  }
+  const auto lines = [&](const std::string& name, const std::string& header) {
+    std::vector<std::string> out_lines;
+    std::ifstream in(out + "/" + name, std::ios::binary);
+    std::string line;
+    if (!in || !std::getline(in, line) || line != "run," + header) return out_lines;
+    while (std::getline(in, line)) out_lines.push_back(line);
+    return out_lines;
+  };
+  const std::vector<std::string> runs = lines("runs.csv", SweepRunsHeader(plan));
+  const std::vector<std::string> timing = lines("timing.csv", SweepTimingHeader());
+  if (runs.size() != timing.size()) return rows;
+  for (size_t k = 0; k < runs.size(); ++k) {
+    RunRows r{runs[k], timing[k], false};
+    const size_t comma = r.runs.find(',');
+    if (comma == std::string::npos || comma == 0 || comma > 9 ||
+        r.runs.find_first_not_of("0123456789") != comma)
+      continue;
+    const size_t id = std::stoul(r.runs.substr(0, comma));
+    if (id < plan.runs.size() && static_cast<int>(id % shard_count) == shard_index && CheckRows(plan, id, r))
+      rows[id] = r;
+  }
+  return rows;
+}
+
 // A point file that belongs to this grid, this build and run `id`, with complete rows; else
 // false (the run is redone).
 bool ReadPoint(const std::string& path, const SweepPlan& plan, size_t id, RunRows& rows) {
@@ -272,15 +327,7 @@ bool ReadPoint(const std::string& path, const SweepPlan& plan, size_t id, RunRow
   if (l4.rfind("runs ", 0) != 0 || l5.rfind("timing ", 0) != 0) return false;
   rows.runs = l4.substr(5);
   rows.timing = l5.substr(7);
-  const std::string prefix = std::to_string(id) + ",";
-  if (rows.runs.rfind(prefix, 0) != 0 || rows.timing.rfind(prefix, 0) != 0) return false;
-  if (Split(rows.runs, ',').size() != Fields(SweepRunsHeader(plan)) ||
-      Split(rows.timing, ',').size() != Fields(SweepTimingHeader()))
-    return false;
-  const auto f = Split(rows.runs, ',');
-  const auto h = Split("run," + SweepRunsHeader(plan), ',');
-  rows.ok = f[static_cast<size_t>(std::find(h.begin(), h.end(), "status") - h.begin())] == "converged";
-  return true;
+  return CheckRows(plan, id, rows);
 }
 
 }  // namespace
@@ -483,12 +530,31 @@ SweepOutcome RunSweep(const SweepPlan& plan, const SweepOptions& o) {
   outcome.runs = mine.size();
   std::vector<RunRows> rows(plan.runs.size());
   std::vector<size_t> todo;
+  // --resume takes a run from its point file (an interrupted sweep) or from the finished set in
+  // --out (a sweep resumed after it had finished, or killed while replacing the set).
+  const std::map<size_t, RunRows> finished =
+      o.resume ? FinishedSetRows(o.out, plan, o.shard_index, o.shard_count) : std::map<size_t, RunRows>{};
   for (size_t i : mine) {
-    const bool have = o.resume && ReadPoint(PointFile(points, i), plan, i, rows[i]) &&
-                      (!o.keep_runs || fs::is_regular_file(points + "/runs/" + std::to_string(i) + "/result.json", ec));
+    const std::string kept = "/runs/" + std::to_string(i);
+    bool have = false;
+    if (o.resume) {
+      const bool point = fs::exists(PointFile(points, i), ec);
+      have = point && ReadPoint(PointFile(points, i), plan, i, rows[i]) &&
+             (!o.keep_runs || fs::is_regular_file(points + kept + "/result.json", ec));
+      if (point && !have) ++outcome.rejected;
+      const auto f = finished.find(i);
+      if (!have && f != finished.end() &&
+          (!o.keep_runs || fs::is_regular_file(o.out + kept + "/result.json", ec))) {
+        rows[i] = f->second;
+        if (o.keep_runs) {
+          fs::remove_all(points + kept, ec);
+          fs::copy(o.out + kept, points + kept, fs::copy_options::recursive);
+        }
+        have = true;
+      }
+    }
     if (have) ++outcome.resumed;
     else todo.push_back(i);
-    if (!have && o.resume && fs::exists(PointFile(points, i), ec)) ++outcome.rejected;
   }
   if (o.resume && o.progress)
     std::fprintf(stderr, "sweep: --resume: %zu of %zu runs already finished%s\n", outcome.resumed, mine.size(),
