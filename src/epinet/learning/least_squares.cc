@@ -654,7 +654,10 @@ void LeastSquares::Reserve(Index T, Index p, LstsqSolver solver) {
   vec_p2_.setZero(p);
   out_.theta.setZero(p);
   if (solver == LstsqSolver::kCholQR2) gram2_.setZero(p, p);
-  if (solver == LstsqSolver::kNormal) ldlt_ = Eigen::LDLT<MatrixXd>(p);  // its p × p copy
+  // LDLT's own p × p copy. (Held by pointer: its sized constructor leaves the status unset, so
+  // the object must not be copied or moved before compute().)
+  if (solver == LstsqSolver::kNormal && (!ldlt_ || ldlt_->rows() != p))
+    ldlt_ = std::make_unique<Eigen::LDLT<MatrixXd>>(p);
   if (solver == LstsqSolver::kAuto || solver == LstsqSolver::kMixed) {
     af_.setZero(T, p);
     gram_f_.setZero(p, p);
@@ -797,13 +800,14 @@ void LeastSquares::SolveNormal(MatrixXd& Phi, const VectorXd& y) {
   gram_.resize(p, p);
   gram_.setZero();
   gram_.selfadjointView<Eigen::Lower>().rankUpdate(Phi.transpose());
-  ldlt_.compute(gram_.selfadjointView<Eigen::Lower>());
-  diag_r_ = ldlt_.vectorD().cwiseAbs().cwiseSqrt();
+  if (!ldlt_) ldlt_ = std::make_unique<Eigen::LDLT<MatrixXd>>(p);
+  ldlt_->compute(gram_.selfadjointView<Eigen::Lower>());
+  diag_r_ = ldlt_->vectorD().cwiseAbs().cwiseSqrt();
   FinishFromDiagonal(T, p);
   if (!out_.full_rank) return;
   vec_p_.resize(p);
   vec_p_.noalias() = Phi.transpose() * y;
-  out_.theta = ldlt_.solve(vec_p_);
+  out_.theta = ldlt_->solve(vec_p_);
   out_.theta.array() /= scale_.array();
 }
 

@@ -235,7 +235,7 @@ class LeastSquares {
     Eigen::Index T = -1, p = -1;
     bool in_float = false, cholqr2 = false;
   } packed_;  // the problem pack_ is sized for
-  Eigen::LDLT<Eigen::MatrixXd> ldlt_;
+  std::unique_ptr<Eigen::LDLT<Eigen::MatrixXd>> ldlt_;  // normal
 };
 
 // A one-off solve with a fresh workspace and the original semantics (θ is empty when
