@@ -281,8 +281,8 @@ void ParallelFor(TaskTeam* team, Index n, const F& f) {
 // they take from malloc on every call once a buffer exceeds 128 KiB (the Gram matrix's tiles at
 // n = 20 need ≈ 1 MiB each). Memory fresh from the kernel costs a page fault per 4 KiB on first
 // touch, ≈ 9 µs a page on the virtual machines measured here, and glibc hands part of the heap
-// back between solves: a process's first n = 20 solve took 2200 faults (12 ms of a 16 ms Gram
-// matrix) and its second 450. The kernels below call Eigen's own routines with the blocking
+// back between solves: a process's first n = 20 solve took 2200 faults (its Gram matrix 28.5 ms
+// against 16 ms later) and its second 450. The kernels below call Eigen's own routines with the blocking
 // sizes Eigen chooses for the same expression, so every entry sees the same operations (θ is
 // bit-identical to the plain expressions), but on buffers owned by the LeastSquares object: one
 // pair per team slot, sized and touched by Reserve, grown where a solve needs more. Other Eigen
