@@ -79,6 +79,10 @@ for n in sorted({k[0] for k in pi}):
                           f"Cholesky {b['factor_ms']:.1f}, refinement {b['refine_ms']:.1f} ms "
                           f"({int(b['corrections'])} corrections), cond {b['cond']:.0f}")
 print("first/x: a fresh workspace's first iteration over the fastest later one (c: it ran csne, where auto starts)")
+warm = [f"n={n} {s} {pi[(n, s)]['first_ms'] / ms(pi[(n, s)]):.2f}" for n, s in sorted(pi)
+        if s in ("csne", "qr") and "first_ms" in pi[(n, s)]]
+if warm:
+    print("warm-up alone (first/x of one solver throughout): " + ", ".join(warm))
 print("phases (minima, ms; Gram includes the equilibration and, for mixed, the conversion to float):")
 for line in phases:
     print("  " + line)
