@@ -3,7 +3,6 @@
 // MuJoCo's discrete linearisation at the model's operating point, with the generic task check;
 // the operating point against analytic equilibria; limit activity counted and named; bad input.
 #include <gtest/gtest.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
 #include <cmath>
@@ -19,6 +18,7 @@
 #include "epinet/jobs/mjcf_gap_job.h"
 #include "epinet/setup/settings.h"
 #include "support/mujoco_fixture.h"
+#include "support/process.h"
 
 namespace epinet {
 namespace {
@@ -189,13 +189,8 @@ class MjcfCli : public MujocoTest {
     MujocoTest::TearDown();
   }
   CliRun Epinet(const std::string& args) {
-    const std::string err = (dir_ / "stderr.txt").string();
-    const std::string cmd = std::string(EPINET_BINARY) + " " + args + " > " + (dir_ / "stdout.txt").string() + " 2> " + err;
-    const int raw = std::system(cmd.c_str());
-    std::ifstream in(err);
-    std::stringstream s;
-    s << in.rdbuf();
-    return {WIFEXITED(raw) ? WEXITSTATUS(raw) : -1, s.str()};
+    const testing_support::Completed r = testing_support::RunWords(EPINET_BINARY, args);
+    return {r.status, r.err};
   }
   fs::path dir_;
 };

@@ -7,7 +7,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
-#include <sys/wait.h>
+#include <sstream>
 #include <unistd.h>
 #include <string>
 
@@ -16,6 +16,7 @@
 #include "epinet/known_model/lqr.h"
 #include "epinet/backends/mujoco_backend.h"
 #include "support/mujoco_fixture.h"
+#include "support/process.h"
 
 #include "support/settings.h"
 
@@ -125,20 +126,16 @@ TEST(MujocoLearnInput, BadModelsAreConfigErrors) {
 TEST(MujocoLearnCli, BadModelExitsTwoWithOneLineAndNoOutput) {
   namespace fs = std::filesystem;
   const fs::path out = fs::temp_directory_path() / ("epinet_mujoco_cli_" + std::to_string(::getpid()));
-  const fs::path err = out.string() + ".err";
-  const std::string cmd = std::string(EPINET_BINARY) + " learn --plant cartpole --backend mujoco --model " +
-                          EPINET_SOURCE_DIR + "/tests/data/invalid.xml --out " + out.string() + " 2> " +
-                          err.string();
-  const int rc = std::system(cmd.c_str());
-  ASSERT_TRUE(WIFEXITED(rc));
-  EXPECT_EQ(WEXITSTATUS(rc), 2);
+  const testing_support::Completed r =
+      testing_support::Run({EPINET_BINARY, "learn", "--plant", "cartpole", "--backend", "mujoco", "--model",
+                            std::string(EPINET_SOURCE_DIR) + "/tests/data/invalid.xml", "--out", out.string()});
+  EXPECT_EQ(r.status, 2);
   EXPECT_FALSE(fs::exists(out)) << "nothing may be written";
-  std::ifstream in(err);
+  std::istringstream in(r.err);
   std::string line, rest;
   std::getline(in, line);
   EXPECT_NE(line.find("telescope"), std::string::npos) << line;  // MuJoCo's own message
   EXPECT_FALSE(std::getline(in, rest)) << "one line only";
-  fs::remove(err);
 }
 
 }  // namespace

@@ -1,12 +1,12 @@
 // The epinet executable end to end: outputs of a run, and bad input → exit 2, nothing written.
 #include <gtest/gtest.h>
-#include <sys/wait.h>
 
-#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <sstream>
+
+#include "support/process.h"
 
 namespace {
 
@@ -14,7 +14,7 @@ namespace fs = std::filesystem;
 
 struct CliRun {
   int status;
-  std::string err;
+  std::string err, out;
 };
 
 class Cli : public ::testing::Test {
@@ -29,14 +29,8 @@ class Cli : public ::testing::Test {
   void TearDown() override { fs::remove_all(dir_); }
 
   CliRun Epinet(const std::string& args) {
-    const std::string err = (dir_ / "stderr.txt").string();
-    const std::string cmd = std::string(EPINET_BINARY) + " " + args + " > " + (dir_ / "stdout.txt").string() +
-                            " 2> " + err;
-    const int raw = std::system(cmd.c_str());
-    std::ifstream in(err);
-    std::stringstream s;
-    s << in.rdbuf();
-    return {WIFEXITED(raw) ? WEXITSTATUS(raw) : -1, s.str()};
+    const testing_support::Completed r = testing_support::RunWords(EPINET_BINARY, args);
+    return {r.status, r.err, r.out};
   }
   std::string Config(const std::string& text) {
     const fs::path p = dir_ / ("config" + std::to_string(configs_++) + ".json");
@@ -147,12 +141,10 @@ TEST_F(Cli, BadInputExitsTwoAndWritesNothing) {
 
 TEST_F(Cli, HelpListsTheKeys) {
   EXPECT_EQ(Epinet("--help").status, 0);
-  EXPECT_EQ(Epinet("learn --help").status, 0);
-  std::ifstream in(dir_ / "stdout.txt");
-  std::stringstream s;
-  s << in.rdbuf();
-  EXPECT_NE(s.str().find("--plant"), std::string::npos);
-  EXPECT_NE(s.str().find("lesion"), std::string::npos);
+  const CliRun help = Epinet("learn --help");
+  EXPECT_EQ(help.status, 0);
+  EXPECT_NE(help.out.find("--plant"), std::string::npos);
+  EXPECT_NE(help.out.find("lesion"), std::string::npos);
 }
 
 }  // namespace

@@ -3,7 +3,6 @@
 // the runs' own files, report.html holds its figures inline, and the two videos have the frames
 // of 1 s at 10 fps; bad arguments exit 2 with one line and write nothing.
 #include <gtest/gtest.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -16,6 +15,7 @@
 #include <sstream>
 
 #include "epinet/render/video_writer.h"
+#include "support/process.h"
 
 namespace {
 
@@ -55,15 +55,10 @@ size_t Count(const std::string& text, const std::string& what) {
 }
 
 std::string Probe(const fs::path& mp4) {
-  std::string out;
-  const std::string cmd = "ffprobe -v error -select_streams v:0 -count_frames -show_entries "
-                          "stream=nb_read_frames,width,height -of default=noprint_wrappers=1 '" +
-                          mp4.string() + "'";
-  FILE* p = ::popen(cmd.c_str(), "r");
-  char buf[256];
-  while (p && std::fgets(buf, sizeof buf, p)) out += buf;
-  if (p) ::pclose(p);
-  return out;
+  return testing_support::Run({"ffprobe", "-v", "error", "-select_streams", "v:0", "-count_frames", "-show_entries",
+                               "stream=nb_read_frames,width,height", "-of", "default=noprint_wrappers=1",
+                               mp4.string()})
+      .out;
 }
 
 class demo_cli : public ::testing::Test {
@@ -74,22 +69,17 @@ class demo_cli : public ::testing::Test {
             std::to_string(::getpid()));
     fs::remove_all(dir_);
     fs::create_directories(dir_ / "work");
-    logs_ = dir_.string() + ".logs";
-    fs::create_directories(logs_);
   }
   void TearDown() override {
     fs::remove_all(dir_);
-    fs::remove_all(logs_);
   }
-  // Runs `epinet ARGS` inside dir_/work.
+  // Runs `epinet ARGS` inside dir_/work, with the environment entries `env` ("NAME=value …").
   CliRun Epinet(const std::string& args, const std::string& env = "") {
-    const fs::path out = logs_ / "stdout.txt", err = logs_ / "stderr.txt";
-    const std::string cmd = "cd '" + (dir_ / "work").string() + "' && " + env + " " + std::string(EPINET_BINARY) + " " + args +
-                            " > '" + out.string() + "' 2> '" + err.string() + "'";
-    const int raw = std::system(cmd.c_str());
-    return {WIFEXITED(raw) ? WEXITSTATUS(raw) : -1, Slurp(out), Slurp(err)};
+    const testing_support::Completed r =
+        testing_support::RunWords(EPINET_BINARY, args, (dir_ / "work").string(), testing_support::Words(env));
+    return {r.status, r.out, r.err};
   }
-  fs::path dir_, logs_;
+  fs::path dir_;
 };
 
 TEST_F(demo_cli, QuickDemoLearnsReportsAndRenders) {

@@ -2,7 +2,6 @@
 // episodes for both plants (small and short), and bad arguments → exit 2 with a one-line
 // message and nothing written.
 #include <gtest/gtest.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
 #include <cstdio>
@@ -13,6 +12,7 @@
 
 #include "epinet/render/png_io.h"
 #include "epinet/render/video_writer.h"
+#include "support/process.h"
 
 namespace {
 
@@ -22,13 +22,6 @@ struct CliRun {
   int status;
   std::string out, err;
 };
-
-std::string Slurp(const fs::path& p) {
-  std::ifstream in(p);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
 
 // The suite name starts with "render" so that `ctest -R render` selects it.
 class render_cli : public ::testing::Test {
@@ -46,13 +39,16 @@ class render_cli : public ::testing::Test {
     fs::remove_all(dir_);
     fs::remove_all(logs_);
   }
-  // Runs `epinet render ARGS` inside dir_/work (so default outputs land there).
+  // Runs `epinet render ARGS` inside dir_/work (so default outputs land there), with the
+  // environment entries `env` ("NAME=value …").
   CliRun Render(const std::string& args, const std::string& env = "") {
-    const fs::path out = logs_ / "stdout.txt", err = logs_ / "stderr.txt";
-    const std::string cmd = "cd '" + (dir_ / "work").string() + "' && " + env + " " + std::string(EPINET_BINARY) +
-                            " render " + args + " > '" + out.string() + "' 2> '" + err.string() + "'";
-    const int raw = std::system(cmd.c_str());
-    return {WIFEXITED(raw) ? WEXITSTATUS(raw) : -1, Slurp(out), Slurp(err)};
+    const testing_support::Completed r = testing_support::RunWords(EPINET_BINARY, "render " + args,
+                                                                   (dir_ / "work").string(), testing_support::Words(env));
+    return {r.status, r.out, r.err};
+  }
+  // Runs `epinet learn ARGS` inside dir_/work; its exit status.
+  int Learn(const std::string& args) {
+    return testing_support::RunWords(EPINET_BINARY, "learn " + args, (dir_ / "work").string()).status;
   }
   bool WorkIsEmpty() const { return fs::is_empty(dir_ / "work"); }
   fs::path dir_, logs_;
@@ -68,15 +64,10 @@ int CountFrames(const fs::path& dir) {
 }
 
 std::string Probe(const fs::path& mp4) {
-  std::string out;
-  const std::string cmd = "ffprobe -v error -select_streams v:0 -count_frames -show_entries "
-                          "stream=nb_read_frames,width,height -of default=noprint_wrappers=1 '" +
-                          mp4.string() + "'";
-  FILE* p = ::popen(cmd.c_str(), "r");
-  char buf[256];
-  while (p && std::fgets(buf, sizeof buf, p)) out += buf;
-  if (p) ::pclose(p);
-  return out;
+  return testing_support::Run({"ffprobe", "-v", "error", "-select_streams", "v:0", "-count_frames", "-show_entries",
+                               "stream=nb_read_frames,width,height", "-of", "default=noprint_wrappers=1",
+                               mp4.string()})
+      .out;
 }
 
 TEST_F(render_cli, PolicyOfBothPlantsToMp4AndFrames) {
@@ -162,9 +153,7 @@ TEST_F(render_cli, MissingFfmpegIsAClearErrorButFramesStillWork) {
 
 TEST_F(render_cli, RendersAPolicyFromALearnResult) {
   const fs::path run = logs_ / "run";
-  const std::string learn = "cd '" + (dir_ / "work").string() + "' && " + std::string(EPINET_BINARY) +
-                            " learn --plant cartpole --seed 4 --quiet --out '" + run.string() + "'";
-  ASSERT_EQ(std::system(learn.c_str()), 0);
+  ASSERT_EQ(Learn("--plant cartpole --seed 4 --quiet --out '" + run.string() + "'"), 0);
   const CliRun r =
       Render("--plant cartpole --policy '" + (run / "result.json").string() + "' --theta0 8" + kSmall + " --frames f");
   ASSERT_EQ(r.status, 0) << r.err;
@@ -181,9 +170,7 @@ TEST_F(render_cli, RendersAPolicyFromALearnResult) {
 TEST_F(render_cli, RendersAGenericMjcfPolicy) {
   const fs::path run = logs_ / "mjcf";
   const std::string model = std::string(EPINET_SOURCE_DIR) + "/tests/data/mjcf/rk4_pendulum.xml";
-  const std::string learn = "cd '" + (dir_ / "work").string() + "' && " + std::string(EPINET_BINARY) +
-                            " learn --model '" + model + "' --quiet --out '" + run.string() + "'";
-  ASSERT_EQ(std::system(learn.c_str()), 0);
+  ASSERT_EQ(Learn("--model '" + model + "' --quiet --out '" + run.string() + "'"), 0);
   const CliRun r = Render("--plant mjcf --policy '" + (run / "result.json").string() + "' --model '" + model +
                           "' --theta0 3" + kSmall + " --frames f");
   ASSERT_EQ(r.status, 0) << r.err;
@@ -201,10 +188,9 @@ TEST_F(render_cli, RendersAGenericMjcfPolicy) {
 TEST_F(render_cli, PlantAndModelComeFromThePolicy) {
   const fs::path run = logs_ / "pm", model = logs_ / "my_pointmass.xml";
   fs::copy_file(fs::path(EPINET_SOURCE_DIR) / "models" / "pointmass.xml", model);
-  const std::string learn = "cd '" + (dir_ / "work").string() + "' && " + std::string(EPINET_BINARY) +
-                            " learn --plant pointmass --backend mujoco --model '" + model.string() +
-                            "' --quiet --out '" + run.string() + "'";
-  ASSERT_EQ(std::system(learn.c_str()), 0);
+  ASSERT_EQ(Learn("--plant pointmass --backend mujoco --model '" + model.string() + "' --quiet --out '" +
+                  run.string() + "'"),
+            0);
   const std::string policy = " --policy '" + (run / "result.json").string() + "'";
   CliRun r = Render(policy + " --width 64 --height 48 --fps 10 --duration 1 --frames f");
   ASSERT_EQ(r.status, 0) << r.err;

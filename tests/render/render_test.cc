@@ -15,6 +15,7 @@
 #include "epinet/render/episode_video.h"
 #include "epinet/render/png_io.h"
 #include "epinet/render/video_writer.h"
+#include "support/process.h"
 
 namespace epinet::render {
 namespace {
@@ -301,17 +302,6 @@ TEST(render, PngRoundTrip) {
   EXPECT_THROW(WritePng("/proc/nope/x.png", img), std::runtime_error);
 }
 
-// Runs `cmd`, returns its stdout (empty on failure).
-std::string Capture(const std::string& cmd) {
-  std::string out;
-  FILE* p = ::popen(cmd.c_str(), "r");
-  if (!p) return out;
-  char buf[256];
-  while (std::fgets(buf, sizeof buf, p)) out += buf;
-  ::pclose(p);
-  return out;
-}
-
 TEST(render, Mp4HasTheExpectedFrameCountAndSize) {
   if (FindExecutable("ffmpeg").empty() || FindExecutable("ffprobe").empty()) GTEST_SKIP() << "no ffmpeg/ffprobe";
   ModelPtr m = LoadFixture("render_pointmass.xml");
@@ -332,9 +322,11 @@ TEST(render, Mp4HasTheExpectedFrameCountAndSize) {
   EXPECT_EQ(st.frames, expected);
   EXPECT_EQ(st.card_frames, 10);
   ASSERT_TRUE(fs::exists(out.video_path));
-  const std::string probe = Capture("ffprobe -v error -select_streams v:0 -count_frames -show_entries "
-                                    "stream=nb_read_frames,width,height,pix_fmt,codec_name -of "
-                                    "default=noprint_wrappers=1 '" + out.video_path + "'");
+  const std::string probe =
+      testing_support::Run({"ffprobe", "-v", "error", "-select_streams", "v:0", "-count_frames", "-show_entries",
+                            "stream=nb_read_frames,width,height,pix_fmt,codec_name", "-of",
+                            "default=noprint_wrappers=1", out.video_path})
+          .out;
   EXPECT_NE(probe.find("width=96"), std::string::npos) << probe;
   EXPECT_NE(probe.find("height=72"), std::string::npos) << probe;
   EXPECT_NE(probe.find("codec_name=h264"), std::string::npos) << probe;

@@ -15,6 +15,7 @@
 #include "epinet/core/io.h"
 #include "epinet/studies/reproduce.h"
 #include "epinet/studies/sweep.h"
+#include "support/process.h"
 
 namespace epinet {
 namespace {
@@ -217,8 +218,9 @@ TEST_F(SweepRuns, RunEqualsEpinetLearn) {
     const fs::path cfg = dir_ / ("c" + std::to_string(id) + ".json");
     std::ofstream(cfg) << plan.runs[id].config.dump();
     const fs::path out = dir_ / ("learn" + std::to_string(id));
-    const std::string cmd = std::string(EPINET_BINARY) + " learn --config " + cfg.string() + " --out " + out.string() + " --quiet";
-    ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
+    const testing_support::Completed learn = testing_support::Run(
+        {EPINET_BINARY, "learn", "--config", cfg.string(), "--out", out.string(), "--quiet"});
+    ASSERT_EQ(learn.status, 0) << learn.err;
     const json res = ReadJsonFile((out / "result.json").string());
     EXPECT_EQ(f[4], std::to_string(plan.runs[id].settings.seed));
     EXPECT_EQ(f[5], res["status"].get<std::string>());
