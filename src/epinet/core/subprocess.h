@@ -10,7 +10,8 @@ namespace epinet {
 struct ProcessResult {
   bool started = false;  // false: the program could not be run (error says why)
   int exit_code = -1;    // the exit status, or 128 + signal
-  std::string output;    // stdout and stderr together (when captured)
+  std::string output;    // stdout and stderr together (when captured); RunProcessSeparate: stdout
+  std::string error_output;  // RunProcessSeparate: stderr
   std::string error;
   long max_rss_kb = -1;  // the child's peak resident set size (wait4's ru_maxrss), once it ran
 };
@@ -18,6 +19,15 @@ struct ProcessResult {
 // Runs argv[0] (looked up on PATH unless it contains '/') with argv and waits for it.
 // capture = true collects stdout + stderr into `output`; false lets them through to ours.
 ProcessResult RunProcess(const std::vector<std::string>& argv, bool capture);
+
+// RunProcess with stdout and stderr captured apart (`output` and `error_output`), in the working
+// directory `cwd` (empty: ours) and with the entries "NAME=value" of `env` added to (or
+// replacing those of) our environment. For tests and tools that check the two streams.
+struct ProcessOptions {
+  std::string cwd;
+  std::vector<std::string> env;
+};
+ProcessResult RunProcessSeparate(const std::vector<std::string>& argv, const ProcessOptions& options = {});
 
 // The last non-empty line of a program's output (for a one-line error message).
 std::string LastLine(const std::string& output);

@@ -258,20 +258,16 @@ void SortTiles(std::vector<Tile>& tiles) {
 // takes the team slot of the thread that runs it (0 when inline).
 template <class F>
 void ParallelFor(TaskTeam* team, Index n, const F& f) {
-  constexpr bool kSlot = std::is_invocable_v<const F&, Index, int>;
-  const auto call = [&f](Index i, int slot) {
-    if constexpr (kSlot) f(i, slot); else f(i);
+  const TaskTeam::Task task = [](void* ctx, Index i, int slot) {
+    const F& g = *static_cast<const F*>(ctx);
+    if constexpr (std::is_invocable_v<const F&, Index, int>) g(i, slot); else g(i);
   };
+  void* const ctx = const_cast<void*>(static_cast<const void*>(&f));
   if (team == nullptr || team->size() < 2 || n < 2) {
-    for (Index i = 0; i < n; ++i) call(i, 0);
+    for (Index i = 0; i < n; ++i) task(ctx, i, 0);
     return;
   }
-  team->Run(n,
-            [](void* ctx, Index i, int slot) {
-              const F& g = *static_cast<const F*>(ctx);
-              if constexpr (kSlot) g(i, slot); else g(i);
-            },
-            const_cast<void*>(static_cast<const void*>(&f)));
+  team->Run(n, task, ctx);
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -622,11 +618,9 @@ LeastSquares& LeastSquares::operator=(LeastSquares&&) noexcept = default;
 // whichever thread ran which task.
 void LeastSquares::ReservePacking(Index T, Index p, bool in_float, bool cholqr2) {
   Team();
-  if (T == packed_.T && p == packed_.p && (!in_float || packed_.in_float) &&
-      (!cholqr2 || packed_.cholqr2))
-    return;
-  ReserveGramPacking(T, p, in_float, cholqr2, p >= kParallelCholesky, pack_);
   const bool same = T == packed_.T && p == packed_.p;
+  if (same && (!in_float || packed_.in_float) && (!cholqr2 || packed_.cholqr2)) return;
+  ReserveGramPacking(T, p, in_float, cholqr2, p >= kParallelCholesky, pack_);
   packed_ = {T, p, in_float || (same && packed_.in_float), cholqr2 || (same && packed_.cholqr2)};
 }
 

@@ -16,6 +16,7 @@
 #include "epinet/backends/mujoco_backend.h"
 #include "epinet/core/io.h"
 #include "epinet/core/paths.h"
+#include "epinet/core/strict.h"
 #include "epinet/core/subprocess.h"
 #include "epinet/core/version.h"
 #include "epinet/jobs/learn_job.h"
@@ -301,13 +302,14 @@ std::map<size_t, RunRows> FinishedSetRows(const std::string& out, const SweepPla
   if (runs.size() != timing.size()) return rows;
   for (size_t k = 0; k < runs.size(); ++k) {
     RunRows r{runs[k], timing[k], false};
-    const size_t comma = r.runs.find(',');
-    if (comma == std::string::npos || comma == 0 || comma > 9 ||
-        r.runs.find_first_not_of("0123456789") != comma)
-      continue;
-    const size_t id = std::stoul(r.runs.substr(0, comma));
-    if (id < plan.runs.size() && static_cast<int>(id % shard_count) == shard_index && CheckRows(plan, id, r))
-      rows[id] = r;
+    size_t id = 0;
+    try {
+      id = static_cast<size_t>(ParseInteger(r.runs.substr(0, r.runs.find(',')), "run id", 0,
+                                            static_cast<long long>(plan.runs.size()) - 1));
+    } catch (const ConfigError&) {
+      continue;  // not a run of this plan
+    }
+    if (static_cast<int>(id % shard_count) == shard_index && CheckRows(plan, id, r)) rows[id] = r;
   }
   return rows;
 }
