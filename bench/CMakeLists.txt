@@ -9,6 +9,6 @@ endfunction()
 
 epinet_add_bench(bench_learner bench_learner.cc LIBS epinet_jobs)
 if(EPINET_RENDER)
-  epinet_add_bench(bench_render bench_render.cc LIBS epinet_render epinet_mujoco)
+  epinet_add_bench(bench_render bench_render.cc LIBS epinet_jobs)
 endif()
 epinet_add_bench(bench_mujoco bench_mujoco.cc LIBS epinet_jobs)

@@ -25,7 +25,10 @@
 #include "epinet/learning/least_squares.h"
 #include "epinet/learning/policy_iteration.h"
 #include "epinet/learning/quadratic_features.h"
-#include "epinet/setup/problem.h"
+#include "epinet/plants/problem.h"
+#include "epinet/plants/resolve.h"
+#include "epinet/plants/registry.h"
+#include "epinet/setup/config_keys.h"
 #include "epinet/setup/settings.h"
 
 namespace epinet {
@@ -44,8 +47,8 @@ void BM_PolicyIteration(benchmark::State& state) {
   const int n = static_cast<int>(state.range(0));
   const auto solver = static_cast<LstsqSolver>(state.range(1));
   Config c;
-  c.n = n;
-  c.T = PaperT(n);
+  c.Set("n", n);
+  c.Set("T", PaperT(n));
   const Settings s = Resolve(c);
   Rng rng(s.seed);
   const Problem pr = BuildProblem(s, rng);
@@ -156,7 +159,7 @@ BENCHMARK(BM_Dgemm)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime(
 
 void BM_Learn(benchmark::State& state) {
   Config s;
-  s.plant = state.range(0) == 0 ? PlantKind::kPointMass : PlantKind::kCartPole;
+  s.Set("plant", state.range(0) == 0 ? "pointmass" : "cartpole");
   double err = 0.0;
   int episodes = 0;
   for (auto _ : state) {
@@ -166,7 +169,7 @@ void BM_Learn(benchmark::State& state) {
   }
   state.counters["W_rel_err"] = err;
   state.counters["episodes"] = episodes;
-  state.SetLabel(ToString(s.plant));
+  state.SetLabel(s.values.plant);
 }
 BENCHMARK(BM_Learn)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->UseRealTime();
 
@@ -175,8 +178,8 @@ BENCHMARK(BM_Learn)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->UseRealTime(
 // times, as iterations.csv records them), and how many used each solver.
 void BM_LearnIterations(benchmark::State& state) {
   Config c;
-  c.n = static_cast<int>(state.range(0));
-  c.T = PaperT(c.n);
+  c.Set("n", static_cast<int>(state.range(0)));
+  c.Set("T", PaperT(c.values.n));
   double first = 0.0, later = 0.0, total = 0.0;
   int episodes = 0, mixed = 0, csne = 0;
   for (auto _ : state) {

@@ -8,16 +8,20 @@
 
 #include <chrono>
 
+#include "epinet/plants/resolve.h"
+#include "epinet/plants/registry.h"
+#include "epinet/setup/config_keys.h"
 #include "epinet/setup/settings.h"
 #include "epinet/backends/mujoco_backend.h"
 #include "epinet/jobs/learn_job.h"
 #include "epinet/mujoco/plant.h"
+#include "epinet/plants/registry.h"
 
 namespace epinet {
 namespace {
 
 void BM_ControlStepVsRawSubsteps(benchmark::State& state) {
-  const MjModelPtr model = LoadMujocoModel(DefaultModelPath(PlantKind::kCartPole));
+  const MjModelPtr model = LoadMujocoModel(FindPlant("cartpole").DefaultModelPath());
   const JointMapping map = ResolveMapping(model.get(), {}, {}, 2, 1);
   const int n = 10;
   const Eigen::MatrixXd b = Eigen::MatrixXd::Constant(1, n, 0.05);
@@ -58,9 +62,9 @@ BENCHMARK(BM_ControlStepVsRawSubsteps)->Unit(benchmark::kMicrosecond);
 
 void BM_LearnCartPoleMujoco(benchmark::State& state) {
   Config s;
-  s.plant = PlantKind::kCartPole;
-  s.backend = BackendKind::kMujoco;
-  s.theta0_max_deg = static_cast<double>(state.range(0));
+  s.Set("plant", "cartpole");
+  s.Set("backend", ToString(BackendKind::kMujoco));
+  s.Set("theta0_max", static_cast<double>(state.range(0)));
   const Settings resolved = Resolve(s);
   const MujocoBackend backend(resolved);  // model loading and linearisation outside the timed learn
   LearnReport r;

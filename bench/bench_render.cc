@@ -17,7 +17,11 @@
 #include <memory>
 #include <string>
 
+#include "epinet/backends/mujoco_backend.h"
+#include "epinet/plants/problem.h"
+#include "epinet/plants/resolve.h"
 #include "epinet/render/episode_renderer.h"
+#include "epinet/setup/config_keys.h"
 #include "epinet/render/png_io.h"
 #include "epinet/render/video_writer.h"
 
@@ -29,8 +33,19 @@ using namespace epinet::render;
 struct Fixture {
   mjModel* m = nullptr;
   RecordedEpisode ep;
-  PlantKind kind;
+  PlantView view;
 };
+
+// The plant's view of its shipped model, as the render job builds it.
+PlantView ViewOf(const std::string& plant) {
+  Config c;
+  c.Set("plant", plant);
+  const Settings s = Resolve(c);
+  Rng rng(s.seed);
+  const Problem pr = BuildProblem(s, rng);
+  const MujocoBackend backend(s);
+  return pr.plant().View(pr, backend.info());
+}
 
 // 10 s of motion at 30 fps: the cart-pole swinging from 0.5 rad, the point mass pushed towards
 // (1, 0.3); a made-up network activity for the bars.
@@ -45,7 +60,7 @@ Fixture& Get(bool cart) {
     std::fprintf(stderr, "%s: %s\n", path.c_str(), err);
     std::abort();
   }
-  f.kind = cart ? PlantKind::kCartPole : PlantKind::kPointMass;
+  f.view = ViewOf(cart ? "cartpole" : "pointmass");
   mjData* d = mj_makeData(f.m);
   if (cart) d->qpos[1] = 0.5;
   const int sub = static_cast<int>(std::lround(1.0 / (30.0 * f.m->opt.timestep)));
@@ -80,7 +95,7 @@ RenderSettings Vga(const benchmark::State& state) {
 
 void BM_Raw(benchmark::State& state) {
   Fixture& f = Get(state.range(0) == 1);
-  EpisodeRenderer r(f.m, f.kind, Vga(state));
+  EpisodeRenderer r(f.m, f.view, Vga(state));
   r.FrameEpisodes({f.ep});
   size_t i = 0;
   for (auto _ : state) {
@@ -93,7 +108,7 @@ void BM_Raw(benchmark::State& state) {
 // Render + overlays, no output: the overlays' share of the pipeline.
 void BM_Overlays(benchmark::State& state) {
   Fixture& f = Get(state.range(0) == 1);
-  EpisodeRenderer r(f.m, f.kind, Vga(state));
+  EpisodeRenderer r(f.m, f.view, Vga(state));
   r.FrameEpisodes({f.ep});
   const double scale = EpisodeXScale(f.ep);
   size_t i = 0;
@@ -106,7 +121,7 @@ void BM_Overlays(benchmark::State& state) {
 
 void BM_Pipeline(benchmark::State& state, const char* preset) {
   Fixture& f = Get(state.range(0) == 1);
-  EpisodeRenderer r(f.m, f.kind, Vga(state));
+  EpisodeRenderer r(f.m, f.view, Vga(state));
   r.FrameEpisodes({f.ep});
   const double scale = EpisodeXScale(f.ep);
   const std::string out = "/tmp/epinet_bench_render_" + std::to_string(::getpid()) + ".mp4";
@@ -125,7 +140,7 @@ void BM_Pipeline(benchmark::State& state, const char* preset) {
 
 void BM_PipelinePng(benchmark::State& state) {
   Fixture& f = Get(state.range(0) == 1);
-  EpisodeRenderer r(f.m, f.kind, Vga(state));
+  EpisodeRenderer r(f.m, f.view, Vga(state));
   r.FrameEpisodes({f.ep});
   const double scale = EpisodeXScale(f.ep);
   const std::string out = "/tmp/epinet_bench_render_" + std::to_string(::getpid()) + ".png";

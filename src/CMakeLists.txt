@@ -1,6 +1,7 @@
 # One library per layer, each linking only the layers below it:
 #   core → models → known_model;  core → learning;  core, models → mujoco;
-#   setup (settings, problem) → backends → jobs → studies → cli;  core → render (optional).
+#   setup (settings, config keys) → plants (specs, registry, problem, resolve) → backends → jobs
+#   → studies → cli;  core → render (optional).
 # Includes are rooted at src/: #include "epinet/<layer>/<file>.h".
 
 # epinet_add_layer(NAME SOURCES... DEPS targets...): a static library of one layer.
@@ -22,6 +23,7 @@ add_subdirectory(epinet/known_model)
 add_subdirectory(epinet/learning)
 add_subdirectory(epinet/mujoco)
 add_subdirectory(epinet/setup)
+add_subdirectory(epinet/plants)
 add_subdirectory(epinet/backends)
 if(EPINET_RENDER)
   add_subdirectory(epinet/render)

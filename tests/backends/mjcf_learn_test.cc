@@ -16,6 +16,10 @@
 #include "epinet/jobs/learn_job.h"
 #include "epinet/jobs/linearize_job.h"
 #include "epinet/jobs/mjcf_gap_job.h"
+#include "epinet/plants/mjcf.h"
+#include "epinet/plants/resolve.h"
+#include "epinet/plants/registry.h"
+#include "epinet/setup/config_keys.h"
 #include "epinet/setup/settings.h"
 #include "support/mujoco_fixture.h"
 #include "support/process.h"
@@ -32,7 +36,7 @@ std::string Model(const std::string& name) { return TestDataPath("mjcf/" + name 
 Settings MjcfSettings(const std::string& name, json extra = json::object()) {
   extra["plant"] = "mjcf";
   extra["model"] = Model(name);
-  return ResolveSettings(ConfigFromJson(extra));
+  return Resolve(ConfigFromJson(extra));
 }
 
 class MjcfLearn : public MujocoTest {};
@@ -76,12 +80,12 @@ TEST_F(MjcfLearn, DefaultsFollowTheMappedJoints) {
   EXPECT_EQ(s.actuator_count, 1);
   EXPECT_EQ(s.state_dim(), 16);
   EXPECT_GE(s.T, s.feature_count());
-  EXPECT_EQ(s.cost_qpos(0), kMjcfSlideWeight);
-  EXPECT_EQ(s.cost_qpos(1), kMjcfHingeWeight);
-  EXPECT_EQ(s.initial_spread(2), kMjcfHingeSpread);
+  EXPECT_EQ(s.cost_qpos[0], kMjcfSlideWeight);
+  EXPECT_EQ(s.cost_qpos[1], kMjcfHingeWeight);
+  EXPECT_EQ(s.initial_spread[2], kMjcfHingeSpread);
   const Settings t = MjcfSettings("cart_two_poles", {{"cost", {{"qpos", {1, 2, 3}}, {"u", 0.5}}}});
-  EXPECT_EQ(t.cost_qpos(2), 3.0);
-  EXPECT_EQ(t.cost_u(9), 0.5);
+  EXPECT_EQ(t.cost_qpos[2], 3.0);
+  EXPECT_EQ(t.cost_u[9], 0.5);
   EXPECT_THROW(MjcfSettings("cart_two_poles", {{"cost", {{"qpos", {1, 2}}}}}), ConfigError);
   EXPECT_THROW(MjcfSettings("cart_two_poles", {{"initial_spread", -1}}), ConfigError);
   // The presets do not take the generic plant's keys.

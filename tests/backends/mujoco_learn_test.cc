@@ -11,10 +11,16 @@
 #include <unistd.h>
 #include <string>
 
+#include "epinet/plants/resolve.h"
+#include "epinet/plants/registry.h"
+#include "epinet/setup/config_keys.h"
 #include "epinet/setup/settings.h"
 #include "epinet/jobs/learn_job.h"
 #include "epinet/known_model/lqr.h"
 #include "epinet/backends/mujoco_backend.h"
+#include "epinet/plants/cartpole.h"
+#include "epinet/plants/resolve.h"
+#include "epinet/setup/config_keys.h"
 #include "support/mujoco_fixture.h"
 #include "support/process.h"
 
@@ -107,7 +113,7 @@ TEST_F(MujocoLearn, FallAngleEndsTheRun) {
 
 TEST_F(MujocoLearn, LinearBackendIsUnchangedThroughMakeBackend) {
   Config s;
-  s.plant = PlantKind::kPointMass;
+  s.Set("plant", "pointmass");
   const LearnReport a = RunLearn(Resolved(s)), b = RunLearn(Resolved(s));
   EXPECT_EQ(a.learn.W, b.learn.W);
   EXPECT_EQ(a.problem.reference_name, "paper_euler");

@@ -16,9 +16,9 @@ namespace {
 // cart-pole's small-signal default (0.01°) must not replace them.
 TEST(MujocoGap, TrainingRangesAreHonouredWithRecovery) {
   Config s;
-  s.plant = PlantKind::kCartPole;
-  s.backend = BackendKind::kMujoco;
-  s.strategy.recover = true;
+  s.Set("plant", "cartpole");
+  s.Set("backend", ToString(BackendKind::kMujoco));
+  s.Set("recover", true);
   GapSettings g;
   g.theta0_max_deg = 10.0;
   g.theta0_step_deg = 10.0;
@@ -33,8 +33,8 @@ TEST(MujocoGap, TrainingRangesAreHonouredWithRecovery) {
 
 TEST(MujocoGap, OpenLoopTableAndBasinsOnASmallGrid) {
   Config s;
-  s.plant = PlantKind::kCartPole;
-  s.backend = BackendKind::kMujoco;
+  s.Set("plant", "cartpole");
+  s.Set("backend", ToString(BackendKind::kMujoco));
   GapSettings g;
   g.theta0_max_deg = 20.0;
   g.theta0_step_deg = 10.0;

@@ -13,7 +13,10 @@
 
 #include "epinet/jobs/learn_job.h"
 #include "epinet/known_model/lqr.h"
-#include "epinet/setup/problem.h"
+#include "epinet/plants/problem.h"
+#include "epinet/plants/resolve.h"
+#include "epinet/plants/registry.h"
+#include "epinet/setup/config_keys.h"
 #include "epinet/setup/settings.h"
 #include "support/compare.h"
 
@@ -46,10 +49,10 @@ Eigen::MatrixXd ReadCsv(const std::string& name) {
   return M;
 }
 
-Settings Preset(PlantKind plant, std::uint64_t seed = 1) {
+Settings Preset(std::string plant, std::uint64_t seed = 1) {
   Config c;
-  c.plant = plant;
-  c.seed = seed;
+  c.Set("plant", plant);
+  c.Set("seed", seed);
   return Resolve(c);
 }
 
@@ -58,8 +61,8 @@ Settings Preset(PlantKind plant, std::uint64_t seed = 1) {
 // and W* of the discounted DARE. The learner must reach that W*, not the optimum of whatever
 // cost the code happens to build.
 TEST(GoldenProblem, PresetsMatchAnIndependentComputation) {
-  for (PlantKind plant : {PlantKind::kPointMass, PlantKind::kCartPole}) {
-    const std::string name = ToString(plant);
+  for (std::string plant : {"pointmass", "cartpole"}) {
+    const std::string name = plant;
     SCOPED_TRACE(name);
     const Settings s = Preset(plant);
     Rng rng(s.seed);
@@ -82,13 +85,13 @@ TEST(GoldenProblem, PresetsMatchAnIndependentComputation) {
 // ‖H_k − H_{k−1}‖_F ≤ tol ‖H_k‖_F: a tolerance equal to a recorded dH_rel stops at that
 // episode; the next double below it does not.
 TEST(StopRule, StopsExactlyAtTheBoundary) {
-  for (PlantKind plant : {PlantKind::kPointMass, PlantKind::kCartPole}) {
-    SCOPED_TRACE(ToString(plant));
+  for (std::string plant : {"pointmass", "cartpole"}) {
+    SCOPED_TRACE(plant);
     Config c;
-    c.plant = plant;
-    c.seed = 4;
-    c.tol = 1e-300;  // never met in 6 episodes
-    c.max_iter = 6;
+    c.Set("plant", plant);
+    c.Set("seed", 4);
+    c.Set("tol", 1e-300);  // never met in 6 episodes
+    c.Set("max_iter", 6);
     const LearnReport full = RunLearn(Resolve(c));
     ASSERT_EQ(full.learn.history.size(), 6u) << full.learn.message;
     std::vector<double> dH;
@@ -100,11 +103,11 @@ TEST(StopRule, StopsExactlyAtTheBoundary) {
     for (int j = 1; j < 5; ++j) {  // the 6th episode is max_iter: nothing to see below it
       if (!(dH[j] < best)) continue;
       best = dH[j];
-      c.tol = dH[j];
+      c.Set("tol", dH[j]);
       const LearnReport at = RunLearn(Resolve(c));
       EXPECT_EQ(at.learn.status, LearnStatus::kConverged);
       EXPECT_EQ(at.learn.iterations, j + 1) << "tol = dH_rel of episode " << j;
-      c.tol = std::nextafter(dH[j], 0.0);
+      c.Set("tol", std::nextafter(dH[j], 0.0));
       const LearnReport below = RunLearn(Resolve(c));
       EXPECT_GT(below.learn.iterations, j + 1) << "tol just below dH_rel of episode " << j;
       ++checked;
@@ -118,16 +121,16 @@ TEST(StopRule, StopsExactlyAtTheBoundary) {
 // the stage going.
 TEST(StopRule, AnnealingStageEndsExactlyAtTheBoundary) {
   int raised = 0;
-  for (PlantKind plant : {PlantKind::kPointMass, PlantKind::kCartPole}) {
-    SCOPED_TRACE(ToString(plant));
+  for (std::string plant : {"pointmass", "cartpole"}) {
+    SCOPED_TRACE(plant);
     Config c;
-    c.plant = plant;
-    c.seed = 4;
-    c.W0 = InitialPolicy::kZero;
-    c.strategy.kind = Strategy::kAnneal;
-    c.strategy.recover = false;
-    c.tol = 1e-300;  // no stage ends in 6 iterations
-    c.max_iter = 6;
+    c.Set("plant", plant);
+    c.Set("seed", 4);
+    c.Set("W0", ToString(InitialPolicy::kZero));
+    c.Set("strategy", ToString(Strategy::kAnneal));
+    c.Set("recover", false);
+    c.Set("tol", 1e-300);  // no stage ends in 6 iterations
+    c.Set("max_iter", 6);
     const LearnReport first = RunLearn(Resolve(c));
     const auto& h = first.learn.history;
     ASSERT_EQ(h.size(), 6u) << first.learn.message;
@@ -137,7 +140,7 @@ TEST(StopRule, AnnealingStageEndsExactlyAtTheBoundary) {
     for (int j = 1; j < 5; ++j) {
       if (!(h[j].dH_rel < best)) continue;
       best = h[j].dH_rel;
-      c.tol = h[j].dH_rel;
+      c.Set("tol", h[j].dH_rel);
       const LearnReport at = RunLearn(Resolve(c));
       if (h[j].gamma < at.problem.settings.gamma) {  // a discount stage: γ is raised next
         ASSERT_GT(at.learn.history.size(), static_cast<size_t>(j + 1)) << at.learn.message;
@@ -147,7 +150,7 @@ TEST(StopRule, AnnealingStageEndsExactlyAtTheBoundary) {
         EXPECT_EQ(at.learn.status, LearnStatus::kConverged) << at.learn.message;
         EXPECT_EQ(at.learn.iterations, j + 1) << "tol = dH_rel of iteration " << j;
       }
-      c.tol = std::nextafter(h[j].dH_rel, 0.0);
+      c.Set("tol", std::nextafter(h[j].dH_rel, 0.0));
       const LearnReport below = RunLearn(Resolve(c));
       ASSERT_GT(below.learn.history.size(), static_cast<size_t>(j + 1)) << below.learn.message;
       EXPECT_EQ(below.learn.history[j + 1].gamma, h[j].gamma) << "tol just below dH_rel of iteration " << j;
@@ -166,7 +169,7 @@ TEST(LearnerSettings, EveryConfigKeyReachesTheLearner) {
       "plant": "pointmass", "gamma": 0.95, "sigma2": 0.02, "T": 450, "tol": 3e-7,
       "max_iter": 17, "divergence_bound": 1e6, "solver": "colpiv_qr",
       "lesion": {"units": [2, 5], "at": 3}})")));
-  const PolicyIterationSettings ps = LearnerSettings(s);
+  const PolicyIterationSettings& ps = s.learner();
   EXPECT_EQ(ps.gamma, 0.95);
   EXPECT_EQ(ps.sigma2, 0.02);
   EXPECT_EQ(ps.T, 450);
@@ -203,7 +206,7 @@ TEST(LearnerSettings, EveryConfigKeyReachesTheLearner) {
   // No exploration from W0 = 0: u ≡ 0, the u-features vanish, the regression is rank deficient
   // although T ≥ p.
   Config quiet;
-  quiet.sigma2 = 0.0;
+  quiet.Set("sigma2", 0.0);
   const Settings sq = Resolve(quiet);
   ASSERT_GE(sq.T, sq.feature_count());
   const LearnReport r0 = RunLearn(sq);
@@ -213,11 +216,11 @@ TEST(LearnerSettings, EveryConfigKeyReachesTheLearner) {
 
   // A divergence bound below the cart-pole's first excursion from W0 = 0 ends the run at once.
   Config wild;
-  wild.plant = PlantKind::kCartPole;
-  wild.W0 = InitialPolicy::kZero;
-  wild.divergence_bound = 1e8;
+  wild.Set("plant", "cartpole");
+  wild.Set("W0", ToString(InitialPolicy::kZero));
+  wild.Set("divergence_bound", 1e8);
   const LearnReport far = RunLearn(Resolve(wild));
-  wild.divergence_bound = 2.0;
+  wild.Set("divergence_bound", 2.0);
   const LearnReport near = RunLearn(Resolve(wild));
   EXPECT_EQ(near.learn.status, LearnStatus::kDiverged);
   EXPECT_NE(far.learn.message, near.learn.message);
@@ -229,16 +232,16 @@ TEST(Reuse, LesionAtALaterEpisodeLearnsTheLesionedOptimum) {
   for (int at : {1, 3}) {
     SCOPED_TRACE("lesion at " + std::to_string(at));
     Config c;
-    c.plant = PlantKind::kPointMass;
-    c.seed = 2;
-    c.strategy.kind = Strategy::kReuse;
-    c.lesion = LesionSchedule{{0, 4, 7}, at, false};
+    c.Set("plant", "pointmass");
+    c.Set("seed", 2);
+    c.Set("strategy", ToString(Strategy::kReuse));
+    c.Set("lesion", LesionJson(LesionSchedule{{0, 4, 7}, at, false}));
     const LearnReport rep = RunLearn(Resolve(c));
     ASSERT_EQ(rep.learn.status, LearnStatus::kConverged) << rep.learn.message;
     EXPECT_EQ(rep.learn.lesion_episode, at);
     const AugmentedSystem sys = rep.problem.PaperSystem({0, 4, 7});
     const Eigen::MatrixXd W_lesioned =
-        DiscountedDare(sys.A, sys.B, rep.problem.cost.Q, rep.problem.cost.R, c.gamma).W;
+        DiscountedDare(sys.A, sys.B, rep.problem.cost.Q, rep.problem.cost.R, c.values.gamma).W;
     EXPECT_LE(RelFro(rep.learn.W, W_lesioned), 1e-8);
     EXPECT_TRUE(rep.task.success);
     // The last H is the lesioned plant's Q-function of the last W, not a blend with intact data.
@@ -249,15 +252,15 @@ TEST(Reuse, LesionAtALaterEpisodeLearnsTheLesionedOptimum) {
 // The same after convergence: the intact plant's transitions are dropped when the lesion comes.
 TEST(Reuse, LesionAfterConvergenceLearnsTheLesionedOptimum) {
   Config c;
-  c.plant = PlantKind::kPointMass;
-  c.seed = 2;
-  c.strategy.kind = Strategy::kReuse;
-  c.lesion = LesionSchedule{{0, 4, 7}, 0, true};
+  c.Set("plant", "pointmass");
+  c.Set("seed", 2);
+  c.Set("strategy", ToString(Strategy::kReuse));
+  c.Set("lesion", LesionJson(LesionSchedule{{0, 4, 7}, 0, true}));
   const LearnReport rep = RunLearn(Resolve(c));
   ASSERT_EQ(rep.learn.status, LearnStatus::kConverged) << rep.learn.message;
   ASSERT_GT(rep.learn.lesion_episode, 0);
   const AugmentedSystem sys = rep.problem.PaperSystem({0, 4, 7});
-  const Eigen::MatrixXd W_lesioned = DiscountedDare(sys.A, sys.B, rep.problem.cost.Q, rep.problem.cost.R, c.gamma).W;
+  const Eigen::MatrixXd W_lesioned = DiscountedDare(sys.A, sys.B, rep.problem.cost.Q, rep.problem.cost.R, c.values.gamma).W;
   EXPECT_LE(RelFro(rep.learn.W, W_lesioned), 1e-8);
   EXPECT_TRUE(rep.task.success);
   // Every H after the lesion is the lesioned plant's Q-function of its W, not a blend.

@@ -14,6 +14,9 @@
 
 #include "epinet/core/io.h"
 #include "epinet/jobs/learn_job.h"
+#include "epinet/plants/resolve.h"
+#include "epinet/plants/registry.h"
+#include "epinet/setup/config_keys.h"
 #include "epinet/setup/settings.h"
 
 namespace epinet {
@@ -64,8 +67,8 @@ Eigen::MatrixXd ReadMatrix(const fs::path& path, const char* key) {
 
 TEST_F(LearnOutputs, EveryCsvColumnHoldsItsQuantity) {
   Config c;
-  c.plant = PlantKind::kPointMass;
-  c.lesion = LesionSchedule{{1, 6}, 2, false};
+  c.Set("plant", "pointmass");
+  c.Set("lesion", LesionJson(LesionSchedule{{1, 6}, 2, false}));
   const LearnReport rep = RunLearn(Resolve(c));
   ASSERT_EQ(rep.learn.status, LearnStatus::kConverged) << rep.learn.message;
   WriteLearnOutputs(dir_.string(), rep);
@@ -102,7 +105,7 @@ TEST_F(LearnOutputs, EveryCsvColumnHoldsItsQuantity) {
 // of the final W, and its first point is not the error of W0.
 TEST(LearnMetrics, CurveEndsAtTheReportedError) {
   Config c;
-  c.plant = PlantKind::kCartPole;
+  c.Set("plant", "cartpole");
   const LearnReport rep = RunLearn(Resolve(c));
   ASSERT_EQ(rep.learn.status, LearnStatus::kConverged) << rep.learn.message;
   ASSERT_GE(rep.metrics.size(), 2u);
@@ -116,7 +119,7 @@ TEST(LearnMetrics, CurveEndsAtTheReportedError) {
 TEST(LearnMetrics, DHRelIsRelativeToTheNewH) {
   for (Strategy kind : {Strategy::kPaper, Strategy::kReuse}) {
     Config c;
-    c.strategy.kind = kind;
+    c.Set("strategy", ToString(kind));
     const LearnReport rep = RunLearn(Resolve(c));
     ASSERT_EQ(rep.learn.status, LearnStatus::kConverged) << rep.learn.message;
     const auto& h = rep.learn.history;
@@ -133,11 +136,11 @@ TEST(LearnMetrics, DHRelIsRelativeToTheNewH) {
 // dH_rel the run is the same and stops at the same iteration.
 TEST(LearnMetrics, ReuseStopsExactlyAtTheBoundary) {
   Config c;
-  c.strategy.kind = Strategy::kReuse;
+  c.Set("strategy", ToString(Strategy::kReuse));
   const LearnReport first = RunLearn(Resolve(c));
   ASSERT_EQ(first.learn.status, LearnStatus::kConverged) << first.learn.message;
-  c.tol = first.learn.history.back().dH_rel;
-  ASSERT_LT(*c.tol, 1e-6);
+  c.Set("tol", first.learn.history.back().dH_rel);
+  ASSERT_LT(c.values.tol, 1e-6);
   const LearnReport again = RunLearn(Resolve(c));
   EXPECT_EQ(again.learn.status, LearnStatus::kConverged) << again.learn.message;
   EXPECT_EQ(again.learn.iterations, first.learn.iterations);

@@ -20,7 +20,10 @@
 #include "epinet/learning/least_squares.h"
 #include "epinet/learning/policy_iteration.h"
 #include "epinet/learning/quadratic_features.h"
-#include "epinet/setup/problem.h"
+#include "epinet/plants/problem.h"
+#include "epinet/plants/resolve.h"
+#include "epinet/plants/registry.h"
+#include "epinet/setup/config_keys.h"
 #include "epinet/setup/settings.h"
 #include "support/settings.h"
 
@@ -114,15 +117,15 @@ struct Regression {
 };
 // half_optimal: the episode under W = W*/2 instead of W0 (the benchmark's regression, better
 // conditioned than the learner's first one from W0 = 0).
-Regression MakeRegression(PlantKind plant, int n, double sigma2 = 0.01, int T = 0, std::uint64_t seed = 1,
+Regression MakeRegression(std::string plant, int n, double sigma2 = 0.01, int T = 0, std::uint64_t seed = 1,
                           bool half_optimal = false) {
   Config c;
-  c.plant = plant;
-  c.n = n;
-  c.seed = seed;
-  c.sigma2 = sigma2;
+  c.Set("plant", plant);
+  c.Set("n", n);
+  c.Set("seed", seed);
+  c.Set("sigma2", sigma2);
   const int p = FeatureCount(4 + 2 * n);
-  c.T = T > 0 ? T : (n == 10 ? (plant == PlantKind::kPointMass ? 500 : 400) : 2 * p);
+  c.Set("T", T > 0 ? T : (n == 10 ? (plant == "pointmass" ? 500 : 400) : 2 * p));
   const Settings s = Resolve(c);
   Rng rng(s.seed);
   const Problem pr = BuildProblem(s, rng);
@@ -150,19 +153,19 @@ double HEvalErr(const VectorXd& theta, const Regression& r) {
 }
 
 const Regression& PointMass10() {
-  static const Regression r = MakeRegression(PlantKind::kPointMass, 10);
+  static const Regression r = MakeRegression("pointmass", 10);
   return r;
 }
 const Regression& CartPole10() {
-  static const Regression r = MakeRegression(PlantKind::kCartPole, 10);
+  static const Regression r = MakeRegression("cartpole", 10);
   return r;
 }
 const Regression& PointMass20() {
-  static const Regression r = MakeRegression(PlantKind::kPointMass, 20);
+  static const Regression r = MakeRegression("pointmass", 20);
   return r;
 }
 const Regression& PointMass20Half() {
-  static const Regression r = MakeRegression(PlantKind::kPointMass, 20, 0.01, 0, 1, /*half_optimal=*/true);
+  static const Regression r = MakeRegression("pointmass", 20, 0.01, 0, 1, /*half_optimal=*/true);
   return r;
 }
 
@@ -215,9 +218,9 @@ const LstsqSolver kAll[] = {LstsqSolver::kAuto,    LstsqSolver::kQR,     LstsqSo
 // CollectEpisode assembles Φ column by column; it is bit for bit the matrix of the rows
 // BellmanFeatures(z_t, z'_t) (docs/method.md §2).
 TEST(LstsqData, EpisodeMatrixEqualsItsRowFeatures) {
-  for (PlantKind plant : {PlantKind::kPointMass, PlantKind::kCartPole}) {
+  for (std::string plant : {"pointmass", "cartpole"}) {
     Config c;
-    c.plant = plant;
+    c.Set("plant", plant);
     const Settings s = Resolve(c);
     Rng rng(s.seed);
     const Problem pr = BuildProblem(s, rng);
@@ -258,7 +261,7 @@ TEST(LstsqNames, RoundTripAndOneLineError) {
 // object, convenience function), on the learner's regressions, rank-deficient and wide ones.
 TEST(LstsqBitIdentity, ReferenceSolversMatchTheOriginal) {
   const Regression& pm = PointMass10();
-  const Regression zero = MakeRegression(PlantKind::kPointMass, 10, /*sigma2=*/0.0);
+  const Regression zero = MakeRegression("pointmass", 10, /*sigma2=*/0.0);
   const MatrixXd wide = pm.Phi.topRows(250);
   const VectorXd wide_y = pm.y.head(250);
   struct Case {
@@ -470,7 +473,7 @@ TEST(LstsqFallback, TheMixedOutlookPredictsTheMixedContraction) {
 // Exploration σ² = 0 with T ≥ p: the inputs are a linear function of the state, Φ is rank
 // deficient, every solver says so and the learner stops with `rank_deficient`.
 TEST(LstsqRank, ZeroExplorationIsRankDeficient) {
-  for (PlantKind plant : {PlantKind::kPointMass, PlantKind::kCartPole}) {
+  for (std::string plant : {"pointmass", "cartpole"}) {
     const Regression r = MakeRegression(plant, 10, /*sigma2=*/0.0);
     ASSERT_GE(r.Phi.rows(), r.Phi.cols());
     for (LstsqSolver solver : kAll) {
@@ -482,8 +485,8 @@ TEST(LstsqRank, ZeroExplorationIsRankDeficient) {
       EXPECT_TRUE(res.theta.array().isNaN().all());
     }
     Config c;
-    c.plant = plant;
-    c.sigma2 = 0.0;
+    c.Set("plant", plant);
+    c.Set("sigma2", 0.0);
     const LearnReport rep = RunLearn(Resolved(c));
     EXPECT_EQ(rep.learn.status, LearnStatus::kRankDeficient) << plant;
     ASSERT_EQ(rep.learn.history.size(), 1u);
@@ -523,9 +526,9 @@ TEST(LstsqThreads, ResultDoesNotDependOnTheThreadCount) {
       }
     }
   }
-  for (PlantKind plant : {PlantKind::kPointMass, PlantKind::kCartPole}) {
+  for (std::string plant : {"pointmass", "cartpole"}) {
     Config c;
-    c.plant = plant;
+    c.Set("plant", plant);
     LearnReport one, two;
     {
       const ScopedLstsqThreads t(1);
@@ -611,11 +614,11 @@ TEST(LstsqAccuracy, MixedPrecisionOnTheBenchmarkRegression) {
 // Whole runs at the paper's settings: every iteration's H within 1e-11 of the known H_{W_k}, the
 // fast path taken and recorded, the same outcome as `qr`.
 TEST(LstsqAccuracy, PaperSettingsLearnOnBothPlants) {
-  for (PlantKind plant : {PlantKind::kPointMass, PlantKind::kCartPole}) {
+  for (std::string plant : {"pointmass", "cartpole"}) {
     Config c;
-    c.plant = plant;
+    c.Set("plant", plant);
     const LearnReport au = RunLearn(Resolved(c));
-    c.solver = LstsqSolver::kQR;
+    c.Set("solver", ToString(LstsqSolver::kQR));
     const LearnReport qr = RunLearn(Resolved(c));
     EXPECT_EQ(au.learn.status, LearnStatus::kConverged);
     EXPECT_EQ(au.learn.iterations, qr.learn.iterations);

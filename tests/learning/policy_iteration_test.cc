@@ -5,12 +5,15 @@
 #include <cmath>
 
 #include "epinet/learning/greedy_policy.h"
+#include "epinet/plants/resolve.h"
+#include "epinet/plants/registry.h"
+#include "epinet/setup/config_keys.h"
 #include "epinet/setup/settings.h"
 #include "epinet/jobs/learn_job.h"
 #include "epinet/models/linear_plant.h"
 #include "epinet/known_model/lqr.h"
 #include "epinet/learning/policy_iteration.h"
-#include "epinet/setup/problem.h"
+#include "epinet/plants/problem.h"
 #include "epinet/learning/quadratic_features.h"
 #include "support/compare.h"
 
@@ -29,17 +32,17 @@ struct Fixture {
   PolicyIterationSettings ps;
 };
 
-Fixture Make(PlantKind plant, std::uint64_t seed, int n = 10) {
+Fixture Make(std::string plant, std::uint64_t seed, int n = 10) {
   Config s;
-  s.plant = plant;
-  s.seed = seed;
-  s.n = n;
-  s.T = (plant == PlantKind::kPointMass) ? 500 : 400;
-  if (FeatureCount(4 + 2 * n) > *s.T) s.T = 2 * FeatureCount(4 + 2 * n);
+  s.Set("plant", plant);
+  s.Set("seed", seed);
+  s.Set("n", n);
+  s.Set("T", (plant == "pointmass") ? 500 : 400);
+  if (FeatureCount(4 + 2 * n) > s.values.T) s.Set("T", 2 * FeatureCount(4 + 2 * n));
   Rng rng(seed);
   Fixture f{BuildProblem(Resolved(s), rng), nullptr, {}};
   f.plant = MakeLinearPlant(f.pr);
-  f.ps.T = *s.T;
+  f.ps.T = s.values.T;
   return f;
 }
 
@@ -65,7 +68,7 @@ TEST(Features, QuadraticFormAndPacking) {
 
 // Φ_t' θ_W = c_t on every sample of a recorded episode, for the known H_W (docs/method.md §2).
 TEST(Learner, BellmanIdentityOnRecordedEpisode) {
-  for (PlantKind plant : {PlantKind::kPointMass, PlantKind::kCartPole}) {
+  for (std::string plant : {"pointmass", "cartpole"}) {
     Fixture f = Make(plant, 3);
     const AugmentedSystem sys = f.pr.PaperSystem();
     const MatrixXd& W = f.pr.W0;
@@ -84,7 +87,7 @@ TEST(Learner, BellmanIdentityOnRecordedEpisode) {
 
 // With T ≥ p well-excited samples, one regression + greedy step equals one Hewer step.
 TEST(Learner, OneLeastSquaresStepEqualsOneHewerStep) {
-  for (PlantKind plant : {PlantKind::kPointMass, PlantKind::kCartPole}) {
+  for (std::string plant : {"pointmass", "cartpole"}) {
     Fixture f = Make(plant, 5);
     const AugmentedSystem sys = f.pr.PaperSystem();
     const MatrixXd& W = f.pr.W0;
@@ -105,18 +108,18 @@ TEST(Learner, OneLeastSquaresStepEqualsOneHewerStep) {
 }
 
 TEST(Learner, ConvergesOnBothPlantsForSeveralSeeds) {
-  for (PlantKind plant : {PlantKind::kPointMass, PlantKind::kCartPole})
+  for (std::string plant : {"pointmass", "cartpole"})
     for (std::uint64_t seed : {1, 2, 3, 4, 5}) {
       Config s;
-      s.plant = plant;
-      s.seed = seed;
+      s.Set("plant", plant);
+      s.Set("seed", seed);
       const LearnReport rep = RunLearn(Resolved(s));
       EXPECT_EQ(rep.learn.status, LearnStatus::kConverged) << plant << " seed " << seed;
       EXPECT_LE(rep.W_rel_err, 1e-8) << plant << " seed " << seed;
       EXPECT_NEAR(rep.J_ratio, 1.0, 1e-9);
       EXPECT_TRUE(rep.task.success) << plant << " seed " << seed;
       // docs/method.md §2: ~9–10 episodes for the point mass from W0 = 0, ~6 for the cart-pole.
-      EXPECT_LE(rep.learn.iterations, plant == PlantKind::kPointMass ? 12 : 9);
+      EXPECT_LE(rep.learn.iterations, plant == "pointmass" ? 12 : 9);
       // Every learned H equals the known H_{W_k} to round-off.
       for (const IterationMetrics& m : rep.metrics) EXPECT_LT(m.H_eval_err, 1e-9);
     }
@@ -124,8 +127,8 @@ TEST(Learner, ConvergesOnBothPlantsForSeveralSeeds) {
 
 TEST(Learner, SameSeedSameBits) {
   Config s;
-  s.plant = PlantKind::kCartPole;
-  s.seed = 17;
+  s.Set("plant", "cartpole");
+  s.Set("seed", 17);
   const LearnReport a = RunLearn(Resolved(s)), b = RunLearn(Resolved(s));
   EXPECT_TRUE(CompareMatrices(a.learn.W, b.learn.W, 0));
   EXPECT_EQ(a.learn.iterations, b.learn.iterations);
@@ -133,20 +136,20 @@ TEST(Learner, SameSeedSameBits) {
 
 TEST(Learner, SolversAgreeNormalEquationsLoseDigits) {
   Config s;
-  s.seed = 2;
-  s.solver = LstsqSolver::kColPivQR;
+  s.Set("seed", 2);
+  s.Set("solver", ToString(LstsqSolver::kColPivQR));
   const LearnReport cp = RunLearn(Resolved(s));
   EXPECT_EQ(cp.learn.status, LearnStatus::kConverged);
   EXPECT_LE(cp.W_rel_err, 1e-8);
-  s.solver = LstsqSolver::kNormal;
+  s.Set("solver", ToString(LstsqSolver::kNormal));
   const LearnReport ne = RunLearn(Resolved(s));
-  s.solver = LstsqSolver::kQR;
+  s.Set("solver", ToString(LstsqSolver::kQR));
   const LearnReport qr = RunLearn(Resolved(s));
   EXPECT_LT(qr.W_rel_err, ne.W_rel_err);  // squaring cond(Φ) costs digits
 }
 
 TEST(Learner, BelowThresholdTIsRankDeficient) {
-  Fixture f = Make(PlantKind::kPointMass, 1);
+  Fixture f = Make("pointmass", 1);
   f.ps.T = 299;  // p = 300
   Rng rng(1);
   const LearnResult r = RunPolicyIteration(*f.plant, f.pr.cost, f.pr.D, f.pr.W0, f.ps, rng);
@@ -158,7 +161,7 @@ TEST(Learner, BelowThresholdTIsRankDeficient) {
 }
 
 TEST(Learner, ZeroPolicyOnCartPoleDiverges) {
-  Fixture f = Make(PlantKind::kCartPole, 1);
+  Fixture f = Make("cartpole", 1);
   Rng rng(1);
   const LearnResult r =
       RunPolicyIteration(*f.plant, f.pr.cost, f.pr.D, MatrixXd::Zero(10, 14), f.ps, rng);
@@ -170,8 +173,8 @@ TEST(Learner, ZeroPolicyOnCartPoleDiverges) {
 TEST(Learner, LesionScheduleAtEpisodeAndAfterConvergence) {
   // Point mass, 80 % lesioned at k1 = 5: the learner converges to the lesioned optimum.
   Config s;
-  s.seed = 4;
-  s.lesion = LesionSchedule{{0, 1, 2, 3, 4, 5, 6, 7}, 5, false};
+  s.Set("seed", 4);
+  s.Set("lesion", LesionJson(LesionSchedule{{0, 1, 2, 3, 4, 5, 6, 7}, 5, false}));
   LearnReport rep = RunLearn(Resolved(s));
   EXPECT_EQ(rep.learn.lesion_episode, 5);
   for (const IterationRecord& r : rep.learn.history) EXPECT_EQ(r.lesioned, r.k >= 5);
@@ -180,7 +183,7 @@ TEST(Learner, LesionScheduleAtEpisodeAndAfterConvergence) {
   EXPECT_GT(RelFro(rep.W_star, rep.W_star_intact), 1e-3);
   EXPECT_TRUE(rep.task.success);
 
-  s.lesion = LesionSchedule{{2, 5}, 0, true};
+  s.Set("lesion", LesionJson(LesionSchedule{{2, 5}, 0, true}));
   rep = RunLearn(Resolved(s));
   ASSERT_GT(rep.learn.lesion_episode, 0);
   EXPECT_FALSE(rep.learn.history[rep.learn.lesion_episode - 1].lesioned);

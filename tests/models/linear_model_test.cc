@@ -3,11 +3,16 @@
 
 #include <cmath>
 
+#include "epinet/plants/resolve.h"
+#include "epinet/plants/registry.h"
+#include "epinet/setup/config_keys.h"
 #include "epinet/setup/settings.h"
 #include "epinet/models/linear_model.h"
 #include "epinet/models/linear_plant.h"
 #include "epinet/known_model/lqr.h"
-#include "epinet/setup/problem.h"
+#include "epinet/plants/cartpole.h"
+#include "epinet/plants/pointmass.h"
+#include "epinet/plants/problem.h"
 #include "support/compare.h"
 
 #include "support/settings.h"
@@ -19,10 +24,10 @@ namespace {
 using testing::CompareMatrices;
 
 // The problem of a plant at the paper's settings (the readout from the default seed).
-Problem PaperProblem(PlantKind plant) {
+Problem PaperProblem(std::string plant) {
   Config c;
-  c.plant = plant;
-  Rng rng(c.seed);
+  c.Set("plant", plant);
+  Rng rng(c.values.seed);
   return BuildProblem(Resolved(c), rng);
 }
 
@@ -110,7 +115,7 @@ TEST(LinearPlant, LesionZeroesExactlyTheChosenColumns) {
 }
 
 TEST(NominalW0, StabilisesTheTrueCartPole) {
-  const Problem pr = PaperProblem(PlantKind::kCartPole);
+  const Problem pr = PaperProblem("cartpole");
   const AugmentedSystem sys = pr.PaperSystem();
   EXPECT_FALSE(IsAdmissible(sys.A, sys.B, MatrixXd::Zero(10, 14), 0.99));
   const double rho = SpectralRadius(sys.A + sys.B * pr.W0);
@@ -121,10 +126,10 @@ TEST(NominalW0, StabilisesTheTrueCartPole) {
 TEST(Problem, ReadoutFromSeedAndInitialState) {
   Config s;
   Rng r1(42), r2(42), r3(43);
-  s.seed = 42;
+  s.Set("seed", 42);
   const Problem a = BuildProblem(Resolved(s), r1), b = BuildProblem(Resolved(s), r2);
   EXPECT_TRUE(CompareMatrices(a.b, b.b, 0));
-  s.seed = 43;
+  s.Set("seed", 43);
   const Problem c = BuildProblem(Resolved(s), r3);
   EXPECT_GT((a.b - c.b).norm(), 0.1);
   EXPECT_GE(a.b.minCoeff(), 0.0);
@@ -188,8 +193,8 @@ TEST(NominalW0, IsTheLqrGainOfTheStatedNominalModel) {
   EXPECT_DOUBLE_EQ(nom.g, t.g);
 
   Config s;
-  s.plant = PlantKind::kCartPole;
-  Rng rng(s.seed);
+  s.Set("plant", "cartpole");
+  Rng rng(s.values.seed);
   const Problem pr = BuildProblem(Resolved(s), rng);
   ASSERT_EQ(pr.settings.W0, InitialPolicy::kNominal);
   CartPoleParams by_hand;
@@ -210,7 +215,7 @@ TEST(NominalW0, IsTheLqrGainOfTheStatedNominalModel) {
 // pole back up (the end bound holds) but it was beyond 10°; over a 3-step episode it stays
 // within 10° but has not settled. The point mass: W* ends at its target, W = 0 stays at −p_T.
 TEST(TaskCheck, CartPoleNeedsBothBoundsAndThePointMassItsTarget) {
-  const Problem pr = PaperProblem(PlantKind::kCartPole);
+  const Problem pr = PaperProblem("cartpole");
   const MatrixXd W = OptimalW(pr);
   auto plant = MakeLinearPlant(pr);
   const TaskOutcome ok = RunTaskCheck(pr, *plant, W, 5.0);
@@ -229,7 +234,7 @@ TEST(TaskCheck, CartPoleNeedsBothBoundsAndThePointMassItsTarget) {
   EXPECT_GT(early.final_error, kCartPoleFinalAngleDeg);
   EXPECT_FALSE(early.success) << "not settled at the end";
 
-  const Problem pm = PaperProblem(PlantKind::kPointMass);
+  const Problem pm = PaperProblem("pointmass");
   auto pm_plant = MakeLinearPlant(pm);
   const MatrixXd W_pm = OptimalW(pm);
   const TaskOutcome reached = RunTaskCheck(pm, *pm_plant, W_pm);

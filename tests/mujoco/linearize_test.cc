@@ -5,6 +5,9 @@
 
 #include <cmath>
 
+#include "epinet/plants/resolve.h"
+#include "epinet/plants/registry.h"
+#include "epinet/setup/config_keys.h"
 #include "epinet/setup/settings.h"
 #include "epinet/known_model/lqr.h"
 #include "epinet/mujoco/linearize.h"
@@ -96,8 +99,9 @@ TEST_P(ContinuousParity, JacobiansMatchThePapersEquations) {
   const ParityCase& c = GetParam();
   const std::string path = std::string(c.file).find('/') == std::string::npos ? ModelPath(c.file) : TestDataPath(c.file + 6);
   const Loaded l = Load(path, 2, c.a);
-  ASSERT_EQ(DetectStructure(l.model.get(), l.map), ParsePlantKind(c.plant));
-  const ContinuousPlant paper = PaperContinuousFromModel(l.model.get(), l.map, ParsePlantKind(c.plant));
+  const std::optional<PaperModelReadout> readout = FindPlant(c.plant).ReadPaperModel(l.model.get(), l.map);
+  ASSERT_TRUE(readout.has_value());
+  const ContinuousPlant paper = readout->continuous;
   const ContinuousPlant mj = LinearizeContinuous(l.model.get(), l.map);
   EXPECT_TRUE(MatricesNear(mj.Ac, paper.Ac, kContinuousAtol));
   EXPECT_TRUE(MatricesNear(mj.Bc, paper.Bc, kContinuousAtol));
@@ -215,7 +219,7 @@ TEST_F(MujocoInput, JointAndActuatorMapping) {
   EXPECT_THROW(ResolveMapping(m.get(), {}, {}, 2, 2), ConfigError);                  // point mass needs 2 motors
   const JointMapping swapped = ResolveMapping(m.get(), {"hinge", "slider"}, {"force"}, 2, 1);
   EXPECT_EQ(swapped.joints, (std::vector<int>{1, 0}));
-  EXPECT_FALSE(DetectStructure(m.get(), swapped).has_value());  // hinge first: not the paper's structure
+  EXPECT_FALSE(HasCartPoleStructure(m.get(), swapped));  // hinge first: not the paper's structure
   EXPECT_THROW(ReadCartPole(m.get(), swapped), ConfigError);
   try {
     ResolveMapping(m.get(), {"slider", "elbow"}, {}, 2, 1);

@@ -131,7 +131,12 @@ TEST_F(MujocoPlantTest, RecordsFramesAtTheRequestedRateOfSimulatedTime) {
   Eigen::VectorXd Omega0 = Eigen::VectorXd::Zero(6);
   Omega0(1) = 0.05;
   const Eigen::MatrixXd W = Eigen::MatrixXd::Zero(2, 6);
-  const RecordedEpisode ep = RecordPolicyEpisode(plant, W, Omega0, 20, 30.0, "test", 3);  // 2 s
+  ClosedLoopOptions steps;
+  steps.steps = 20;  // 2 s
+  RecordedEpisode header;
+  header.title = "test";
+  header.k = 3;
+  const RecordedEpisode ep = RecordClosedLoop(plant, W, Omega0, steps, 30.0, header);
   ASSERT_EQ(ep.frames.size(), 61u);  // t = 0, 1/30, …, 2
   EXPECT_EQ(ep.title, "test");
   EXPECT_EQ(ep.k, 3);
@@ -143,7 +148,7 @@ TEST_F(MujocoPlantTest, RecordsFramesAtTheRequestedRateOfSimulatedTime) {
   EXPECT_NEAR(ep.frames[0].qpos(1), 0.05, 1e-15);
   EXPECT_GT(ep.frames.back().qpos(1), 0.5);  // uncontrolled: the pole falls
   EXPECT_FALSE(plant.substep_observer());     // restored
-  EXPECT_THROW(RecordPolicyEpisode(plant, W, Omega0, 1, 0.0), std::invalid_argument);
+  EXPECT_THROW(RecordClosedLoop(plant, W, Omega0, steps, 0.0), std::invalid_argument);
 }
 
 TEST_F(MujocoPlantTest, UnstableSimulationReadsAsNaN) {

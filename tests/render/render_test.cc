@@ -10,11 +10,11 @@
 #include <memory>
 #include <string>
 
-#include "epinet/setup/settings.h"
 #include "epinet/render/episode_renderer.h"
 #include "epinet/render/episode_video.h"
 #include "epinet/render/png_io.h"
 #include "epinet/render/video_writer.h"
+#include "support/plant_view.h"
 #include "support/process.h"
 
 namespace epinet::render {
@@ -27,8 +27,10 @@ struct ModelDeleter {
 };
 using ModelPtr = std::unique_ptr<mjModel, ModelDeleter>;
 
+std::string FixturePath(const std::string& name) { return std::string(EPINET_SOURCE_DIR) + "/tests/data/" + name; }
+
 ModelPtr LoadFixture(const std::string& name) {
-  const std::string path = std::string(EPINET_SOURCE_DIR) + "/tests/data/" + name;
+  const std::string path = FixturePath(name);
   char err[1000] = "";
   mjModel* m = mj_loadXML(path.c_str(), nullptr, err, sizeof err);
   EXPECT_NE(m, nullptr) << path << ": " << err;
@@ -94,7 +96,7 @@ constexpr double kMinMotion = 0.1;     // mean |Δ| per channel value between mo
 
 struct PlantCase {
   const char* fixture;
-  PlantKind kind;
+  std::string kind;
 };
 
 // Suite names start with "render" so that `ctest -R render` selects them.
@@ -103,9 +105,9 @@ class render_plants : public ::testing::TestWithParam<PlantCase> {};
 TEST_P(render_plants, PngFramesHaveSizeContentAndMotion) {
   ModelPtr m = LoadFixture(GetParam().fixture);
   ASSERT_TRUE(m);
-  const bool cart = GetParam().kind == PlantKind::kCartPole;
+  const bool cart = GetParam().kind == "cartpole";
   const std::vector<RecordedEpisode> eps = {Simulate(m.get(), cart, 0.6, 10.0)};
-  EpisodeRenderer r(m.get(), GetParam().kind, Small());
+  EpisodeRenderer r(m.get(), testing::ViewOf(GetParam().kind, m.get()), Small());
   r.FrameEpisodes(eps);
   TempDir tmp;
   OutputSettings out;
@@ -127,9 +129,9 @@ TEST_P(render_plants, PngFramesHaveSizeContentAndMotion) {
 TEST_P(render_plants, SceneAloneChangesWhenTheBodyMoves) {
   ModelPtr m = LoadFixture(GetParam().fixture);
   ASSERT_TRUE(m);
-  const bool cart = GetParam().kind == PlantKind::kCartPole;
+  const bool cart = GetParam().kind == "cartpole";
   const RecordedEpisode ep = Simulate(m.get(), cart, 0.6, 10.0);
-  EpisodeRenderer r(m.get(), GetParam().kind, Small());
+  EpisodeRenderer r(m.get(), testing::ViewOf(GetParam().kind, m.get()), Small());
   r.FrameEpisodes({ep});
   const Image a = r.RenderScene(ep.frames.front().qpos);
   const Image b = r.RenderScene(ep.frames.back().qpos);
@@ -140,10 +142,10 @@ TEST_P(render_plants, SceneAloneChangesWhenTheBodyMoves) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Plants, render_plants,
-                         ::testing::Values(PlantCase{"render_cartpole.xml", PlantKind::kCartPole},
-                                           PlantCase{"render_pointmass.xml", PlantKind::kPointMass}),
+                         ::testing::Values(PlantCase{"render_cartpole.xml", "cartpole"},
+                                           PlantCase{"render_pointmass.xml", "pointmass"}),
                          [](const auto& info) {
-                           return std::string(info.param.kind == PlantKind::kCartPole ? "CartPole" : "PointMass");
+                           return std::string(info.param.kind == "cartpole" ? "CartPole" : "PointMass");
                          });
 
 TEST(render, RowsAreTopDown) {
@@ -155,7 +157,7 @@ TEST(render, RowsAreTopDown) {
   m->vis.headlight.ambient[0] = m->vis.headlight.ambient[1] = m->vis.headlight.ambient[2] = 0.5f;
   RenderSettings s = Small(64, 64);
   s.camera = "side";
-  EpisodeRenderer r(m.get(), PlantKind::kCartPole, s);
+  EpisodeRenderer r(m.get(), testing::ViewOf("cartpole", m.get()), s);
   const Image img = r.RenderScene(Eigen::VectorXd::Zero(m->nq));
   auto row_mean = [&](int y) {
     double sum = 0;
@@ -174,12 +176,8 @@ TEST(render, GenericModelWithoutLightsOrGeomsIsVisibleAndFramed) {
   ASSERT_TRUE(m);
   ASSERT_EQ(m->nlight, 0);
   ASSERT_EQ(m->ngeom, 0);
-  RenderSettings s = Small(96, 72);
-  s.mapped_qpos_adr = {0, 1};
-  s.mapped_names = {"slider", "hinge"};
-  s.mapped_is_hinge = {false, true};
-  s.mapped_origin = Eigen::Vector2d::Zero();
-  EpisodeRenderer r(m.get(), PlantKind::kMjcf, s);
+  const RenderSettings s = Small(96, 72);
+  EpisodeRenderer r(m.get(), testing::ViewOf("mjcf", m.get(), FixturePath("mjcf/off_axis_pole.xml")), s);
   const Image up = r.RenderScene(Eigen::Vector2d(0.0, 0.0));
   // The boxes sit in the middle of the frame: count bright pixels there and at the edges.
   auto bright = [](const Image& img, int x0, int x1) {
@@ -205,7 +203,7 @@ TEST(render, LesionedUnitsAreDrawnApart) {
   ModelPtr m = LoadFixture("render_cartpole.xml");
   ASSERT_TRUE(m);
   RecordedEpisode ep = Simulate(m.get(), true, 0.2, 10);
-  EpisodeRenderer r(m.get(), PlantKind::kCartPole, Small(160, 120));
+  EpisodeRenderer r(m.get(), testing::ViewOf("cartpole", m.get()), Small(160, 120));
   ep.lesion = {};
   const Image intact = r.RenderFrame(ep, 1, 1.0);
   ep.lesion = {1, 4};
@@ -223,7 +221,7 @@ TEST(render, NamedCameraAndFreeCameraWork) {
   for (const char* cam : {"side", "free", "auto"}) {
     RenderSettings s = Small();
     s.camera = cam;
-    EpisodeRenderer r(m.get(), PlantKind::kCartPole, s);
+    EpisodeRenderer r(m.get(), testing::ViewOf("cartpole", m.get()), s);
     EXPECT_GT(PixelVariance(r.RenderScene(Eigen::VectorXd::Zero(m->nq))), kMinVariance) << cam;
   }
 }
@@ -235,18 +233,18 @@ TEST(render, BadSettingsAreConfigErrors) {
   RenderSettings s = Small();
   s.camera = "nosuchcamera";
   try {
-    EpisodeRenderer r(cart.get(), PlantKind::kCartPole, s);
+    EpisodeRenderer r(cart.get(), testing::ViewOf("cartpole", cart.get()), s);
     ADD_FAILURE() << "unknown camera accepted";
   } catch (const ConfigError& e) {
     EXPECT_NE(std::string(e.what()).find("nosuchcamera"), std::string::npos);
     EXPECT_NE(std::string(e.what()).find("side"), std::string::npos) << "should list the model's cameras";
   }
-  EXPECT_THROW(EpisodeRenderer(cart.get(), PlantKind::kCartPole, Small(0, 72)), ConfigError);
-  EXPECT_THROW(EpisodeRenderer(cart.get(), PlantKind::kCartPole, Small(96, -1)), ConfigError);
-  EXPECT_THROW(EpisodeRenderer(cart.get(), PlantKind::kCartPole, Small(kMaxFrameSize + 1, 72)), ConfigError);
-  // The cart-pole has one slide: not a point mass.
-  EXPECT_THROW(EpisodeRenderer(cart.get(), PlantKind::kPointMass, Small()), ConfigError);
-  EXPECT_THROW(EpisodeRenderer(pm.get(), PlantKind::kCartPole, Small()), ConfigError);
+  EXPECT_THROW(EpisodeRenderer(cart.get(), testing::ViewOf("cartpole", cart.get()), Small(0, 72)), ConfigError);
+  EXPECT_THROW(EpisodeRenderer(cart.get(), testing::ViewOf("cartpole", cart.get()), Small(96, -1)), ConfigError);
+  EXPECT_THROW(EpisodeRenderer(cart.get(), testing::ViewOf("cartpole", cart.get()), Small(kMaxFrameSize + 1, 72)), ConfigError);
+  // The cart-pole has one slide: not a point mass (the plant's mapping refuses it).
+  EXPECT_THROW(testing::ViewOf("pointmass", cart.get()), ConfigError);
+  EXPECT_THROW(testing::ViewOf("cartpole", pm.get()), ConfigError);
 }
 
 TEST(render, CheckOutputsRejectsUnwritablePathsAndWritesNothing) {
@@ -308,7 +306,7 @@ TEST(render, Mp4HasTheExpectedFrameCountAndSize) {
   ASSERT_TRUE(m);
   const std::vector<RecordedEpisode> eps = {Simulate(m.get(), false, 0.5, 20.0),
                                             Simulate(m.get(), false, 0.3, 20.0)};
-  EpisodeRenderer r(m.get(), PlantKind::kPointMass, Small(96, 72));
+  EpisodeRenderer r(m.get(), testing::ViewOf("pointmass", m.get()), Small(96, 72));
   r.FrameEpisodes(eps);
   TempDir tmp;
   OutputSettings out;

@@ -1,6 +1,9 @@
 // Settings ↔ JSON: defaults are the paper's values, a round trip is exact, bad input is named.
 #include <gtest/gtest.h>
 
+#include "epinet/plants/resolve.h"
+#include "epinet/plants/registry.h"
+#include "epinet/setup/config_keys.h"
 #include "epinet/setup/settings.h"
 #include "epinet/core/io.h"
 #include "support/compare.h"
@@ -27,7 +30,7 @@ TEST(Config, DefaultsAreThePapersValues) {
   EXPECT_EQ(s.W0, InitialPolicy::kZero);
   EXPECT_EQ(s.pointmass.lambda_v, 0.25);
   Config cc;
-  cc.plant = PlantKind::kCartPole;
+  cc.Set("plant", "cartpole");
   const Settings c = Resolve(cc);
   EXPECT_EQ(c.T, 400);
   EXPECT_EQ(c.W0, InitialPolicy::kNominal);
@@ -37,22 +40,21 @@ TEST(Config, DefaultsAreThePapersValues) {
 
 TEST(Config, JsonRoundTripIsExact) {
   Config s;
-  s.plant = PlantKind::kCartPole;
-  s.n = 6;
-  s.gamma = 0.95;
-  s.sigma2 = 0.123456789012345;
-  s.seed = 987654321;
-  s.lesion = LesionSchedule{{1, 4}, 0, true};
-  s.W0 = InitialPolicy::kMatrix;
-  s.W0_matrix = Eigen::MatrixXd::Random(6, 10);
-  s.solver = LstsqSolver::kColPivQR;
+  s.Set("plant", "cartpole");
+  s.Set("n", 6);
+  s.Set("gamma", 0.95);
+  s.Set("sigma2", 0.123456789012345);
+  s.Set("seed", 987654321);
+  s.Set("lesion", LesionJson(LesionSchedule{{1, 4}, 0, true}));
+  s.Set("W0", MatrixToJson(Eigen::MatrixXd::Random(6, 10)));
+  s.Set("solver", ToString(LstsqSolver::kColPivQR));
   const json j = SettingsToJson(Resolve(s));
   Config back = ConfigFromJson(json::parse(j.dump()));
   EXPECT_EQ(SettingsToJson(Resolve(back)), j);
-  EXPECT_TRUE(testing::CompareMatrices(back.W0_matrix, s.W0_matrix, 0));
-  ASSERT_TRUE(back.lesion.has_value());
-  EXPECT_TRUE(back.lesion->after_convergence);
-  EXPECT_EQ(back.lesion->units, (std::vector<int>{1, 4}));
+  EXPECT_TRUE(testing::CompareMatrices(back.values.W0_matrix, s.values.W0_matrix, 0));
+  ASSERT_TRUE(back.values.lesion.has_value());
+  EXPECT_TRUE(back.values.lesion->after_convergence);
+  EXPECT_EQ(back.values.lesion->units, (std::vector<int>{1, 4}));
 }
 
 TEST(Config, BadInputIsNamed) {
@@ -76,23 +78,20 @@ TEST(Config, BadInputIsNamed) {
   EXPECT_EQ(Resolve(ConfigFromJson({{"solver", "cholqr2"}})).solver, LstsqSolver::kCholQR2);
   EXPECT_EQ(Resolve(Config{}).solver, LstsqSolver::kAuto);
   EXPECT_NE(ErrorOf({{"physics", {{"mass", 0}}}}).find("physics.mass"), std::string::npos);
-  EXPECT_NE(ErrorOf({{"W0", "nominal"}}).find("cart-pole only"), std::string::npos);
+  EXPECT_NE(ErrorOf({{"W0", "nominal"}}).find("W0 \"nominal\" is not defined for plant \"pointmass\""), std::string::npos);
   EXPECT_NE(ErrorOf(json::array()).find("JSON object"), std::string::npos);
   // A W0 of the right shape is accepted.
   EXPECT_EQ(ErrorOf({{"W0", MatrixToJson(Eigen::MatrixXd::Zero(10, 14))}}), "");
 }
 
 // Every plant's settings pass the same checks once their defaults are filled in: the generic
-// MJCF plant (its mapping counted from the model, here given) is refused the same bad values as
+// MJCF plant (its mapping counted from its model) is refused the same bad values as
 // the presets — an oversized regression, a reuse batch below p, a repeated lesion unit.
 TEST(Config, TheMjcfPlantPassesTheCommonChecks) {
   auto mjcf_error = [](json j) -> std::string {
     Config c = ConfigFromJson(j);
-    c.plant = PlantKind::kMjcf;
-    c.model = "model.xml";
-    c.joint_count = 1;
-    c.actuator_count = 1;
-    c.joint_is_hinge = {1};
+    c.Set("plant", "mjcf");
+    c.Set("model", std::string(EPINET_SOURCE_DIR) + "/tests/data/mjcf/rk4_pendulum.xml");  // one hinge, one motor
     try {
       Resolve(c);
     } catch (const ConfigError& e) {
@@ -105,7 +104,8 @@ TEST(Config, TheMjcfPlantPassesTheCommonChecks) {
   EXPECT_NE(mjcf_error({{"strategy", "reuse"}, {"episode_length", 10}}).find("batch × episode_length"), std::string::npos);
   EXPECT_NE(mjcf_error({{"lesion", {{"units", {1, 1}}}}}).find("listed twice"), std::string::npos);
   EXPECT_NE(mjcf_error({{"T", 10}}).find("(n = 10, m = 1): the regression would be under-determined"), std::string::npos);
-  EXPECT_NE(mjcf_error({{"W0", "nominal"}}).find("cart-pole only"), std::string::npos);
+  EXPECT_NE(mjcf_error({{"W0", "nominal"}}).find("W0 \"nominal\" is not defined for plant \"mjcf\" (it is for: cartpole)"),
+            std::string::npos);
 }
 
 TEST(Config, NonFiniteNumbersAreRejected) {

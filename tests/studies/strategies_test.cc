@@ -7,11 +7,14 @@
 #include <numeric>
 
 #include "epinet/studies/beyond_paper.h"
+#include "epinet/plants/resolve.h"
+#include "epinet/plants/registry.h"
+#include "epinet/setup/config_keys.h"
 #include "epinet/setup/settings.h"
 #include "epinet/learning/discount_annealing.h"
 #include "epinet/jobs/learn_job.h"
 #include "epinet/known_model/lqr.h"
-#include "epinet/setup/problem.h"
+#include "epinet/plants/problem.h"
 #include "epinet/learning/sample_reuse.h"
 #include "epinet/learning/strategy.h"
 #include "support/compare.h"
@@ -27,9 +30,9 @@ using testing::RelFro;
 
 Config CartPole(std::uint64_t seed, Strategy kind) {
   Config s;
-  s.plant = PlantKind::kCartPole;
-  s.seed = seed;
-  s.strategy.kind = kind;
+  s.Set("plant", "cartpole");
+  s.Set("seed", seed);
+  s.Set("strategy", ToString(kind));
   return s;
 }
 
@@ -38,11 +41,11 @@ Config CartPole(std::uint64_t seed, Strategy kind) {
 // cart-pole ρ(A) = 1.5565 (docs/method.md §4).
 TEST(Annealing, GrowthRateMeasuresTheSpectralRadius) {
   Config s = CartPole(1, Strategy::kAnneal);
-  Rng rng(s.seed);
+  Rng rng(s.values.seed);
   const Problem pr = BuildProblem(Resolved(s), rng);
   auto plant = MakeLinearPlant(pr);
   const AugmentedSystem sys = pr.PaperSystem();
-  const Eigen::MatrixXd W0 = Eigen::MatrixXd::Zero(s.n, Resolved(s).state_dim());
+  const Eigen::MatrixXd W0 = Eigen::MatrixXd::Zero(s.values.n, Resolved(s).state_dim());
   PolicyIterationSettings ps;
   const GrowthEstimate g = MeasureGrowthRate(*plant, pr.D, W0, 60, 4, ps, rng);
   EXPECT_NEAR(g.rate, SpectralRadius(sys.A), 1e-3 * SpectralRadius(sys.A));
@@ -59,11 +62,11 @@ TEST(Annealing, GrowthRateMeasuresTheSpectralRadius) {
 // P = [I; W]'H[I; W] ≻ 0 certifies admissibility; its bound γ/(1−λ) is a true bound.
 TEST(Annealing, CertificateFromTheQFunction) {
   Config s = CartPole(2, Strategy::kAnneal);
-  Rng rng(s.seed);
+  Rng rng(s.values.seed);
   const Problem pr = BuildProblem(Resolved(s), rng);
   const AugmentedSystem sys = pr.PaperSystem();
   const double gamma = 0.3;
-  const Eigen::MatrixXd W0 = Eigen::MatrixXd::Zero(s.n, Resolved(s).state_dim());
+  const Eigen::MatrixXd W0 = Eigen::MatrixXd::Zero(s.values.n, Resolved(s).state_dim());
   ASSERT_TRUE(IsAdmissible(sys.A, sys.B, W0, gamma));  // 0.3 · 1.5565² < 1
   const Eigen::MatrixXd P = PolicyValue(sys.A, sys.B, pr.cost.Q, pr.cost.R, W0, gamma);
   const Eigen::MatrixXd H = QFunction(sys.A, sys.B, pr.cost.Q, pr.cost.R, P, gamma);
@@ -92,7 +95,7 @@ TEST(Annealing, CertificateFromTheQFunction) {
   // From data at γ = 0.99, where W0 = 0 is not admissible: the regression returns the
   // indefinite Stein solution and the certificate refuses it.
   auto plant = MakeLinearPlant(pr);
-  TransitionBuffer buf(Resolved(s).state_dim(), s.n);
+  TransitionBuffer buf(Resolved(s).state_dim(), s.values.n);
   RolloutRequest req;
   req.length = 5;
   req.total_steps = 400;
@@ -110,14 +113,14 @@ TEST(Annealing, CertificateFromTheQFunction) {
 TEST(Annealing, CartPoleFromZeroReachesTheOptimum) {
   for (std::uint64_t seed : {1, 2}) {
     Config s = CartPole(seed, Strategy::kAnneal);
-    s.W0 = InitialPolicy::kZero;
+    s.Set("W0", ToString(InitialPolicy::kZero));
     const LearnReport rep = RunLearn(Resolved(s));
     ASSERT_EQ(rep.learn.status, LearnStatus::kConverged) << rep.learn.message;
     EXPECT_LE(rep.W_rel_err, 1e-8) << "seed " << seed;
     EXPECT_TRUE(rep.task.success);
     const auto& h = rep.learn.history;
     EXPECT_LT(h.front().gamma, 0.5);  // 0.95² / 1.5565² = 0.37
-    EXPECT_EQ(h.back().gamma, s.gamma);
+    EXPECT_EQ(h.back().gamma, s.values.gamma);
     int stages = 1;
     for (size_t i = 1; i < h.size(); ++i) {
       EXPECT_GE(h[i].gamma, h[i - 1].gamma) << "no fall-back expected on the intact plant";
@@ -132,14 +135,14 @@ TEST(Annealing, CartPoleFromZeroReachesTheOptimum) {
   }
   // Algorithm 1 from the same W0 = 0 explodes in its first episode (docs/method.md §4).
   Config s = CartPole(1, Strategy::kPaper);
-  s.W0 = InitialPolicy::kZero;
+  s.Set("W0", ToString(InitialPolicy::kZero));
   EXPECT_EQ(RunLearn(Resolved(s)).learn.status, LearnStatus::kDiverged);
 }
 
 TEST(Annealing, WithoutLesionPaperPlusRecoveryIsAlgorithmOne) {
   Config s = CartPole(3, Strategy::kPaper);
   const LearnReport a = RunLearn(Resolved(s));
-  s.strategy.recover = true;
+  s.Set("recover", true);
   const LearnReport b = RunLearn(Resolved(s));
   ASSERT_EQ(a.learn.history.size(), b.learn.history.size());
   EXPECT_TRUE(testing::CompareMatrices(a.learn.W, b.learn.W, 0));
@@ -151,7 +154,7 @@ TEST(Annealing, WithoutLesionPaperPlusRecoveryIsAlgorithmOne) {
 // learner detects it from data, anneals from the current W and converges to the lesioned optimum.
 TEST(Recovery, HalfLesionAfterConvergenceOnTheCartPole) {
   Config s = CartPole(1, Strategy::kPaper);
-  s.lesion = LesionSchedule{{1, 3, 5, 7, 9}, 0, true};
+  s.Set("lesion", LesionJson(LesionSchedule{{1, 3, 5, 7, 9}, 0, true}));
   const LearnReport plain = RunLearn(Resolved(s));
   ASSERT_GT(plain.learn.lesion_episode, 0);
   EXPECT_EQ(plain.learn.status, LearnStatus::kDiverged);
@@ -159,13 +162,13 @@ TEST(Recovery, HalfLesionAfterConvergenceOnTheCartPole) {
 
   for (Strategy kind : {Strategy::kPaper, Strategy::kAnneal}) {
     Config r = s;
-    r.strategy.kind = kind;
-    r.strategy.recover = true;
+    r.Set("strategy", ToString(kind));
+    r.Set("recover", true);
     const LearnReport rep = RunLearn(Resolved(r));
     SCOPED_TRACE(ToString(kind));
     ASSERT_EQ(rep.learn.status, LearnStatus::kConverged) << rep.learn.message;
     ASSERT_GT(rep.learn.lesion_episode, 0);
-    EXPECT_EQ(rep.final_lesion, s.lesion->units);
+    EXPECT_EQ(rep.final_lesion, s.values.lesion->units);
     EXPECT_LE(rep.W_rel_err, 1e-8);  // against the lesioned plant's optimum
     EXPECT_GT(RelFro(rep.W_star, rep.W_star_intact), 0.1);
     EXPECT_TRUE(rep.task.success);
@@ -175,12 +178,12 @@ TEST(Recovery, HalfLesionAfterConvergenceOnTheCartPole) {
     for (const IterationRecord& h : rep.learn.history)
       if (h.k >= rep.learn.lesion_episode) lowest = std::min(lowest, h.gamma);
     EXPECT_LT(lowest, 0.9);
-    EXPECT_EQ(rep.learn.history.back().gamma, s.gamma);
+    EXPECT_EQ(rep.learn.history.back().gamma, s.values.gamma);
   }
   // Without recovery the annealing strategy stops as Algorithm 1 does, with a reason.
   Config off = s;
-  off.strategy.kind = Strategy::kAnneal;
-  off.strategy.recover = false;
+  off.Set("strategy", ToString(Strategy::kAnneal));
+  off.Set("recover", false);
   const LearnReport rep = RunLearn(Resolved(off));
   EXPECT_EQ(rep.learn.status, LearnStatus::kDiverged);
   EXPECT_FALSE(rep.learn.message.empty());
@@ -195,8 +198,8 @@ TEST(Recovery, FallBackLowersGammaAndStagesStartAfresh) {
   for (auto [seed, units] : {std::pair<int, std::vector<int>>{1, {1, 3, 5, 7, 9}}, {2, {0}}}) {
     SCOPED_TRACE("seed " + std::to_string(seed));
     Config s = CartPole(seed, Strategy::kPaper);
-    s.lesion = LesionSchedule{units, 0, true};
-    s.strategy.recover = true;
+    s.Set("lesion", LesionJson(LesionSchedule{units, 0, true}));
+    s.Set("recover", true);
     const LearnReport rep = RunLearn(Resolved(s));
     ASSERT_EQ(rep.learn.status, LearnStatus::kConverged) << rep.learn.message;
     const auto& h = rep.learn.history;
@@ -219,27 +222,27 @@ TEST(Recovery, FallBackLowersGammaAndStagesStartAfresh) {
 // A lesion that keeps the policy admissible needs no annealing: recovery changes nothing.
 TEST(Recovery, PointMassLesionNeedsNoFallBack) {
   Config s;
-  s.seed = 4;
-  s.lesion = LesionSchedule{{0, 1, 2, 3, 4, 5, 6, 7}, 5, false};
+  s.Set("seed", 4);
+  s.Set("lesion", LesionJson(LesionSchedule{{0, 1, 2, 3, 4, 5, 6, 7}, 5, false}));
   const LearnReport a = RunLearn(Resolved(s));
-  s.strategy.recover = true;
+  s.Set("recover", true);
   const LearnReport b = RunLearn(Resolved(s));
   EXPECT_EQ(b.learn.status, LearnStatus::kConverged);
   EXPECT_TRUE(testing::CompareMatrices(a.learn.W, b.learn.W, 0));
-  for (const IterationRecord& h : b.learn.history) EXPECT_EQ(h.gamma, s.gamma);
+  for (const IterationRecord& h : b.learn.history) EXPECT_EQ(h.gamma, s.values.gamma);
 }
 
 // Sample reuse reaches ‖W − W*‖/‖W*‖ ≤ 1e-8 with ≥ 5× fewer environment steps.
 TEST(Reuse, FewerSamplesToTheOptimumThanAlgorithmOne) {
-  for (PlantKind plant : {PlantKind::kPointMass, PlantKind::kCartPole})
+  for (std::string plant : {"pointmass", "cartpole"})
     for (std::uint64_t seed : {1, 2}) {
       Config s;
-      s.plant = plant;
-      s.seed = seed;
+      s.Set("plant", plant);
+      s.Set("seed", seed);
       const LearnReport paper = RunLearn(Resolved(s));
-      s.strategy.kind = Strategy::kReuse;
+      s.Set("strategy", ToString(Strategy::kReuse));
       const LearnReport reuse = RunLearn(Resolved(s));
-      SCOPED_TRACE(std::string(ToString(plant)) + " seed " + std::to_string(seed));
+      SCOPED_TRACE(plant + " seed " + std::to_string(seed));
       ASSERT_EQ(reuse.learn.status, LearnStatus::kConverged) << reuse.learn.message;
       EXPECT_LE(reuse.W_rel_err, 1e-8);
       EXPECT_TRUE(reuse.task.success);
@@ -256,11 +259,11 @@ TEST(Reuse, FewerSamplesToTheOptimumThanAlgorithmOne) {
 // Rank deficiency (T < p in the batch) asks for more excitation instead of failing.
 TEST(Reuse, ShortBatchCollectsMoreEpisodes) {
   Config s;
-  s.plant = PlantKind::kCartPole;
-  s.seed = 3;
+  s.Set("plant", "cartpole");
+  s.Set("seed", 3);
   PolicyIterationSettings ps;
   ps.T = Resolved(s).T;
-  Rng rng(s.seed);
+  Rng rng(s.values.seed);
   const Problem pr = BuildProblem(Resolved(s), rng);
   auto plant = MakeLinearPlant(pr);
   ReuseSettings rs;
@@ -271,13 +274,13 @@ TEST(Reuse, ShortBatchCollectsMoreEpisodes) {
   EXPECT_TRUE(r.history[0].H.size() == 0);  // rank deficient: no H, one more episode
   EXPECT_EQ(r.history[1].samples, 200);
   const AugmentedSystem sys = pr.PaperSystem();
-  const DareResult opt = DiscountedDare(sys.A, sys.B, pr.cost.Q, pr.cost.R, s.gamma);
+  const DareResult opt = DiscountedDare(sys.A, sys.B, pr.cost.Q, pr.cost.R, s.values.gamma);
   EXPECT_LE(RelFro(r.W, opt.W), 1e-8);
 }
 
 TEST(BeyondPaper, RecoveryTableCellAndCurves) {
   RecoveryTableSpec spec;
-  spec.base.plant = PlantKind::kCartPole;
+  spec.base.Set("plant", "cartpole");
   spec.fractions = {0.5};
   spec.timings = {LesionTiming::kAfterConvergence};
   spec.seeds = {2};
@@ -303,7 +306,7 @@ TEST(BeyondPaper, RecoveryTableCellAndCurves) {
   EXPECT_EQ(LesionSubset(10, 0.8, 2, 0).size(), 8u);
 
   Config base;
-  base.plant = PlantKind::kCartPole;
+  base.Set("plant", "cartpole");
   const auto curves = SamplesToAccuracy(base, {Strategy::kPaper, Strategy::kReuse}, {1});
   ASSERT_EQ(curves.size(), 2u);
   EXPECT_GE(static_cast<double>(curves[0].samples_to_tol) / curves[1].samples_to_tol, 5.0);
@@ -322,9 +325,9 @@ TEST(Strategies, ConfigKeysRoundTripAndBadValues) {
   const json j = json::parse(R"({"plant": "cartpole", "strategy": "anneal", "W0": "zero",
                                  "rollout_length": 12, "gamma0": 0.3, "recover": false})");
   Config s = ConfigFromJson(j);
-  EXPECT_EQ(s.strategy.kind, Strategy::kAnneal);
-  EXPECT_EQ(s.strategy.anneal.rollout_length, 12);
-  EXPECT_FALSE(s.strategy.recover_enabled());
+  EXPECT_EQ(s.values.strategy.kind, Strategy::kAnneal);
+  EXPECT_EQ(s.values.strategy.anneal.rollout_length, 12);
+  EXPECT_FALSE(s.values.strategy.recover_enabled());
   Config back = ConfigFromJson(json::parse(SettingsToJson(Resolved(s)).dump()));
   EXPECT_EQ(SettingsToJson(Resolved(back)), SettingsToJson(Resolved(s)));
   Config d;

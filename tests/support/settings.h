@@ -2,6 +2,8 @@
 // can build its case as a Config and hand either form to the code under test.
 #pragma once
 
+#include "epinet/plants/resolve.h"
+#include "epinet/setup/config_keys.h"
 #include "epinet/setup/settings.h"
 
 namespace epinet::testing {

@@ -6,7 +6,7 @@
 #include <memory>
 
 #include "epinet/core/plant.h"
-#include "epinet/setup/problem.h"
+#include "epinet/plants/problem.h"
 
 namespace epinet {
 

@@ -9,9 +9,26 @@
 
 #include "epinet/cli/commands.h"
 #include "epinet/core/strict.h"
-#include "epinet/setup/settings.h"
+#include "epinet/plants/registry.h"
+#include "epinet/setup/config_keys.h"
 
 namespace epinet {
+
+std::string PlantChoicesHelp() {
+  std::string out;
+  for (const PlantSpec* p : Plants())
+    out += (out.empty() ? "" : " | ") + std::string(p->name()) + " (" + p->description() +
+           (p->takes_any_model() ? "; the default when --model is given without a plant" : "") + ")";
+  return out;
+}
+
+std::string ConfigHelp() {
+  std::string plants;
+  for (const PlantSpec* p : Plants()) plants += (plants.empty() ? "" : "; ") + std::string(p->name()) + ": " + p->DefaultsHelp();
+  return "JSON config; every key optional, defaults = the paper's values. Keys: " + ConfigKeysHelp() +
+         ". Defaults per plant: " + plants;
+}
+
 namespace {
 
 // Every option that takes a value is checked the same way, before CLI11 converts it: no empty

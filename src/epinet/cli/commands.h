@@ -5,6 +5,7 @@
 
 #include <CLI/CLI.hpp>
 #include <functional>
+#include <string>
 #include <vector>
 
 namespace epinet {
@@ -14,16 +15,21 @@ struct Subcommand {
   std::function<int()> run;
 };
 
-Subcommand AddLearnCommand(CLI::App& app);      // cli_learn.cc
-Subcommand AddReproduceCommand(CLI::App& app);  // cli_reproduce.cc
-Subcommand AddMergeCommand(CLI::App& app);      // cli_reproduce.cc
+Subcommand AddLearnCommand(CLI::App& app);      // learn_command.cc
+Subcommand AddReproduceCommand(CLI::App& app);  // reproduce_command.cc
+Subcommand AddMergeCommand(CLI::App& app);      // reproduce_command.cc
 Subcommand AddSweepCommand(CLI::App& app);      // sweep_command.cc
-Subcommand AddLinearizeCommand(CLI::App& app);  // cli_mujoco.cc
-Subcommand AddGapCommand(CLI::App& app);        // cli_mujoco.cc
+Subcommand AddLinearizeCommand(CLI::App& app);  // mujoco_commands.cc
+Subcommand AddGapCommand(CLI::App& app);        // mujoco_commands.cc
 Subcommand AddDemoCommand(CLI::App& app);       // demo_command.cc
 
 #ifdef EPINET_WITH_RENDER
-Subcommand AddRenderCommand(CLI::App& app);  // cli_render.cc (EPINET_RENDER)
+Subcommand AddRenderCommand(CLI::App& app);  // render_command.cc (EPINET_RENDER)
 #endif
+
+// Help texts made from the registries (cli.cc): the plants with their descriptions, and the
+// config keys with their defaults and each plant's dependent defaults.
+std::string PlantChoicesHelp();
+std::string ConfigHelp();
 
 }  // namespace epinet

@@ -11,14 +11,15 @@
 #include <vector>
 
 #include "epinet/backends/factory.h"
-#include "epinet/backends/mujoco_backend.h"
 #include "epinet/cli/commands.h"
 #include "epinet/core/io.h"
 #include "epinet/core/output_set.h"
 #include "epinet/core/progress.h"
 #include "epinet/jobs/learn_job.h"
 #include "epinet/mujoco/model.h"
-#include "epinet/setup/settings.h"
+#include "epinet/plants/registry.h"
+#include "epinet/plants/resolve.h"
+#include "epinet/setup/config_keys.h"
 #include "epinet/studies/reproduce.h"
 
 #ifdef EPINET_WITH_RENDER
@@ -35,19 +36,22 @@ struct DemoFlags {
 };
 
 struct DemoRun {
-  PlantKind plant;
+  const PlantSpec* plant;
   BackendKind backend;
   std::string dir;  // relative to --out
 };
 
-// The four runs. The MuJoCo cart-pole learns from θ0 ≤ 2°: from the paper's ±10° its episodes
-// reach the nonlinear regime and the learner usually loses the pole (docs/method.md §6).
+// The four runs: the paper's plants on both backends. A plant whose paper range of initial
+// angles does not learn on MuJoCo trains there from its own (the cart-pole from θ0 ≤ 2°: from
+// the paper's ±10° its episodes reach the nonlinear regime and the learner usually loses the
+// pole, docs/method.md §6).
 Config DemoConfig(const DemoRun& r, std::uint64_t seed) {
   Config c;
-  c.plant = r.plant;
-  c.backend = r.backend;
-  c.seed = seed;
-  if (r.plant == PlantKind::kCartPole && r.backend == BackendKind::kMujoco) c.theta0_max_deg = 2.0;
+  c.values.plant = r.plant->name();
+  c.values.backend = r.backend;
+  c.Set("seed", seed);
+  if (r.backend == BackendKind::kMujoco)
+    if (const std::optional<double> range = r.plant->mujoco_training_theta0_max()) c.Set("theta0_max", *range);
   return c;
 }
 
@@ -62,9 +66,9 @@ int DoDemo(const DemoFlags& f) {
   const std::uint64_t seed = f.seed ? static_cast<std::uint64_t>(*f.seed) : 1;
   const std::string out = Trim(f.out), renders = Trim(f.renders);
   std::vector<DemoRun> runs;
-  for (PlantKind p : {PlantKind::kPointMass, PlantKind::kCartPole})
+  for (const PlantSpec* p : PaperPlants())
     for (BackendKind b : {BackendKind::kLinear, BackendKind::kMujoco})
-      runs.push_back({p, b, std::string("learn-") + ToString(p) + "-" + ToString(b)});
+      runs.push_back({p, b, std::string("learn-") + p->name() + "-" + ToString(b)});
   std::vector<Settings> settings;
   for (const DemoRun& r : runs) settings.push_back(Resolve(DemoConfig(r, seed)));
 
@@ -72,9 +76,9 @@ int DoDemo(const DemoFlags& f) {
   // The renders: both plants, the policy learned on the linear model, on MuJoCo. Checked (name,
   // ffmpeg, a writable and unlocked place) before any compute.
   std::vector<render::RenderJobSettings> jobs;
-  for (PlantKind p : {PlantKind::kPointMass, PlantKind::kCartPole}) {
+  for (const PlantSpec* p : PaperPlants()) {
     render::RenderJobSettings job;
-    job.plant = ToString(p);
+    job.plant = p->name();
     job.policy = out + "/learn-" + job.plant + "-linear/result.json";
     job.out.video_path = renders + "/" + job.plant + ".mp4";
     if (f.quick) {  // a glimpse: 1 s at 10 fps, 160×120
@@ -120,8 +124,8 @@ int DoDemo(const DemoFlags& f) {
     m["command"] = "demo";
     json ranges = json::object();
     for (size_t i = 0; i < runs.size(); ++i)
-      if (runs[i].plant == PlantKind::kCartPole)
-        ranges[std::string(ToString(runs[i].plant)) + "," + ToString(runs[i].backend)] = settings[i].theta0_max_deg;
+      if (settings[i].used.count("theta0_max"))
+        ranges[std::string(runs[i].plant->name()) + "," + ToString(runs[i].backend)] = settings[i].theta0_max_deg;
     m["theta0_max_deg"] = ranges;
     m["seed"] = seed;
     WriteFileAtomic(ro.out + "/manifest.json", m.dump(2) + "\n");
@@ -148,11 +152,13 @@ int DoDemo(const DemoFlags& f) {
               static_cast<unsigned long long>(seed), wall);
   for (size_t i = 0; i < runs.size(); ++i) {
     const LearnReport& r = reports[i];
-    std::printf("  %-9s %-6s %-9s %2d episodes  |W-W*|/|W*| = %7.1e  task %-7s  %s/%s/\n", ToString(runs[i].plant),
+    std::printf("  %-9s %-6s %-9s %2d episodes  |W-W*|/|W*| = %7.1e  task %-7s  %s/%s/\n", runs[i].plant->name(),
                 ToString(runs[i].backend), ToString(r.learn.status), r.learn.iterations, r.W_rel_err, r.task.success ? "success" : "failed", out.c_str(),
                 runs[i].dir.c_str());
   }
-  std::printf("  (the MuJoCo cart-pole learns from theta0 <= 2 deg, docs/method.md section 6)\n");
+  for (const PlantSpec* p : PaperPlants())
+    if (const std::optional<double> range = p->mujoco_training_theta0_max())
+      std::printf("  (the MuJoCo %s learns from theta0 <= %g deg, docs/method.md section 6)\n", p->name(), *range);
   std::printf("  report    %s/report/report.html (and report.md, figures, CSVs)\n", out.c_str());
 #ifdef EPINET_WITH_RENDER
   for (size_t i = 0; i < jobs.size(); ++i)

@@ -7,13 +7,14 @@
 #include <vector>
 
 #include "epinet/cli/commands.h"
-#include "epinet/setup/settings.h"
+#include "epinet/plants/registry.h"
+#include "epinet/plants/resolve.h"
+#include "epinet/setup/config_keys.h"
 #include "epinet/core/io.h"
 #include "epinet/core/output_set.h"
 #include "epinet/jobs/learn_job.h"
 #include "epinet/jobs/gap_job.h"
 #include "epinet/jobs/mjcf_gap_job.h"
-#include "epinet/backends/mujoco_backend.h"
 #include "epinet/core/progress.h"
 #include "epinet/jobs/linearize_job.h"
 #include "epinet/mujoco/model.h"
@@ -30,8 +31,8 @@ struct LinearizeFlags {
 
 int DoLinearize(const LinearizeFlags& f) {
   RouteMujocoWarningsToStderr();
-  if (f.model.empty() && f.plant == "mjcf") throw ConfigError("linearize --plant mjcf needs --model FILE");
-  const std::string model = f.model.empty() ? DefaultModelPath(ParsePlantKind(f.plant)) : f.model;
+  const std::string model = f.model.empty() ? FindPlant(f.plant).DefaultModelPath() : f.model;
+  if (model.empty()) throw ConfigError("linearize --plant " + f.plant + " needs --model FILE");
   const std::string stem = std::filesystem::path(model).stem().string();
   const std::string out = f.out.empty() ? "runs/linearize-" + stem + ".json" : f.out;
   if (!(f.dt > 0) || f.dt > 3600) throw ConfigError("--dt must lie in (0, 3600] seconds, got " + std::to_string(f.dt));
@@ -58,17 +59,18 @@ int DoGap(const GapFlags& f) {
   RouteMujocoWarningsToStderr();
   Config s;
   if (!f.config.empty()) s = ConfigFromFile(f.config, s);
-  if (f.plant == "mjcf") {  // the generic model's gap (docs/method.md §9)
-    s.plant = PlantKind::kMjcf;
-    s.backend = BackendKind::kMujoco;
-    if (!f.model.empty()) s.model = f.model;
-    if (f.seed) {
-      if (*f.seed < 0) throw ConfigError("--seed must be non-negative");
-      s.seed = static_cast<std::uint64_t>(*f.seed);
-    }
+  s.values.plant = f.plant;
+  s.values.backend = BackendKind::kMujoco;
+  if (!f.model.empty()) s.Set("model", f.model);
+  if (f.seed) {
+    if (*f.seed < 0) throw ConfigError("--seed must be non-negative");
+    s.Set("seed", *f.seed);
+  }
+  const PlantSpec& spec = FindPlant(f.plant);
+  if (spec.takes_any_model()) {  // the generic model's gap (docs/method.md §9)
     const std::string out =
-        f.out.empty() ? "runs/gap-mjcf-" + std::filesystem::path(s.model).stem().string() : f.out;
-    ResolveSettings(s);  // checks the config and the model before any work
+        f.out.empty() ? "runs/gap-" + f.plant + "-" + std::filesystem::path(s.values.model).stem().string() : f.out;
+    Resolve(s);  // checks the config and the model before any work
     OutputSet set(out, "--out", ReplacingSet("gap.json"));
     const MjcfGapResult r = RunMjcfGap(s, f.mjcf);
     WriteMjcfGapOutputs(set.staging(), r);
@@ -78,15 +80,7 @@ int DoGap(const GapFlags& f) {
     if (!note.empty()) std::cerr << "epinet gap: " << note << "\n";
     return 0;
   }
-  s.plant = ParsePlantKind(f.plant);
-  s.backend = BackendKind::kMujoco;
-  if (!f.model.empty()) s.model = f.model;
-  if (f.seed) {
-    if (*f.seed < 0) throw ConfigError("--seed must be non-negative");
-    s.seed = static_cast<std::uint64_t>(*f.seed);
-  }
-  const Settings resolved = Resolve(s);  // checks the config before any work
-  (void)resolved;
+  Resolve(s);  // checks the config before any work
   for (double r : f.gap.train_theta0_max_deg)
     if (!(r >= 0 && r < 180)) throw ConfigError("--train-theta0-max values must lie in [0, 180) degrees");
   if (!(f.gap.theta0_max_deg > 0 && f.gap.theta0_max_deg < 180))
@@ -94,7 +88,7 @@ int DoGap(const GapFlags& f) {
   if (!(f.gap.theta0_step_deg > 0) || f.gap.theta0_max_deg / f.gap.theta0_step_deg > kMaxGapGrid)
     throw ConfigError("--theta0-step must be positive and give at most " + std::to_string(kMaxGapGrid) +
                       " grid angles up to --theta0-max");
-  const std::string out = f.out.empty() ? std::string("runs/gap-") + ToString(s.plant) : f.out;
+  const std::string out = f.out.empty() ? "runs/gap-" + f.plant : f.out;
   OutputSet set(out, "--out", ReplacingSet("gap.csv"));
   GapSettings g = f.gap;
   ProgressBar bar("gap", 0, "episodes", !f.quiet);
@@ -103,7 +97,7 @@ int DoGap(const GapFlags& f) {
   bar.Finish();
   WriteGapOutputs(set.staging(), r);
   std::string plot_note;
-  if (s.plant == PlantKind::kCartPole && !f.no_plot) plot_note = PlotGap(set.staging());
+  if (spec.Gap().sweep && !f.no_plot) plot_note = PlotGap(set.staging());
   set.Commit();
   if (!f.quiet) std::cout << GapSummary(r) << "  output     " << out << "/\n";
   if (!plot_note.empty()) std::cerr << "epinet gap: " << plot_note << "\n";

@@ -5,6 +5,7 @@
 #include <string>
 
 #include "epinet/cli/commands.h"
+#include "epinet/plants/registry.h"
 #include "epinet/core/progress.h"
 #include "epinet/setup/settings.h"
 #include "epinet/mujoco/model.h"

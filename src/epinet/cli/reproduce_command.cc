@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "epinet/cli/commands.h"
+#include "epinet/plants/registry.h"
 #include "epinet/setup/settings.h"
 #include "epinet/core/io.h"
 #include "epinet/core/output_set.h"
@@ -40,13 +41,22 @@ void RenderVideos(const std::string& dir, bool quick, bool quiet) {
     bool learning;
     std::vector<int> lesion;
     std::string lesion_at;
+    double seconds = 0.0;  // 0 = the plant's default
   };
-  const std::vector<Clip> clips = {
-      {"cartpole", "cartpole", false, {}, "render"},
-      {"pointmass", "pointmass", false, {}, "render"},
-      {"cartpole-learning", "cartpole", true, {}, "render"},
-      {"pointmass-lesion80-relearned", "pointmass", true, {0, 1, 2, 3, 4, 5, 6, 7}, "converged"},
-  };
+  // Every paper plant's learned policy; the learning run of a plant with an unstable open loop
+  // (from its stabilising W0), and of a stable one a relearning after 80 % of its units are
+  // lesioned at convergence (paper §III-C).
+  std::vector<Clip> clips;
+  for (const PlantSpec* p : PaperPlants()) clips.push_back({p->name(), p->name(), false, {}, "render"});
+  std::vector<int> lesion80;
+  for (int u = 0; u < Settings{}.n * 8 / 10; ++u) lesion80.push_back(u);
+  for (const PlantSpec* p : PaperPlants()) {
+    if (p->open_loop_unstable())
+      clips.push_back({std::string(p->name()) + "-learning", p->name(), true, {}, "render", p->learning_clip_seconds()});
+    else
+      clips.push_back({std::string(p->name()) + "-lesion80-relearned", p->name(), true, lesion80, "converged",
+                       p->learning_clip_seconds()});
+  }
   EnsureDirectory(dir + "/videos");
   for (const Clip& c : clips) {
     render::RenderJobSettings job;
@@ -54,7 +64,7 @@ void RenderVideos(const std::string& dir, bool quick, bool quiet) {
     job.learning = c.learning;
     job.lesion = c.lesion;
     job.lesion_at = c.lesion_at;
-    if (c.learning) job.duration_s = c.plant == std::string("cartpole") ? 4.0 : 6.0;
+    job.duration_s = c.seconds;
     if (quick) {
       job.render.width = 320;
       job.render.height = 240;

@@ -4,6 +4,8 @@
 #pragma once
 
 #include <Eigen/Dense>
+#include <string>
+#include <utility>
 #include <vector>
 
 namespace epinet {
@@ -29,6 +31,11 @@ class Plant {
   // intact network.  @throws std::invalid_argument for an index outside [0, n).
   virtual void SetLesion(const std::vector<int>& units) = 0;
   virtual LimitCounts limit_counts() const { return {}; }
+  // The same by name (cumulative control steps): actuators whose control was clamped, and joints
+  // or tendons ("tendon NAME") at a limit; only those with a positive count, in model order.
+  using NamedCounts = std::vector<std::pair<std::string, long>>;
+  virtual NamedCounts clamped_actuators() const { return {}; }
+  virtual NamedCounts limited_joints() const { return {}; }
 };
 
 }  // namespace epinet

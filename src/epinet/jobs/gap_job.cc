@@ -17,6 +17,10 @@
 #include "epinet/models/linear_plant.h"
 #include "epinet/known_model/lqr.h"
 #include "epinet/backends/mujoco_backend.h"
+#include "epinet/core/closed_loop.h"
+#include "epinet/core/format.h"
+#include "epinet/plants/registry.h"
+#include "epinet/plants/resolve.h"
 
 namespace epinet {
 namespace {
@@ -32,41 +36,31 @@ struct EpisodeOutcome {
   std::vector<double> theta_deg;
 };
 
-// Noise-free episode u = W Ω from Ω0; θ = Ω(1) for the cart-pole. Ends early on a fall or
-// divergence (the rest of the episode would only cost time).
-EpisodeOutcome RunEpisode(Plant& plant, const Problem& pr, const Eigen::MatrixXd& W, const Eigen::VectorXd& Omega0,
-                          bool cartpole) {
+// Noise-free episode u = W Ω from Ω0 (RunClosedLoop), recording the plant's gap quantity (θ in
+// degrees for the cart-pole). Ends early on a fall or divergence (the rest of the episode would
+// only cost time).
+EpisodeOutcome RunEpisode(Plant& plant, const Problem& pr, const Eigen::MatrixXd& W, const Eigen::VectorXd& Omega0) {
   const Settings& s = pr.settings;
+  const PlantSpec& spec = pr.plant();
   EpisodeOutcome out;
-  Eigen::VectorXd Omega = Omega0, u;
-  plant.Reset(Omega);
-  auto theta = [&](const Eigen::VectorXd& O) { return cartpole ? O(1) / kDeg : O.head(2).norm(); };
-  out.theta_deg.push_back(theta(Omega));
-  out.max_abs_theta_deg = std::abs(theta(Omega));
-  bool failed = false;
-  for (int t = 0; t < s.T; ++t) {
-    u.noalias() = W * Omega;
-    out.cost += Omega.dot(pr.cost.Q * Omega) + u.dot(pr.cost.R * u);
-    Omega = plant.Step(u);
-    if (!Omega.allFinite() || Omega.norm() > s.divergence_bound) {
-      failed = true;
-      out.max_abs_theta_deg = std::numeric_limits<double>::infinity();
-      break;
-    }
-    const double th = theta(Omega);
-    out.theta_deg.push_back(th);
-    out.max_abs_theta_deg = std::max(out.max_abs_theta_deg, std::abs(th));
-    if (cartpole && std::abs(th) > s.fall_angle_deg) {
-      failed = true;
-      break;
-    }
-  }
-  if (failed) {
+  ClosedLoopOptions o;
+  o.steps = s.T;
+  o.cost = &pr.cost;
+  o.divergence_bound = s.divergence_bound;
+  o.observe = [&](int, const Eigen::VectorXd& Omega) {
+    const double q = spec.GapQuantity(s, Omega);
+    out.theta_deg.push_back(q);
+    out.max_abs_theta_deg = std::max(out.max_abs_theta_deg, std::abs(q));
+  };
+  o.stop = spec.Fell(s);
+  const ClosedLoopResult r = RunClosedLoop(plant, W, Omega0, o);
+  if (r.diverged) out.max_abs_theta_deg = std::numeric_limits<double>::infinity();
+  if (r.diverged || r.stopped) {
     out.cost = std::numeric_limits<double>::infinity();
     return out;
   }
-  out.success = cartpole ? std::abs(out.theta_deg.back()) <= kCartPoleFinalAngleDeg
-                         : Omega.head(2).norm() <= PointMassTaskBound(s);
+  out.cost = r.cost;
+  out.success = spec.GapSuccess(s, r.Omega);
   return out;
 }
 
@@ -87,19 +81,25 @@ GapResult RunGapStudy(const Config& base, const GapSettings& g) {
   if (!(g.theta0_step_deg > 0) || !(g.theta0_max_deg >= 0) || g.theta0_max_deg >= 180)
     throw ConfigError("the theta0 grid needs a positive step and a maximum in [0, 180) degrees");
   GapResult res;
-  res.plant = base.plant;
-  const bool cart = base.plant == PlantKind::kCartPole;
+  res.plant = base.values.plant;
+  const PlantSpec& spec = FindPlant(base.values.plant);
+  const GapAxis axis = spec.Gap();
 
   // The controllers learned on the linear model and the study's MuJoCo plant: the paper's
   // settings on each backend (its training range θ0 ≤ 10° for the cart-pole), the rest of the
   // user's config as given.
   Config lin_c = base, mj_c = base;
-  lin_c.backend = BackendKind::kLinear;
-  mj_c.backend = BackendKind::kMujoco;
-  lin_c.W0.reset();
-  mj_c.W0.reset();
-  if (cart) lin_c.theta0_max_deg = mj_c.theta0_max_deg = 10.0;
-  const Settings lin_s = Resolve(lin_c), mj_s = Resolve(mj_c);
+  lin_c.Set("backend", ToString(BackendKind::kLinear));
+  mj_c.Set("backend", ToString(BackendKind::kMujoco));
+  lin_c.given.erase("W0");
+  mj_c.given.erase("W0");
+  if (axis.train_range_linear > 0) {
+    lin_c.Set("theta0_max", axis.train_range_linear);
+    mj_c.Set("theta0_max", axis.train_range_linear);
+  }
+  ResolveOptions linear_options;
+  linear_options.allow_unused_keys = true;  // the config's MuJoCo keys (model, joints, ...) are for mj_c
+  const Settings lin_s = Resolve(lin_c, linear_options), mj_s = Resolve(mj_c);
 
   const MujocoBackend backend(mj_s);
   Rng rng(mj_s.seed);
@@ -120,21 +120,20 @@ GapResult RunGapStudy(const Config& base, const GapSettings& g) {
     training["learned_linear"] = info;
     if (r.learn.W.allFinite()) controllers.push_back({"learned_linear", r.learn.W});
   }
-  const std::vector<double> ranges = cart ? g.train_theta0_max_deg : std::vector<double>{0.0};
+  const bool ranged = axis.sweep;  // controllers learned on MuJoCo per training range
+  const std::vector<double> ranges = ranged ? g.train_theta0_max_deg : std::vector<double>{0.0};
   for (double range : ranges) {
     Config c = mj_c;
     std::string name = "learned_mujoco";
-    if (cart) {
-      c.theta0_max_deg = range;
-      char buf[64];
-      std::snprintf(buf, sizeof buf, "learned_mujoco_%gdeg", range);
-      name = buf;
+    if (ranged) {
+      c.Set("theta0_max", range);
+      name = Format("learned_mujoco_%gdeg", range);
     }
     const Settings s = Resolve(c);
     const LearnReport r = RunLearn(s, backend);
     json info = LearnInfo(r);
     info["backend"] = "mujoco";
-    if (cart) info["theta0_max"] = range;
+    if (ranged) info["theta0_max"] = range;
     const Controller& star = controllers[1];
     info["W_rel_err_vs_W_star_mujoco"] = (r.learn.W - star.W).norm() / star.W.norm();
     // The run's last W is usable only if it still balances the linearisation (a run that fell
@@ -151,7 +150,7 @@ GapResult RunGapStudy(const Config& base, const GapSettings& g) {
   std::vector<std::pair<std::string, Plant*>> plants = {{"linear", &linear}, {"mujoco", mujoco.get()}};
 
   std::vector<double> grid;
-  if (cart) {
+  if (axis.sweep) {
     const int steps = static_cast<int>(std::floor(g.theta0_max_deg / g.theta0_step_deg + 1e-9));
     for (int i = 0; i <= steps; ++i) grid.push_back(i * g.theta0_step_deg);
   } else {
@@ -166,7 +165,7 @@ GapResult RunGapStudy(const Config& base, const GapSettings& g) {
       bool contiguous = true;
       for (double th0 : grid) {
         const Eigen::VectorXd Omega0 = TaskInitialState(pr, th0);
-        EpisodeOutcome o = RunEpisode(*plant, pr, c.W, Omega0, cart);
+        EpisodeOutcome o = RunEpisode(*plant, pr, c.W, Omega0);
         res.rows.push_back({th0, c.name, pname, o.success, o.max_abs_theta_deg, o.cost});
         if (o.success) {
           largest = th0;
@@ -175,7 +174,8 @@ GapResult RunGapStudy(const Config& base, const GapSettings& g) {
           contiguous = false;
         }
         for (double tt : g.trajectory_theta0_deg)
-          if (cart && std::abs(tt - th0) < 1e-9) res.trajectories.push_back({th0, c.name, pname, std::move(o.theta_deg)});
+          if (axis.sweep && std::abs(tt - th0) < 1e-9)
+            res.trajectories.push_back({th0, c.name, pname, std::move(o.theta_deg)});
         if (g.progress) g.progress(++done, episodes);
       }
       json b;
@@ -185,9 +185,9 @@ GapResult RunGapStudy(const Config& base, const GapSettings& g) {
     }
   }
 
-  // Open-loop divergence at zero force (cart-pole).
+  // Open-loop divergence at zero force along the swept coordinate.
   json openloop = json::array();
-  if (cart) {
+  if (axis.sweep) {
     const int steps = static_cast<int>(std::lround(g.openloop_horizon_s / mj_s.dt));
     const DiscretePlant zoh = backend.linearization().zoh;
     for (double th0 : g.openloop_theta0_deg) {
@@ -198,14 +198,14 @@ GapResult RunGapStudy(const Config& base, const GapSettings& g) {
       Eigen::VectorXd O = Omega0;
       const Eigen::VectorXd zero = Eigen::VectorXd::Zero(pr.n);
       for (int t = 0; t < steps; ++t) O = mujoco->Step(zero);
-      row.mujoco_deg = O(1) / kDeg;
+      row.mujoco_deg = O(axis.coordinate) / kDeg;
       Eigen::Vector4d sz = Omega0.head(4), se = Omega0.head(4);
       for (int t = 0; t < steps; ++t) {
         sz = zoh.Ad * sz;
         se = pr.paper.Ad * se;
       }
-      row.linearised_deg = sz(1) / kDeg;
-      row.euler_deg = se(1) / kDeg;
+      row.linearised_deg = sz(axis.coordinate) / kDeg;
+      row.euler_deg = se(axis.coordinate) / kDeg;
       res.openloop.push_back(row);
       openloop.push_back({{"theta0_deg", th0},
                           {"mujoco_deg", row.mujoco_deg},
@@ -217,23 +217,22 @@ GapResult RunGapStudy(const Config& base, const GapSettings& g) {
   }
 
   json& sm = res.summary;
-  sm["plant"] = ToString(base.plant);
+  sm["plant"] = spec.name();
   sm["seed"] = mj_s.seed;
   sm["T"] = mj_s.T;
   sm["dt"] = mj_s.dt;
   sm["model"] = backend.model_path();
   sm["substeps"] = backend.linearization().substeps;
-  sm["success_rule"] = cart ? "final |theta| <= 0.5 deg, |theta| never above fall_angle, no divergence"
-                            : "final distance to the target <= 5 % of |p_T|";
+  sm["success_rule"] = axis.success_rule;
   sm["fall_angle_deg"] = mj_s.fall_angle_deg;
-  if (cart) sm["theta0_grid_deg"] = {{"max", g.theta0_max_deg}, {"step", g.theta0_step_deg}};
+  if (axis.sweep) sm["theta0_grid_deg"] = {{"max", g.theta0_max_deg}, {"step", g.theta0_step_deg}};
   sm["basins"] = basins;
   sm["training"] = training;
   sm["rho_closed_loop_on_mujoco_linearisation"] = json::object();
   for (const Controller& c : controllers)
     sm["rho_closed_loop_on_mujoco_linearisation"][c.name] = SpectralRadius(ref.A + ref.B * c.W);
   sm["W_star_paper_vs_W_star_mujoco"] = (controllers[0].W - controllers[1].W).norm() / controllers[1].W.norm();
-  if (cart) {
+  if (axis.sweep) {
     sm["openloop"] = openloop;
     sm["openloop_horizon_s"] = g.openloop_horizon_s;
   }
@@ -241,6 +240,7 @@ GapResult RunGapStudy(const Config& base, const GapSettings& g) {
 }
 
 void WriteGapOutputs(const std::string& dir, const GapResult& r) {
+  const double dt = r.summary["dt"].get<double>();
   EnsureDirectory(dir);
   const std::string d = dir + "/";
   std::ostringstream csv;
@@ -254,7 +254,7 @@ void WriteGapOutputs(const std::string& dir, const GapResult& r) {
   for (const GapTrajectory& g : r.trajectories)
     for (size_t k = 0; k < g.theta_deg.size(); ++k)
       tr << CsvNumber(g.theta0_deg) << ',' << g.controller << ',' << g.plant << ',' << k << ','
-         << CsvNumber(0.1 * static_cast<double>(k)) << ',' << CsvNumber(g.theta_deg[k]) << '\n';
+         << CsvNumber(dt * static_cast<double>(k)) << ',' << CsvNumber(g.theta_deg[k]) << '\n';
   WriteFileAtomic(d + "gap_trajectories.csv", tr.str());
   std::ostringstream ol;
   ol << "theta0_deg,mujoco_deg,linearised_deg,euler_deg,linearised_error_deg,euler_error_deg\n";
@@ -275,15 +275,15 @@ std::string GapSummary(const GapResult& r) {
   std::ostringstream o;
   char buf[256];
   const json& sm = r.summary;
-  if (r.plant == PlantKind::kPointMass) {
-    o << "epinet gap: pointmass (sanity check, no gap expected):";
+  if (!FindPlant(r.plant).Gap().sweep) {
+    o << "epinet gap: " << r.plant << " (sanity check, no gap expected):";
     for (const auto& [c, per] : sm["basins"].items())
       for (const auto& [p, b] : per.items())
         o << " " << c << "/" << p << "=" << (b["max_balanced_theta0_deg"].is_null() ? "FAIL" : "ok");
     o << "\n";
     return o.str();
   }
-  o << "epinet gap: cartpole, open loop at zero force, theta after " << sm["openloop_horizon_s"].get<double>() << " s\n";
+  o << "epinet gap: " << r.plant << ", open loop at zero force, theta after " << sm["openloop_horizon_s"].get<double>() << " s\n";
   o << "  theta0   MuJoCo    exact lin.  (error)    paper Euler  (error)\n";
   for (const OpenLoopRow& x : r.openloop) {
     std::snprintf(buf, sizeof buf, "  %5.1f  %8.2f  %9.2f  (%+7.2f)  %9.2f  (%+7.2f)\n", x.theta0_deg, x.mujoco_deg,

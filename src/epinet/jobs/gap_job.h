@@ -57,7 +57,7 @@ struct OpenLoopRow {
 };
 
 struct GapResult {
-  PlantKind plant = PlantKind::kCartPole;
+  std::string plant = "cartpole";
   std::vector<GapRow> rows;
   std::vector<GapTrajectory> trajectories;
   std::vector<OpenLoopRow> openloop;

@@ -14,9 +14,9 @@
 #include "epinet/core/io.h"
 #include "epinet/core/math.h"
 #include "epinet/core/version.h"
+#include "epinet/setup/config_keys.h"
 #include "epinet/known_model/lqr.h"
 #include "epinet/learning/strategy.h"
-#include "epinet/mujoco/plant.h"
 
 namespace epinet {
 namespace {
@@ -77,19 +77,6 @@ std::vector<IterationMetrics> ComputeIterationMetrics(const Problem& pr, const L
   return out;
 }
 
-PolicyIterationSettings LearnerSettings(const Settings& s) {
-  PolicyIterationSettings ps;
-  ps.gamma = s.gamma;
-  ps.sigma2 = s.sigma2;
-  ps.T = s.T;
-  ps.tol = s.tol;
-  ps.max_iter = s.max_iter;
-  ps.divergence_bound = s.divergence_bound;
-  ps.solver = s.solver;
-  ps.lesion = s.lesion;
-  return ps;
-}
-
 LearnReport RunLearn(const Settings& s, const PlantBackend& backend) {
   const auto t0 = std::chrono::steady_clock::now();
   LearnReport rep;
@@ -99,7 +86,7 @@ LearnReport RunLearn(const Settings& s, const PlantBackend& backend) {
   const Problem& pr = rep.problem;
   std::unique_ptr<Plant> plant = backend.MakePlant(pr);
 
-  PolicyIterationSettings ps = LearnerSettings(s);
+  PolicyIterationSettings ps = s.learner();
   ps.fell = backend.FellPredicate(pr);
   rep.learn = RunStrategy(*plant, pr.cost, pr.D, pr.W0, ps, s.strategy, rng);  // "paper": Algorithm 1
   rep.limits = plant->limit_counts();
@@ -109,18 +96,8 @@ LearnReport RunLearn(const Settings& s, const PlantBackend& backend) {
                                         r.limits_total.joint_limit - prev.joint_limit});
     prev = r.limits_total;
   }
-  if (const auto* mp = dynamic_cast<const MujocoPlant*>(plant.get())) {
-    for (int j = 0; j < mp->mapping().a(); ++j)
-      if (mp->clamped_per_actuator()[j] > 0)
-        rep.clamped_actuators.emplace_back(mp->mapping().actuator_names[j], mp->clamped_per_actuator()[j]);
-    for (int j = 0; j < mp->model()->njnt; ++j)
-      if (mp->limit_per_joint()[j] > 0)
-        rep.limited_joints.emplace_back(MujocoName(mp->model(), mjOBJ_JOINT, j), mp->limit_per_joint()[j]);
-    for (int t = 0; t < mp->model()->ntendon; ++t)
-      if (mp->limit_per_tendon()[t] > 0)
-        rep.limited_joints.emplace_back("tendon " + MujocoName(mp->model(), mjOBJ_TENDON, t),
-                                        mp->limit_per_tendon()[t]);
-  }
+  rep.clamped_actuators = plant->clamped_actuators();
+  rep.limited_joints = plant->limited_joints();
 
   const bool lesioned = s.lesion && rep.learn.lesion_episode >= 0;
   if (lesioned) rep.final_lesion = s.lesion->units;
@@ -200,7 +177,7 @@ json ProblemJson(const Problem& pr) {
 json LearnResultJson(const LearnReport& rep) {
   const Problem& pr = rep.problem;
   const Settings& s = pr.settings;
-  const bool mjcf = s.plant == PlantKind::kMjcf;
+  const PlantSpec& plant = pr.plant();
   json res;
   res["version"] = version();
   res["git_commit"] = git_commit();
@@ -217,23 +194,7 @@ json LearnResultJson(const LearnReport& rep) {
   res["J_ratio"] = rep.J_ratio;
   res["rho_closed_loop"] = rep.rho_closed_loop;
   res["task_success"] = rep.task.success;
-  json task;
-  if (mjcf) {
-    task["initial_pose_offset"] = std::vector<double>(s.initial_spread.data(), s.initial_spread.data() + s.m());
-    task["final_rel_error"] = rep.task.final_error;
-    task["tolerance"] = kMjcfTaskFinalFraction;
-    task["max_abs_hinge_deg"] = rep.task.max_abs_theta_deg;
-    task["fall_angle_deg"] = s.fall_angle_deg;
-    task["fell"] = rep.task.fell;
-    task["limit_steps"] = rep.task.limit_steps;
-  } else if (s.plant == PlantKind::kPointMass) {
-    task["final_distance"] = rep.task.final_error;
-    task["tolerance"] = PointMassTaskBound(s);
-  } else {
-    task["theta0_deg"] = 5.0;
-    task["final_abs_theta_deg"] = rep.task.final_error;
-    task["max_abs_theta_deg"] = rep.task.max_abs_theta_deg;
-  }
+  json task = plant.TaskJson(pr, rep.task);
   task["cost"] = rep.task.cost;
   task["diverged"] = rep.task.diverged;
   res["task"] = task;
@@ -242,10 +203,12 @@ json LearnResultJson(const LearnReport& rep) {
     res["lesion_episode"] = rep.learn.lesion_episode;
     res["W_star_intact"] = MatrixToJson(rep.W_star_intact);
   }
-  if (mjcf) {
+  if (plant.holds_operating_point()) {
     const json& op = pr.backend_info["operating_point"];
     res["operating_point"] = {{"qpos", op["qpos"]}, {"qvel", op["qvel"]}, {"ctrl", op["ctrl"]},
                               {"qacc_residual", op["qacc_residual"]}, {"source", op["source"]}};
+  }
+  if (plant.reports_limits()) {
     json lim;
     lim["ctrl_clamped_steps"] = rep.limits.ctrl_clamped;
     lim["joint_limit_steps"] = rep.limits.joint_limit;
@@ -274,10 +237,10 @@ void WriteLearnOutputs(const std::string& dir, const LearnReport& rep) {
   WriteFileAtomic(d + "config.json", SettingsToJson(s).dump(2) + "\n");
   WriteFileAtomic(d + "problem.json", ProblemJson(pr).dump(2) + "\n");
 
-  const bool mjcf = s.plant == PlantKind::kMjcf;
+  const bool limits = pr.plant().reports_limits();
   std::ostringstream csv;
   csv << "k,gamma,samples,W_rel_err,dH_rel,H_eval_err,J_ratio,episode_cost,lesioned,rank,cond_estimate,seconds,solver"
-      << (mjcf ? ",ctrl_clamped,joint_limit\n" : "\n");
+      << (limits ? ",ctrl_clamped,joint_limit\n" : "\n");
   for (size_t i = 0; i < rep.learn.history.size(); ++i) {
     const IterationRecord& r = rep.learn.history[i];
     const IterationMetrics& m = rep.metrics[i];
@@ -285,7 +248,7 @@ void WriteLearnOutputs(const std::string& dir, const LearnReport& rep) {
         << CsvNumber(r.dH_rel) << ',' << CsvNumber(m.H_eval_err) << ',' << CsvNumber(m.J_ratio) << ','
         << CsvNumber(r.episode_cost) << ',' << (r.lesioned ? 1 : 0) << ',' << r.rank << ','
         << CsvNumber(r.cond_estimate) << ',' << CsvNumber(r.seconds) << ',' << ToString(r.solver_used);
-    if (mjcf) csv << ',' << rep.limits_per_iteration[i].ctrl_clamped << ',' << rep.limits_per_iteration[i].joint_limit;
+    if (limits) csv << ',' << rep.limits_per_iteration[i].ctrl_clamped << ',' << rep.limits_per_iteration[i].joint_limit;
     csv << '\n';
   }
   WriteFileAtomic(d + "iterations.csv", csv.str());
@@ -296,7 +259,7 @@ std::string LearnSummary(const LearnReport& rep) {
   const Settings& s = rep.problem.settings;
   std::ostringstream o;
   o.setf(std::ios::fmtflags(0), std::ios::floatfield);
-  o << "epinet learn: " << ToString(s.plant) << " (" << ToString(s.backend) << "), n = " << s.n << ", T = " << s.T
+  o << "epinet learn: " << s.plant << " (" << ToString(s.backend) << "), n = " << s.n << ", T = " << s.T
     << ", gamma = " << s.gamma << ", sigma2 = " << s.sigma2 << ", seed = " << s.seed << ", W0 = " << ToString(s.W0) << "\n";
   o << "  status     " << ToString(rep.learn.status) << " after " << rep.learn.iterations << " episodes ("
     << rep.learn.message << ")\n";
@@ -307,29 +270,22 @@ std::string LearnSummary(const LearnReport& rep) {
   std::snprintf(buf, sizeof buf, "  J_ratio    %.12g   (J(W) / J*), closed-loop rho = %.6f\n", rep.J_ratio,
                 rep.rho_closed_loop);
   o << buf;
-  if (s.plant == PlantKind::kMjcf)
-    std::snprintf(buf, sizeof buf,
-                  "  task       %s (from the initial spread: final error %.3g of the initial, tolerance %.3g; max "
-                  "|hinge| %.3g deg; %ld steps at a limit%s)\n",
-                  rep.task.success ? "success" : "FAILED", rep.task.final_error, kMjcfTaskFinalFraction,
-                  rep.task.max_abs_theta_deg, rep.task.limit_steps, rep.task.fell ? "; fell" : "");
-  else if (s.plant == PlantKind::kPointMass)
-    std::snprintf(buf, sizeof buf, "  task       %s (final distance to target %.3g, tolerance %.3g)\n",
-                  rep.task.success ? "success" : "FAILED", rep.task.final_error, PointMassTaskBound(s));
-  else
-    std::snprintf(buf, sizeof buf, "  task       %s (from 5 deg: max |theta| %.3g deg, final |theta| %.3g deg)\n",
-                  rep.task.success ? "success" : "FAILED", rep.task.max_abs_theta_deg, rep.task.final_error);
-  o << buf;
-  if (s.plant == PlantKind::kMjcf) {
+  const PlantSpec& plant = rep.problem.plant();
+  o << "  task       " << plant.TaskLine(rep.problem, rep.task) << "\n";
+  if (plant.holds_operating_point()) {
     const json& op = rep.problem.backend_info["operating_point"];
     o << "  operating  " << op["source"].get<std::string>() << ", refined to qacc = 0 (max |qacc| "
       << op["qacc_residual"].get<double>() << ", was " << op["given_qacc_residual"].get<double>() << ")\n";
+  }
+  if (rep.problem.backend_info.contains("unmapped_joints")) {
     const json& unmapped = rep.problem.backend_info["unmapped_joints"];
     if (!unmapped.empty()) {
       std::string names;
       for (const auto& n : unmapped) names += (names.empty() ? "" : ", ") + n.get<std::string>();
       o << "  WARNING    joints not in the state (simulated, not observed): " << names << "\n";
     }
+  }
+  if (plant.reports_limits()) {
     if (rep.limits.ctrl_clamped + rep.limits.joint_limit > 0) {
       std::string names;
       for (const auto& [name, c] : rep.clamped_actuators) names += (names.empty() ? "" : ", ") + name + " clamped " + std::to_string(c);

@@ -9,7 +9,7 @@
 
 #include "epinet/backends/backend.h"
 #include "epinet/learning/learn_result.h"
-#include "epinet/setup/problem.h"
+#include "epinet/plants/problem.h"
 
 namespace epinet {
 
@@ -41,9 +41,6 @@ struct LearnReport {
   std::vector<std::pair<std::string, long>> clamped_actuators, limited_joints;
 };
 
-// The learner's loop settings taken from resolved settings (every key the learner reads; the
-// backend's fall predicate is added by RunLearn).
-PolicyIterationSettings LearnerSettings(const Settings& resolved);
 
 // Runs the learner on `backend` (already loaded, e.g. shared by several runs of one model).
 // @throws ConfigError on bad settings.

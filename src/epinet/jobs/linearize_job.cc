@@ -3,30 +3,11 @@
 #include <cstdio>
 #include <sstream>
 
-#include "epinet/setup/settings.h"
+#include "epinet/plants/registry.h"
 #include "epinet/core/io.h"
 #include "epinet/known_model/lqr.h"
 
 namespace epinet {
-
-namespace {
-
-// The paper's continuous plant under a sign convention: θ → hinge_sign θ (its position and
-// velocity rows/columns), ctrl → input_sign ctrl.
-ContinuousPlant WithSigns(const ContinuousPlant& p, int hinge_sign, int input_sign) {
-  Eigen::VectorXd S = Eigen::VectorXd::Ones(4);
-  S(1) = S(3) = hinge_sign;
-  ContinuousPlant q;
-  q.Ac = S.asDiagonal() * p.Ac * S.asDiagonal();
-  q.Bc = S.asDiagonal() * p.Bc * static_cast<double>(input_sign);
-  return q;
-}
-
-double ParityGap(const ContinuousPlant& a, const ContinuousPlant& b) {
-  return (a.Ac - b.Ac).cwiseAbs().maxCoeff() + (a.Bc - b.Bc).cwiseAbs().maxCoeff();
-}
-
-}  // namespace
 
 LinearizeReport RunLinearize(const std::string& model_path, const std::vector<std::string>& joints,
                              const std::vector<std::string>& actuators, double dt, double eps,
@@ -41,35 +22,19 @@ LinearizeReport RunLinearize(const std::string& model_path, const std::vector<st
   r.timestep = m->opt.timestep;
   r.op = FindEquilibrium(m, StartingPoint(m, keyframe));
   r.L = Linearize(m, r.map, dt, eps, &r.op);
-  const std::optional<PlantKind> structure = DetectStructure(m, r.map);
-  r.structure = structure ? ToString(*structure) : "";
+  // The paper's equations, for the first plant whose structure the mapping has.
   try {
-    if (r.structure == "cartpole") {
-      const CartPoleReadout c = ReadCartPole(m, r.map);
-      r.readout = {{"M", c.params.M}, {"mp", c.params.mp}, {"l", c.params.l}, {"I", c.params.I},
-                   {"bf", c.params.bf}, {"g", c.params.g}, {"force_gain", c.force_gain}};
-      r.unmodelled = c.unmodelled.Describe();
-    } else if (r.structure == "pointmass") {
-      const PointMassReadout p = ReadPointMass(m, r.map);
-      r.readout = {{"mass", p.params.mass}, {"lambda_v", p.params.lambda_v},
-                   {"force_gain", {p.force_gain(0), p.force_gain(1)}}};
-      r.unmodelled = p.unmodelled.Describe();
-    }
-    if (!r.structure.empty()) r.paper_continuous = PaperContinuousFromModel(m, r.map, *structure);
-    if (r.structure == "cartpole") {
-      // The paper's θ grows as the pole tips toward +p; a hinge axis (or a gear) of the other sign
-      // measures it the other way. Compare under the convention that fits.
-      double best = ParityGap(r.L.continuous, *r.paper_continuous);
-      for (int hs : {1, -1})
-        for (int is : {1, -1}) {
-          const double g = ParityGap(r.L.continuous, WithSigns(*r.paper_continuous, hs, is));
-          if (g < best - 1e-12) {
-            best = g;
-            r.hinge_sign = hs;
-            r.input_sign = is;
-          }
-        }
-      *r.paper_continuous = WithSigns(*r.paper_continuous, r.hinge_sign, r.input_sign);
+    for (const PlantSpec* p : Plants()) {
+      const std::optional<PaperModelReadout> paper = p->ReadPaperModel(m, r.map, &r.L.continuous);
+      if (!paper) continue;
+      r.structure = p->name();
+      r.readout = paper->parameters;
+      r.readout["force_gain"] = paper->force_gain;
+      r.unmodelled = paper->unmodelled;
+      r.paper_continuous = paper->continuous;
+      r.hinge_sign = paper->hinge_sign;
+      r.input_sign = paper->input_sign;
+      break;
     }
   } catch (const ConfigError& e) {
     // Joint types fit, the rest does not (e.g. a pole of several bodies): no paper side.

@@ -11,15 +11,19 @@
 #include "epinet/core/math.h"
 #include "epinet/known_model/lqr.h"
 #include "epinet/models/linear_plant.h"
-#include "epinet/setup/problem.h"
+#include "epinet/core/closed_loop.h"
+#include "epinet/plants/mjcf.h"
+#include "epinet/plants/problem.h"
+#include "epinet/plants/registry.h"
+#include "epinet/plants/resolve.h"
 
 namespace epinet {
 
 MjcfGapResult RunMjcfGap(const Config& base, const MjcfGapSettings& g) {
   Config c = base;
-  c.plant = PlantKind::kMjcf;
-  c.backend = BackendKind::kMujoco;
-  const Settings s = ResolveSettings(c);
+  c.values.plant = AnyModelPlant().name();
+  c.values.backend = BackendKind::kMujoco;
+  const Settings s = Resolve(c);
   if (g.points < 1 || g.points > 10000) throw ConfigError("--points must lie in [1, 10000]");
   if (!(g.max >= 0) || !std::isfinite(g.max)) throw ConfigError("--max must be a non-negative number");
   MujocoBackend backend(s);
@@ -46,34 +50,34 @@ MjcfGapResult RunMjcfGap(const Config& base, const MjcfGapSettings& g) {
   std::unique_ptr<MujocoPlant> mujoco = backend.MakeMujocoPlant(pr);
   LinearPlant linear(pr.reference, pr.b, s.dt);
   const int m = s.m(), steps = std::max(s.T, kMjcfTaskSteps);
-  const double fall = s.fall_angle_deg * kDeg;
 
   MjcfGapResult res;
   res.joint = map.joint_names[j];
   res.unit = hinge ? "deg" : "m";
+  const std::function<bool(const Eigen::VectorXd&)> fell = pr.plant().Fell(s);
   for (int k = 1; k <= g.points; ++k) {
     const double delta = max * k / g.points;
     for (int which = 0; which < 2; ++which) {
       Plant& plant = which == 0 ? static_cast<Plant&>(*mujoco) : static_cast<Plant&>(linear);
-      Eigen::VectorXd Omega = Eigen::VectorXd::Zero(s.state_dim());
-      Omega(j) = delta * unit;
-      plant.Reset(Omega);
+      Eigen::VectorXd Omega0 = Eigen::VectorXd::Zero(s.state_dim());
+      Omega0(j) = delta * unit;
       const LimitCounts l0 = plant.limit_counts();
+      double dev = 0.0;
+      ClosedLoopOptions o;
+      o.steps = steps;
+      o.divergence_bound = s.divergence_bound;
+      o.stop = fell;
+      o.observe = [&](int t, const Eigen::VectorXd& Omega) {
+        if (t > 0 && !(fell && fell(Omega))) dev = std::max(dev, std::abs(Omega(j)));
+      };
+      const ClosedLoopResult r = RunClosedLoop(plant, W, Omega0, o);
+      const bool bad = r.diverged || r.stopped;
+      const LimitCounts l1 = plant.limit_counts();
       MjcfGapRow row;
       row.delta = delta;
       row.plant = which == 0 ? "mujoco" : "linearised";
-      bool bad = false;
-      double dev = 0.0;
-      for (int t = 0; t < steps && !bad; ++t) {
-        Omega = plant.Step(W * Omega);
-        if (!Omega.allFinite() || Omega.norm() > s.divergence_bound) bad = true;
-        for (int i = 0; i < m && !bad; ++i)
-          if (s.joint_is_hinge[i] && std::abs(Omega(i)) > fall) bad = true;
-        if (!bad) dev = std::max(dev, std::abs(Omega(j)));
-      }
-      const LimitCounts l1 = plant.limit_counts();
       row.limit_steps = (l1.ctrl_clamped - l0.ctrl_clamped) + (l1.joint_limit - l0.joint_limit);
-      row.final_rel = bad ? std::numeric_limits<double>::infinity() : Omega.head(m).norm() / (delta * unit);
+      row.final_rel = bad ? std::numeric_limits<double>::infinity() : r.Omega.head(m).norm() / (delta * unit);
       row.max_abs_dev = bad ? std::numeric_limits<double>::infinity() : std::max(dev, delta * unit) / unit;
       row.returned = !bad && row.limit_steps == 0 && row.final_rel <= kMjcfTaskFinalFraction;
       res.rows.push_back(row);

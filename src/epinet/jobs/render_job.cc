@@ -8,25 +8,23 @@
 #include <set>
 #include <sstream>
 
-#include "epinet/setup/settings.h"
+#include "epinet/backends/mujoco_backend.h"
+#include "epinet/core/format.h"
 #include "epinet/core/io.h"
 #include "epinet/core/math.h"
 #include "epinet/core/output_set.h"
-#include "epinet/backends/mujoco_backend.h"
 #include "epinet/jobs/learn_job.h"
 #include "epinet/mujoco/model.h"
 #include "epinet/mujoco/plant.h"
-#include "epinet/render/overlay.h"
-#include "epinet/setup/problem.h"
+#include "epinet/plants/problem.h"
+#include "epinet/plants/registry.h"
+#include "epinet/plants/resolve.h"
+#include "epinet/setup/config_keys.h"
 
 namespace epinet::render {
 namespace {
 
 namespace fs = std::filesystem;
-
-// Plant mjcf, default render start: the task's start scaled to these amplitudes (rad, m).
-constexpr double kMjcfRenderHinge = 1.0 * kDeg;
-constexpr double kMjcfRenderSlide = 0.01;
 
 json ReadJson(const std::string& path) { return ReadJsonFile(path); }
 
@@ -37,10 +35,6 @@ Eigen::MatrixXd MatrixField(const json& j, const char* key, const std::string& p
   } catch (const std::invalid_argument& e) {
     throw ConfigError(path + " \"" + key + "\": " + e.what());
   }
-}
-
-double RelErr(const Eigen::MatrixXd& X, const Eigen::MatrixXd& Ref) {
-  return (X.allFinite() && Ref.norm() > 0) ? (X - Ref).norm() / Ref.norm() : INFINITY;
 }
 
 // The policy to render and the problem it belongs to.
@@ -55,44 +49,38 @@ struct Source {
 };
 
 // One noise-free episode u = W Ω on the MuJoCo plant from Ω0, frames at `fps` of simulated
-// time; a cart-pole whose |θ| passes 90° is followed for one more second, then cut.
-RecordedEpisode RunEpisode(MujocoPlant& plant, const Eigen::MatrixXd& W, const Eigen::VectorXd& Omega0, int T,
-                           double fps, RecordedEpisode header, bool cartpole, bool* fell) {
-  EpisodeRecorder rec(fps, std::move(header));
-  plant.Reset(Omega0);
-  rec.Start(plant);
-  plant.SetSubstepObserver(rec.Observer());
-  Eigen::VectorXd Omega = Omega0, u;
-  int after_fall = -1;
+// time; an episode that falls by the plant's rule is followed for one more second, then cut.
+RecordedEpisode RunEpisode(MujocoPlant& plant, const Problem& pr, const Eigen::MatrixXd& W,
+                           const Eigen::VectorXd& Omega0, int T, double fps, RecordedEpisode header, bool* fell) {
+  const std::function<bool(const Eigen::VectorXd&)> fell_rule = pr.plant().Fell(pr.settings);
   const int grace = static_cast<int>(std::lround(1.0 / plant.dt()));
+  int after_fall = -1;
   *fell = false;
-  for (int t = 0; t < T; ++t) {
-    u.noalias() = W * Omega;
-    Omega = plant.Step(u);
-    if (!Omega.allFinite()) {
-      *fell = true;
-      break;
-    }
-    if (cartpole && after_fall < 0 && std::abs(Omega(1)) > 90.0 * kDeg) {
+  ClosedLoopOptions o;
+  o.steps = T;
+  o.stop = [&](const Eigen::VectorXd& Omega) {
+    if (fell_rule && after_fall < 0 && fell_rule(Omega)) {
       *fell = true;
       after_fall = 0;
     }
-    if (after_fall >= 0 && ++after_fall > grace) break;
-  }
-  plant.SetSubstepObserver({});
-  return rec.Take();
+    return after_fall >= 0 && ++after_fall > grace;
+  };
+  ClosedLoopResult r;
+  RecordedEpisode ep = RecordClosedLoop(plant, W, Omega0, o, fps, std::move(header), &r);
+  if (r.diverged) *fell = true;
+  return ep;
 }
 
 Settings LearningSettings(const RenderJobSettings& job) {
   Config s;
   if (!job.config.empty()) s = ConfigFromFile(job.config, s);
-  s.plant = ParsePlantKind(job.plant);
-  if (job.seed) s.seed = *job.seed;
-  if (s.backend != BackendKind::kLinear)
+  s.values.plant = job.plant;
+  if (job.seed) s.Set("seed", *job.seed);
+  if (s.values.backend != BackendKind::kLinear)
     throw ConfigError(std::string("epinet render learns on the linear model; to render a policy learned on the \"") +
-                      ToString(s.backend) + "\" backend, run epinet learn --backend " + ToString(s.backend) +
-                      " and pass --policy");
-  s.lesion.reset();
+                      ToString(s.values.backend) + "\" backend, run epinet learn --backend " +
+                      ToString(s.values.backend) + " and pass --policy");
+  s.values.lesion.reset();
   if (!job.lesion.empty() && job.lesion_at != "render") {
     LesionSchedule ls;
     ls.units = job.lesion;
@@ -107,7 +95,7 @@ Settings LearningSettings(const RenderJobSettings& job) {
         throw ConfigError("--lesion-at must be render, converged or an episode index, got \"" + job.lesion_at + "\"");
       }
     }
-    s.lesion = ls;
+    s.values.lesion = ls;
   }
   return Resolve(s);
 }
@@ -129,13 +117,17 @@ Source LoadPolicy(const RenderJobSettings& job) {
   if (!fs::exists(cfg))
     throw ConfigError("--policy " + job.policy + ": no config.json beside it (the settings that give n and b)");
   c = ConfigFromFile(cfg.string(), c);
-  if (c.plant != ParsePlantKind(job.plant))
-    throw ConfigError(job.policy + " is a " + ToString(c.plant) + " policy, not " + job.plant);
-  if (c.plant != PlantKind::kMjcf) c.backend = BackendKind::kLinear;  // only b and the shapes are needed here
-  c.lesion.reset();
-  c.W0 = InitialPolicy::kZero;  // the policy is W; W0 is not needed
-  if (c.plant == PlantKind::kMjcf && !job.model.empty()) c.model = job.model;
-  const Settings s = ResolveSettings(c);
+  if (c.values.plant != job.plant)
+    throw ConfigError(job.policy + " is a " + c.values.plant + " policy, not " + job.plant);
+  const PlantSpec& spec = FindPlant(job.plant);
+  // Only b and the shapes are needed here: the linear model gives them where the plant has one.
+  if (spec.has_linear_model()) c.values.backend = BackendKind::kLinear;
+  c.values.lesion.reset();
+  c.values.W0 = InitialPolicy::kZero;  // the policy is W; W0 is not needed
+  if (!spec.has_linear_model() && !job.model.empty()) c.Set("model", job.model);
+  ResolveOptions options;
+  options.allow_unused_keys = true;  // a MuJoCo run's keys, read back for its b and shapes
+  const Settings s = Resolve(c, options);
   Rng rng(s.seed);
   src.problem = BuildProblem(s, rng);
   const fs::path prob = dir / "problem.json";
@@ -170,11 +162,19 @@ Source LearnPolicy(const Settings& s) {
   return src;
 }
 
+// Without a policy: the first paper plant with an unstable open loop (a balancing task shows the
+// controller at work), else the first paper plant.
+std::string DefaultPlant() {
+  for (const PlantSpec* p : PaperPlants())
+    if (p->open_loop_unstable()) return p->name();
+  return PaperPlants().front()->name();
+}
+
 }  // namespace
 
 void ResolvePolicyDefaults(RenderJobSettings& job) {
   if (job.policy.empty()) {
-    if (job.plant.empty()) job.plant = "cartpole";
+    if (job.plant.empty()) job.plant = DefaultPlant();
     return;
   }
   std::error_code ec;
@@ -184,11 +184,12 @@ void ResolvePolicyDefaults(RenderJobSettings& job) {
   if (!fs::exists(cfg))
     throw ConfigError("--policy " + job.policy + ": no config.json beside it (the settings that give n and b)");
   const Config c = ConfigFromFile(cfg.string(), Config{});
-  const std::string plant = ToString(c.plant);
+  const std::string plant = c.values.plant;
   if (job.plant.empty()) job.plant = plant;
   if (job.plant != plant)
     throw ConfigError("--plant " + job.plant + " conflicts with --policy " + job.policy + ", a " + plant + " policy");
-  if (job.model.empty() && c.backend == BackendKind::kMujoco && !c.model.empty()) job.model = c.model;
+  if (job.model.empty() && c.values.backend == BackendKind::kMujoco && !c.values.model.empty())
+    job.model = c.values.model;
 }
 
 std::vector<int> ParseUnitList(const std::string& text) {
@@ -214,11 +215,10 @@ std::vector<int> ParseUnitList(const std::string& text) {
 RenderJobResult RunRenderJob(const RenderJobSettings& settings) {
   RenderJobSettings job = settings;
   ResolvePolicyDefaults(job);
-  const PlantKind kind = ParsePlantKind(job.plant);
-  const bool cart = kind == PlantKind::kCartPole;
-  const bool mjcf = kind == PlantKind::kMjcf;
-  if (mjcf && job.policy.empty())
-    throw ConfigError("render --plant mjcf needs --policy result.json (a policy learned with epinet learn --model FILE)");
+  const PlantSpec& spec = FindPlant(job.plant);
+  if (!spec.has_linear_model() && job.policy.empty())
+    throw ConfigError(std::string("render --plant ") + spec.name() +
+                      " needs --policy result.json (a policy learned with epinet learn --model FILE)");
   if (!(job.theta0_deg > -90 && job.theta0_deg < 90)) throw ConfigError("--theta0 must lie in (-90, 90) degrees");
   if (job.duration_s < 0 || job.duration_s > 3600) throw ConfigError("--duration must lie in [0, 3600] s");
 
@@ -231,20 +231,16 @@ RenderJobResult RunRenderJob(const RenderJobSettings& settings) {
   if (!job.out.video_path.empty()) video_file.emplace(job.out.video_path, "--out");
   if (!job.out.frames_dir.empty()) frames_set.emplace(job.out.frames_dir, "--frames", ReplacingSet("frame_000000.png"));
   std::optional<Source> loaded;
-  if (mjcf) loaded = LoadPolicy(job);
-  // The generic plant: its backend knows the mapping and the operating point.
-  std::unique_ptr<MujocoBackend> generic;
-  if (mjcf) generic = std::make_unique<MujocoBackend>(loaded->problem.settings);
-  const std::string model_path =
-      mjcf ? generic->model_path() : job.model.empty() ? DefaultModelPath(ParsePlantKind(job.plant)) : job.model;
-  const MjModelPtr model = mjcf ? generic->model() : LoadMujocoModel(model_path);
-  const JointMapping mapping = mjcf ? generic->mapping() : ResolveMapping(model.get(), {}, {}, 2, cart ? 1 : 2);
-  if (!mjcf) CheckPlantJoints(model.get(), mapping, kind);
+  if (!job.policy.empty()) loaded = LoadPolicy(job);
+  const Settings& ps = loaded ? loaded->problem.settings : learn_settings;
+  // The MuJoCo model the episodes run on: the policy's (or --model), mapped as the plant maps it.
+  Settings model_settings = ps;
+  if (!job.model.empty()) model_settings.model = job.model;
+  const MujocoBackend backend(model_settings);
+  const MjModelPtr& model = backend.model();
   if (job.out.fps * model->opt.timestep > 1.0 + 1e-9)
     throw ConfigError("--fps " + Format("%g", job.out.fps) + " exceeds the model's substep rate " +
                       Format("%g", 1.0 / model->opt.timestep) + "/s");
-  if (!job.policy.empty() && !loaded) loaded = LoadPolicy(job);
-  const Settings& ps = loaded ? loaded->problem.settings : learn_settings;
   {
     std::set<int> seen;
     for (int u : job.lesion) {
@@ -253,94 +249,31 @@ RenderJobResult RunRenderJob(const RenderJobSettings& settings) {
       if (!seen.insert(u).second) throw ConfigError("lesion unit " + std::to_string(u) + " is listed twice");
     }
   }
-  RenderSettings rs = job.render;
-  rs.target = ps.target;
-  rs.target_tolerance = PointMassTaskBound(ps);
-  if (mjcf) {
-    rs.mapped_qpos_adr = mapping.qpos_adr;
-    rs.mapped_names = mapping.joint_names;
-    rs.mapped_origin.resize(mapping.m());
-    for (int i = 0; i < mapping.m(); ++i) {
-      rs.mapped_is_hinge.push_back(model->jnt_type[mapping.joints[i]] == mjJNT_HINGE);
-      rs.mapped_origin(i) = generic->operating_point().qpos(mapping.qpos_adr[i]);
-    }
-  }
-  EpisodeRenderer renderer(model.get(), kind, rs);  // checks the size and the camera
 
   Source src = loaded ? std::move(*loaded) : LearnPolicy(learn_settings);
   const Problem& pr = src.problem;
-  Eigen::VectorXd origin;
-  if (!cart && !mjcf) origin = pr.settings.target;
-  std::unique_ptr<MujocoPlant> plant_ptr;
-  if (mjcf) {
-    Problem gp = pr;
-    generic->Prepare(gp);
-    gp.b = pr.b;
-    plant_ptr = generic->MakeMujocoPlant(gp);
-  } else {
-    plant_ptr = std::make_unique<MujocoPlant>(model, mapping, pr.b, pr.settings.dt, origin);
-  }
+  EpisodeRenderer renderer(model.get(), spec.View(pr, backend.info()), job.render);  // checks the size and the camera
+  std::unique_ptr<MujocoPlant> plant_ptr = backend.MakeMujocoPlant(pr);
   MujocoPlant& plant = *plant_ptr;
-  const double duration = job.duration_s > 0 ? job.duration_s : (cart || mjcf ? 8.0 : 10.0);
+  const double duration = job.duration_s > 0 ? job.duration_s : spec.render_seconds();
   const int T = std::max(1, static_cast<int>(std::lround(duration / pr.settings.dt)));
-  Eigen::VectorXd Omega0 = TaskInitialState(pr, job.theta0_deg);
-  if (mjcf && job.theta0_set) {
-    // --theta0: the first mapped hinge at that angle (else the first slide at 5 cm).
-    Omega0.setZero();
-    int first = -1;
-    for (int i = 0; i < mapping.m() && first < 0; ++i)
-      if (rs.mapped_is_hinge[i]) first = i;
-    if (first >= 0) Omega0(first) = job.theta0_deg * kDeg;
-    else Omega0(0) = 0.05;
-  } else if (mjcf) {
-    // The task check's start (every mapped joint at +initial_spread, docs/method.md §9) scaled
-    // up until its largest hinge is at 1° or its largest slide at 1 cm: visible, and still where
-    // the linearisation the policy was learned on holds.
-    double scale = std::numeric_limits<double>::infinity();
-    for (int i = 0; i < mapping.m(); ++i) {
-      const double s = std::abs(Omega0(i));
-      if (s > 0) scale = std::min(scale, (rs.mapped_is_hinge[i] ? kMjcfRenderHinge : kMjcfRenderSlide) / s);
-    }
-    if (std::isfinite(scale)) Omega0.head(mapping.m()) *= scale;
-    // Shrink it by 4 at a time (at most 6 times) while the noise-free closed loop from it clamps
-    // a control or meets a joint limit within the episode: tight ctrlranges (dm_control's
-    // acrobot) end the small-signal region sooner.
-    plant.SetLesion({});
-    Eigen::VectorXd O, u;
-    for (int tries = 0; tries < 6; ++tries) {
-      const LimitCounts before = plant.limit_counts();
-      plant.Reset(Omega0);
-      O = Omega0;
-      bool finite = true;
-      for (int t = 0; t < T && finite; ++t) {
-        u = src.W * O;
-        O = plant.Step(u);
-        finite = O.allFinite();
-      }
-      const LimitCounts after = plant.limit_counts();
-      if (finite && after.ctrl_clamped == before.ctrl_clamped && after.joint_limit == before.joint_limit) break;
-      Omega0 *= 0.25;
-    }
-  }
+  plant.SetLesion({});
+  const std::optional<double> amplitude = job.theta0_set ? std::optional<double>(job.theta0_deg) : std::nullopt;
+  const Eigen::VectorXd Omega0 = spec.RenderStart(pr, backend.info(), plant, src.W, T, amplitude)
+                                     .value_or(TaskInitialState(pr, job.theta0_deg));
 
   std::vector<RecordedEpisode> episodes;
   std::vector<TitleCard> cards;
   auto quality = [&](const RecordedEpisode& ep, bool fell) {
     if (ep.frames.empty()) return std::string();
-    if (mjcf) {
-      double mx = 0;
-      for (const RecordedFrame& f : ep.frames) mx = std::max(mx, renderer.TaskQuantity(f.qpos));
-      const double last = renderer.TaskQuantity(ep.frames.back().qpos);
-      return "max deviation " + Format("%.3g", mx) + ", final " + Format("%.2g", last);
-    }
-    if (cart) {
-      double mx = 0;
-      for (const RecordedFrame& f : ep.frames) mx = std::max(mx, std::abs(f.qpos(mapping.qpos_adr[1])));
-      return fell ? std::string("the pole falls") : "max |theta| " + Format("%.2f deg", mx / kDeg);
-    }
-    const RecordedFrame& f = ep.frames.back();
-    const Eigen::Vector2d p(f.qpos(mapping.qpos_adr[0]), f.qpos(mapping.qpos_adr[1]));
-    return "final distance to target " + Format("%.3f", (p - pr.settings.target).norm());
+    std::vector<Eigen::VectorXd> qpos;
+    for (const RecordedFrame& f : ep.frames) qpos.push_back(f.qpos);
+    return spec.DescribeEpisode(pr, backend.info(), qpos, fell);
+  };
+  auto episode = [&](const Eigen::MatrixXd& W, RecordedEpisode header, std::vector<int> lesion, bool* fell) {
+    header.lesion = lesion;
+    plant.SetLesion(lesion);
+    return RunEpisode(plant, pr, W, Omega0, T, job.out.fps, std::move(header), fell);
   };
   if (job.learning) {
     for (const IterationRecord& rec : src.history) {
@@ -349,10 +282,8 @@ RenderJobResult RunRenderJob(const RenderJobSettings& settings) {
       header.title = "learning: policy W_" + std::to_string(rec.k);
       std::vector<int> lesion;
       if (job.lesion_at == "render" || rec.lesioned) lesion = job.lesion;
-      header.lesion = lesion;
-      plant.SetLesion(lesion);
       bool fell = false;
-      episodes.push_back(RunEpisode(plant, rec.W, Omega0, T, job.out.fps, header, cart, &fell));
+      episodes.push_back(episode(rec.W, header, lesion, &fell));
       std::string sub = src.W_star.size() ? "|W_k - W*| / |W*| = " + Format("%.2e", RelErr(rec.W, src.W_star)) : "";
       const std::string q = quality(episodes.back(), fell);
       if (!q.empty()) sub += (sub.empty() ? "" : ",  ") + q;
@@ -368,10 +299,8 @@ RenderJobResult RunRenderJob(const RenderJobSettings& settings) {
       header.title = "learning: policy W_" + std::to_string(k) + " (diverged)";
       std::vector<int> lesion;
       if (job.lesion_at == "render" || (src.lesion_episode >= 0 && k >= src.lesion_episode)) lesion = job.lesion;
-      header.lesion = lesion;
-      plant.SetLesion(lesion);
       bool fell = false;
-      episodes.push_back(RunEpisode(plant, src.W, Omega0, T, job.out.fps, header, cart, &fell));
+      episodes.push_back(episode(src.W, header, lesion, &fell));
       std::string sub = "learning diverged";
       const std::string q = quality(episodes.back(), fell);
       if (!q.empty()) sub += ",  " + q;
@@ -382,10 +311,8 @@ RenderJobResult RunRenderJob(const RenderJobSettings& settings) {
     RecordedEpisode header;
     header.title = job.policy.empty() ? "learned policy" : "policy " + fs::path(job.policy).parent_path().filename().string();
     if (header.title == "policy ") header.title = "policy";
-    header.lesion = job.lesion;
-    plant.SetLesion(job.lesion);
     bool fell = false;
-    episodes.push_back(RunEpisode(plant, src.W, Omega0, T, job.out.fps, header, cart, &fell));
+    episodes.push_back(episode(src.W, header, job.lesion, &fell));
     cards.push_back({header.title, quality(episodes.back(), fell)});
   }
 

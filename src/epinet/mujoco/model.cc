@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
+#include <map>
 #include <mutex>
 #include <set>
 #include <stdexcept>
@@ -71,7 +72,6 @@ MjDataPtr MakeMujocoData(const mjModel* m) {
   return MjDataPtr(d);
 }
 
-std::string DefaultModelPath(PlantKind plant) { return ModelFile(std::string(ToString(plant)) + ".xml"); }
 
 namespace {
 
@@ -241,16 +241,13 @@ int SubstepCount(const mjModel* m, double dt) {
   return static_cast<int>(N);
 }
 
-void CheckPlantJoints(const mjModel* m, const JointMapping& map, PlantKind plant) {
-  if (plant != PlantKind::kCartPole && plant != PlantKind::kPointMass) return;  // the paper plants only
-  for (size_t i = 0; i < map.joints.size() && i < 2; ++i) {
+void CheckJointTypes(const mjModel* m, const JointMapping& map, const std::vector<int>& types,
+                     const std::string& plant) {
+  for (size_t i = 0; i < map.joints.size() && i < types.size(); ++i) {
     const int j = map.joints[i];
-    const bool want_hinge = plant == PlantKind::kCartPole && i == 1;
-    const int want = want_hinge ? mjJNT_HINGE : mjJNT_SLIDE;
-    if (m->jnt_type[j] != want)
+    if (m->jnt_type[j] != types[i])
       throw ConfigError(std::string("joint \"") + MujocoName(m, mjOBJ_JOINT, j) + "\" must be a " +
-                        (want_hinge ? "hinge" : "slide") + " joint for the " + ToString(plant) + " (" +
-                        (plant == PlantKind::kCartPole ? "cart: slide, pole: hinge" : "two slides") + ")");
+                        (types[i] == mjJNT_HINGE ? "hinge" : "slide") + " joint for " + plant);
   }
 }
 

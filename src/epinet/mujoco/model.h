@@ -8,7 +8,6 @@
 #include <string>
 #include <vector>
 
-#include "epinet/core/kinds.h"
 
 namespace epinet {
 
@@ -27,10 +26,6 @@ MjModelPtr LoadMujocoModel(const std::string& path);
 
 // mj_makeData.  @throws std::runtime_error if MuJoCo cannot allocate it.
 MjDataPtr MakeMujocoData(const mjModel* m);
-
-// models/<plant>.xml of the data directory (the shipped cart-pole and point mass).
-// @throws ConfigError if the data directory cannot be found.
-std::string DefaultModelPath(PlantKind plant);
 
 // Which scalar joints carry the plant's coordinates and which actuators receive the force:
 // Ψ_i = qpos[qpos_adr[i]] − origin_i, ν_i = qvel[dof_adr[i]], ctrl[actuators[j]] = F_j.
@@ -59,9 +54,11 @@ JointMapping ResolveMapping(const mjModel* m, const std::vector<std::string>& jo
 constexpr int kMaxSubsteps = 100000;
 int SubstepCount(const mjModel* m, double dt);
 
-// The joint kinds a paper plant needs in its mapped joints: the cart-pole a slide (cart) then
-// a hinge (pole), the point mass two slides.  @throws ConfigError naming the joint.
-void CheckPlantJoints(const mjModel* m, const JointMapping& map, PlantKind plant);
+// The joint types (mjJNT_SLIDE / mjJNT_HINGE) a plant needs in its first mapped joints, in
+// order; `plant` names it and its structure in the message, e.g. "the cartpole (cart: slide, pole:
+// hinge)".  @throws ConfigError naming the first joint of another type.
+void CheckJointTypes(const mjModel* m, const JointMapping& map, const std::vector<int>& types,
+                     const std::string& plant);
 
 // Routes MuJoCo's warnings to stderr as one line "epinet: MuJoCo warning: …" instead of its
 // default (stdout plus a MUJOCO_LOG.TXT in the working directory). Process-wide: the command

@@ -60,14 +60,16 @@ std::string UnmodelledTerms::Describe() const {
   return o.str();
 }
 
-std::optional<PlantKind> DetectStructure(const mjModel* m, const JointMapping& map) {
-  if (map.m() == 2 && map.a() == 1 && IsSlide(m, map.joints[0]) && IsHinge(m, map.joints[1])) return PlantKind::kCartPole;
-  if (map.m() == 2 && map.a() == 2 && IsSlide(m, map.joints[0]) && IsSlide(m, map.joints[1])) return PlantKind::kPointMass;
-  return std::nullopt;
+bool HasCartPoleStructure(const mjModel* m, const JointMapping& map) {
+  return map.m() == 2 && map.a() == 1 && IsSlide(m, map.joints[0]) && IsHinge(m, map.joints[1]);
+}
+
+bool HasPointMassStructure(const mjModel* m, const JointMapping& map) {
+  return map.m() == 2 && map.a() == 2 && IsSlide(m, map.joints[0]) && IsSlide(m, map.joints[1]);
 }
 
 CartPoleReadout ReadCartPole(const mjModel* m, const JointMapping& map) {
-  if (DetectStructure(m, map) != PlantKind::kCartPole)
+  if (!HasCartPoleStructure(m, map))
     throw ConfigError("the mapped joints/actuators do not have the cart-pole structure (slide, hinge; one actuator)");
   const int js = map.joints[0], jh = map.joints[1];
   const int cart = m->jnt_bodyid[js], pole = m->jnt_bodyid[jh];
@@ -103,7 +105,7 @@ CartPoleReadout ReadCartPole(const mjModel* m, const JointMapping& map) {
 }
 
 PointMassReadout ReadPointMass(const mjModel* m, const JointMapping& map) {
-  if (DetectStructure(m, map) != PlantKind::kPointMass)
+  if (!HasPointMassStructure(m, map))
     throw ConfigError("the mapped joints/actuators do not have the point-mass structure (two slides; two actuators)");
   const int jx = map.joints[0], jy = map.joints[1];
   const int body = m->jnt_bodyid[jx];
@@ -117,23 +119,6 @@ PointMassReadout ReadPointMass(const mjModel* m, const JointMapping& map) {
   AddJointTerms(m, jx, r.unmodelled);
   AddJointTerms(m, jy, r.unmodelled);
   return r;
-}
-
-ContinuousPlant PaperContinuousFromModel(const mjModel* m, const JointMapping& map, PlantKind plant) {
-  if (plant == PlantKind::kCartPole) {
-    const CartPoleReadout r = ReadCartPole(m, map);
-    ContinuousPlant c = CartPoleContinuous(r.params);
-    c.Bc *= r.force_gain;
-    return c;
-  }
-  if (plant == PlantKind::kPointMass) {
-    const PointMassReadout r = ReadPointMass(m, map);
-    ContinuousPlant c = PointMassContinuous(r.params);
-    c.Bc.col(0) *= r.force_gain(0);
-    c.Bc.col(1) *= r.force_gain(1);
-    return c;
-  }
-  throw ConfigError(std::string("no paper equations for plant \"") + ToString(plant) + "\"");
 }
 
 }  // namespace epinet

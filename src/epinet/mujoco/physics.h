@@ -14,7 +14,6 @@
 #include <optional>
 #include <string>
 
-#include "epinet/core/kinds.h"
 #include <vector>
 
 #include "epinet/models/linear_model.h"
@@ -43,17 +42,13 @@ struct PointMassReadout {
   UnmodelledTerms unmodelled;
 };
 
-// "cartpole" (slide, hinge; 1 actuator), "pointmass" (two slides; 2 actuators) or "" for any
-// other mapping.
-std::optional<PlantKind> DetectStructure(const mjModel* m, const JointMapping& map);
+// The mapping has the cart-pole's joint structure (a slide then a hinge; one actuator) / the
+// point mass's (two slides; two actuators).
+bool HasCartPoleStructure(const mjModel* m, const JointMapping& map);
+bool HasPointMassStructure(const mjModel* m, const JointMapping& map);
 
 // @throws ConfigError if the mapping does not have the structure (naming what differs).
 CartPoleReadout ReadCartPole(const mjModel* m, const JointMapping& map);
 PointMassReadout ReadPointMass(const mjModel* m, const JointMapping& map);
-
-// The paper's continuous equations evaluated with the read-out parameters (B_c scaled by the
-// force gain so that the input is ctrl, as in MuJoCo's linearisation).
-// @throws ConfigError if the structure is neither plant's.
-ContinuousPlant PaperContinuousFromModel(const mjModel* m, const JointMapping& map, PlantKind plant);
 
 }  // namespace epinet

@@ -160,6 +160,23 @@ const Eigen::VectorXd& MujocoPlant::Step(const Eigen::VectorXd& u) {
   return Omega_;
 }
 
+Plant::NamedCounts MujocoPlant::clamped_actuators() const {
+  NamedCounts out;
+  for (int j = 0; j < mapping_.a(); ++j)
+    if (clamped_per_actuator_[j] > 0) out.emplace_back(mapping_.actuator_names[j], clamped_per_actuator_[j]);
+  return out;
+}
+
+Plant::NamedCounts MujocoPlant::limited_joints() const {
+  const mjModel* m = model_.get();
+  NamedCounts out;
+  for (int j = 0; j < m->njnt; ++j)
+    if (limit_per_joint_[j] > 0) out.emplace_back(MujocoName(m, mjOBJ_JOINT, j), limit_per_joint_[j]);
+  for (int t = 0; t < m->ntendon; ++t)
+    if (limit_per_tendon_[t] > 0) out.emplace_back("tendon " + MujocoName(m, mjOBJ_TENDON, t), limit_per_tendon_[t]);
+  return out;
+}
+
 void MujocoPlant::SetLesion(const std::vector<int>& units) {
   b_eff_ = LesionReadout(b_, units);
   lesion_ = units;
@@ -196,25 +213,24 @@ MujocoPlant::SubstepObserver EpisodeRecorder::Observer() {
   };
 }
 
-RecordedEpisode RecordPolicyEpisode(MujocoPlant& plant, const Eigen::MatrixXd& W, const Eigen::VectorXd& Omega0,
-                                    int T, double fps, const std::string& title, int k) {
+RecordedEpisode RecordClosedLoop(MujocoPlant& plant, const Eigen::MatrixXd& W, const Eigen::VectorXd& Omega0,
+                                 ClosedLoopOptions options, double fps, RecordedEpisode header,
+                                 ClosedLoopResult* result) {
   if (!(fps > 0) || fps > 1.0 / plant.model()->opt.timestep + 1e-9)
     throw std::invalid_argument("fps must lie in (0, 1/timestep]");
-  RecordedEpisode header;
-  header.title = title;
-  header.k = k;
-  EpisodeRecorder rec(fps, header);
+  EpisodeRecorder rec(fps, std::move(header));
   MujocoPlant::SubstepObserver previous = plant.substep_observer();
-  plant.Reset(Omega0);
-  rec.Start(plant);
-  plant.SetSubstepObserver(rec.Observer());
-  Eigen::VectorXd Omega = Omega0, u;
-  for (int t = 0; t < T; ++t) {
-    u.noalias() = W * Omega;
-    Omega = plant.Step(u);
-    if (!Omega.allFinite()) break;
-  }
+  const auto observe = std::move(options.observe);
+  options.observe = [&](int t, const Eigen::VectorXd& Omega) {
+    if (t == 0) {  // after the Reset, before the first step
+      rec.Start(plant);
+      plant.SetSubstepObserver(rec.Observer());
+    }
+    if (observe) observe(t, Omega);
+  };
+  ClosedLoopResult r = RunClosedLoop(plant, W, Omega0, options);
   plant.SetSubstepObserver(std::move(previous));
+  if (result) *result = std::move(r);
   return rec.Take();
 }
 

@@ -12,6 +12,7 @@
 #include <string>
 #include <vector>
 
+#include "epinet/core/closed_loop.h"
 #include "epinet/mujoco/model.h"
 #include "epinet/core/plant.h"
 #include "epinet/core/recording.h"
@@ -52,6 +53,8 @@ class MujocoPlant final : public Plant {
   const std::vector<long>& clamped_per_actuator() const { return clamped_per_actuator_; }
   const std::vector<long>& limit_per_joint() const { return limit_per_joint_; }
   const std::vector<long>& limit_per_tendon() const { return limit_per_tendon_; }
+  NamedCounts clamped_actuators() const override;
+  NamedCounts limited_joints() const override;
 
   void SetSubstepObserver(SubstepObserver observer) { observer_ = std::move(observer); }
   const SubstepObserver& substep_observer() const { return observer_; }
@@ -84,13 +87,14 @@ class MujocoPlant final : public Plant {
   std::vector<char> joint_hit_, tendon_hit_;
 };
 
-// Records a noise-free episode u = W Ω from Ω0 for T control steps: one frame at t = 0 and
-// then one each time simulated time reaches the next multiple of 1/fps (frames come from the
-// substeps, docs/method.md §7). The plant's own observer is restored afterwards.
+// Records the noise-free closed loop u = W Ω from Ω0 (RunClosedLoop, core/closed_loop.h, with
+// `options`): one frame at t = 0 and then one each time simulated time reaches the next multiple
+// of 1/fps (frames come from the substeps, docs/method.md §7). The plant's own observer is
+// restored afterwards; `result` (optional) receives how the loop ended.
 // @throws std::invalid_argument if fps ≤ 0 or fps exceeds the substep rate.
-RecordedEpisode RecordPolicyEpisode(MujocoPlant& plant, const Eigen::MatrixXd& W,
-                                    const Eigen::VectorXd& Omega0, int T, double fps,
-                                    const std::string& title = "policy", int k = -1);
+RecordedEpisode RecordClosedLoop(MujocoPlant& plant, const Eigen::MatrixXd& W, const Eigen::VectorXd& Omega0,
+                                 ClosedLoopOptions options, double fps, RecordedEpisode header = {},
+                                 ClosedLoopResult* result = nullptr);
 
 // Collects frames at `fps` of simulated time from any episode run on the plant (e.g. a noisy
 // learning episode): attach with plant.SetSubstepObserver(recorder.Observer()) after Reset.

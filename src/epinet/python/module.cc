@@ -26,7 +26,6 @@
 #include <vector>
 
 #include "epinet/backends/factory.h"
-#include "epinet/backends/mujoco_backend.h"
 #include "epinet/core/error.h"
 #include "epinet/core/io.h"
 #include "epinet/core/version.h"
@@ -34,8 +33,11 @@
 #include "epinet/jobs/linearize_job.h"
 #include "epinet/mujoco/model.h"
 #include "epinet/python/convert.h"
-#include "epinet/setup/problem.h"
-#include "epinet/setup/settings.h"
+#include "epinet/core/output_set.h"
+#include "epinet/plants/problem.h"
+#include "epinet/plants/registry.h"
+#include "epinet/plants/resolve.h"
+#include "epinet/setup/config_keys.h"
 #ifdef EPINET_WITH_RENDER
 #include "epinet/jobs/render_job.h"
 #include "epinet/render/png_io.h"
@@ -93,7 +95,7 @@ Settings ResolveArgs(const RunArgs& a) {
   // The rules `epinet learn` applies to its merged config (setup/settings.h); model= without
   // plant= is the generic MJCF plant, as --model without --plant.
   ApplyModelRules(c, a.plant.is_none() && !a.model.is_none());
-  return ResolveSettings(c);  // an MJCF plant's defaults depend on its model
+  return Resolve(c);  // a plant that takes any model resolves its defaults from it
 }
 
 // problem.json's content (matrices as NumPy arrays), plus `backend_info` (problem.json's "mujoco",
@@ -155,7 +157,7 @@ struct PyLearnResult {
     py::list solver;  // the solver each iteration's regression used (auto: csne or its qr fallback)
     for (size_t i = 0; i < N; ++i) solver.append(ToString(h[i].solver_used));
     d["solver"] = py::module_::import("numpy").attr("array")(solver);
-    if (r().problem.settings.plant == PlantKind::kMjcf) {  // limit activity per iteration
+    if (r().problem.plant().reports_limits()) {  // limit activity per iteration
       const auto& lim = r().limits_per_iteration;
       py::array_t<long long> clamped(N), joint_limit(N);
       for (size_t i = 0; i < N; ++i) {
@@ -218,8 +220,11 @@ PyLearnResult Learn(const RunArgs& args) {
 void Save(const PyLearnResult& res, const py::object& dir) {
   const std::string d = FsPath(dir);
   py::gil_scoped_release release;
-  CheckWritableOutput(d);
-  WriteLearnOutputs(d, res.r());
+  // The command line's rules (core/output_set.h): a learn output set is replaced whole, any other
+  // non-empty directory is refused.
+  OutputSet set(d, "dir", ReplacingSet("result.json"));
+  WriteLearnOutputs(set.staging(), res.r());
+  set.Commit();
 }
 
 // ---- the plant ------------------------------------------------------------------------------------
@@ -254,7 +259,8 @@ py::object LinearizeModel(py::object model, double dt, const std::string& plant,
   nlohmann::json out;
   {
     py::gil_scoped_release release;
-    if (path.empty()) path = DefaultModelPath(ParsePlantKind(plant));
+    if (path.empty()) path = FindPlant(plant).DefaultModelPath();
+    if (path.empty()) throw ConfigError("linearize(plant=\"" + plant + "\") needs model=");
     out = LinearizeReportJson(RunLinearize(path, j, a, dt, eps));
   }
   return FromJson(out, true);
@@ -284,7 +290,7 @@ py::array_t<std::uint8_t> RenderFrames(py::object plant, py::object policy, int 
   std::shared_ptr<const LearnReport> rep;
   if (py::isinstance<PyLearnResult>(policy)) {
     rep = policy.cast<const PyLearnResult&>().rep;
-    job.plant = ToString(rep->problem.settings.plant);
+    job.plant = rep->problem.settings.plant;
   } else if (!policy.is_none()) {
     fs::path p = FsPath(policy);
     if (fs::is_directory(p)) p /= "result.json";
@@ -403,7 +409,7 @@ PYBIND11_MODULE(epinet, m) {
         const LearnReport& p = r.r();
         char err[32];
         std::snprintf(err, sizeof err, "%.3e", p.W_rel_err);
-        return "<epinet.LearnResult " + std::string(ToString(p.problem.settings.plant)) + "/" +
+        return "<epinet.LearnResult " + p.problem.settings.plant + "/" +
                ToString(p.problem.settings.backend) + " " + ToString(p.learn.status) + " after " +
                std::to_string(p.learn.iterations) + " episodes, W_rel_err " + err + ">";
       });
@@ -463,7 +469,7 @@ The GIL is released while learning.)doc");
       .def_property_readonly("problem", [](const PyPlant& p) { return ProblemDict(p.problem); },
                              "the problem of the run (A, B, Q, R, W0, b, ...), as LearnResult.problem")
       .def("__repr__", [](const PyPlant& p) {
-        return "<epinet.Plant " + std::string(ToString(p.problem.settings.plant)) + "/" +
+        return "<epinet.Plant " + p.problem.settings.plant + "/" +
                ToString(p.problem.settings.backend) + " state_dim=" + std::to_string(p.plant->state_dim()) +
                " input_dim=" + std::to_string(p.plant->input_dim()) + ">";
       });

@@ -5,12 +5,12 @@
 #include <stdexcept>
 
 #include "epinet/core/error.h"
+#include "epinet/core/format.h"
 #include "epinet/render/overlay.h"
 
 namespace epinet::render {
 namespace {
 
-constexpr double kRadToDeg = 180.0 / M_PI;
 constexpr int kMaxPathSegments = 200;
 
 int FontScaleFor(int height) {
@@ -29,17 +29,6 @@ std::string CameraList(const mjModel* m) {
   return s;
 }
 
-// Joints of type `type` in model order, as qpos addresses.
-std::vector<int> JointsOfType(const mjModel* m, int type, std::vector<int>* ids = nullptr) {
-  std::vector<int> adr;
-  for (int j = 0; j < m->njnt; ++j)
-    if (m->jnt_type[j] == type) {
-      adr.push_back(m->jnt_qposadr[j]);
-      if (ids) ids->push_back(j);
-    }
-  return adr;
-}
-
 // A geom the default scene options draw: groups 0–2 and not fully transparent.
 bool GeomVisible(const mjModel* m, int g) {
   if (m->geom_group[g] < 0 || m->geom_group[g] > 2) return false;
@@ -51,8 +40,8 @@ bool GeomVisible(const mjModel* m, int g) {
 }  // namespace
 
 
-EpisodeRenderer::EpisodeRenderer(const mjModel* model, PlantKind kind, const RenderSettings& s)
-    : kind_(kind), settings_(s) {
+EpisodeRenderer::EpisodeRenderer(const mjModel* model, const PlantView& view, const RenderSettings& s)
+    : view_(view), settings_(s) {
   if (!model) throw std::invalid_argument("EpisodeRenderer: null model");
   if (s.width < 1 || s.height < 1 || s.width > kMaxFrameSize || s.height > kMaxFrameSize)
     throw ConfigError("frame size must lie in [1, " + std::to_string(kMaxFrameSize) + "] pixels per side, got " +
@@ -60,27 +49,24 @@ EpisodeRenderer::EpisodeRenderer(const mjModel* model, PlantKind kind, const Ren
   if (s.multisamples < 0 || s.multisamples > 16)
     throw ConfigError("multisamples must lie in [0, 16], got " + std::to_string(s.multisamples));
 
-  // Plant mapping, checked before any GL work.
-  std::vector<int> slide_ids;
-  const std::vector<int> slides = JointsOfType(model, mjJNT_SLIDE, &slide_ids);
-  const std::vector<int> hinges = JointsOfType(model, mjJNT_HINGE);
-  if (kind == PlantKind::kMjcf) {
-    // Generic model: nothing to look up; the overlays use settings.mapped_*.
-    if (s.mapped_origin.size() != static_cast<Eigen::Index>(s.mapped_qpos_adr.size()) ||
-        s.mapped_names.size() != s.mapped_qpos_adr.size() || s.mapped_is_hinge.size() != s.mapped_qpos_adr.size())
-      throw std::invalid_argument("EpisodeRenderer: inconsistent mapped joints");
-    for (int adr : s.mapped_qpos_adr)
-      if (adr < 0 || adr >= model->nq) throw std::invalid_argument("EpisodeRenderer: qpos address out of range");
-  } else if (kind == PlantKind::kCartPole) {
-    if (slides.empty() || hinges.empty())
-      throw ConfigError("a cart-pole model needs a slide joint (cart) and a hinge joint (pole)");
-    slide_adr_ = slides[0];
-    hinge_adr_ = hinges[0];
-  } else {
-    if (slides.size() < 2) throw ConfigError("a point-mass model needs two slide joints (x and y)");
-    slide_adr_ = slides[0];
-    slide2_adr_ = slides[1];
-    body_ = model->jnt_bodyid[slide_ids[1]];
+  // The view's addresses, checked before any GL work.
+  auto check_adr = [&](const std::vector<int>& adr) {
+    for (int a : adr)
+      if (a < 0 || a >= model->nq) throw std::invalid_argument("EpisodeRenderer: qpos address out of range");
+  };
+  for (const PlantView::Readout& r : view.readouts) {
+    check_adr(r.qpos_adr);
+    if (!r.origin.empty() && r.origin.size() != r.qpos_adr.size())
+      throw std::invalid_argument("EpisodeRenderer: a readout's origin does not match its addresses");
+    if (r.kind == PlantView::Readout::Kind::kTargetDistance && !view.target)
+      throw std::invalid_argument("EpisodeRenderer: a target-distance readout needs a target");
+  }
+  if (view.target) {
+    check_adr(view.target->qpos_adr);
+    if (view.target->value.size() != view.target->qpos_adr.size() || view.target->joint < 0 ||
+        view.target->joint >= model->njnt)
+      throw std::invalid_argument("EpisodeRenderer: inconsistent target");
+    body_ = model->jnt_bodyid[view.target->joint];
   }
 
   // Camera, checked before any GL work.
@@ -96,14 +82,14 @@ EpisodeRenderer::EpisodeRenderer(const mjModel* model, PlantKind kind, const Ren
   m_->vis.global.offheight = s.height;
   m_->vis.quality.offsamples = s.multisamples;
   d_ = mj_makeData(m_);
-  // The point mass's target and tolerance are drawn by the renderer at the body's height; a
-  // model's own marker site named "target" would duplicate it.
-  if (kind == PlantKind::kPointMass) {
-    const int site = mj_name2id(m_, mjOBJ_SITE, "target");
+  // A target the view draws itself (at the body's height); the model's own marker site for it
+  // would duplicate it.
+  if (!view.hidden_site.empty()) {
+    const int site = mj_name2id(m_, mjOBJ_SITE, view.hidden_site.c_str());
     if (site >= 0) m_->site_rgba[4 * site + 3] = 0.0f;
   }
 
-  if (kind == PlantKind::kMjcf) {
+  if (view.light_and_show_unseen) {
     // A user's model need not bring lights or geoms (docs/method.md §9, Rendering): without a
     // light of its own it is lit by the headlight, raised to dm_control's levels; a moving body
     // with mass but no drawn geom is shown as its equivalent-inertia box.
@@ -162,10 +148,9 @@ EpisodeRenderer::EpisodeRenderer(const mjModel* model, PlantKind kind, const Ren
   // World position of the target and size of the moving body.
   mj_resetData(m_, d_);
   mj_forward(m_, d_);
-  if (kind == PlantKind::kPointMass) {
+  if (view.target) {
     Eigen::VectorXd q = Eigen::Map<const Eigen::VectorXd>(m_->qpos0, m_->nq);
-    q(slide_adr_) = s.target(0);
-    q(slide2_adr_) = s.target(1);
+    for (size_t k = 0; k < view.target->qpos_adr.size(); ++k) q(view.target->qpos_adr[k]) = view.target->value[k];
     target_world_ = BodyPosition(q);
     for (int g = 0; g < m_->ngeom; ++g)
       if (m_->geom_bodyid[g] == body_) body_radius_ = std::max(body_radius_, double(m_->geom_rbound[g]));
@@ -195,18 +180,6 @@ Eigen::Vector3d EpisodeRenderer::BodyPosition(const Eigen::VectorXd& qpos) {
   mju_copy(d_->qpos, qpos.data(), m_->nq);
   mj_kinematics(m_, d_);
   return Eigen::Vector3d(d_->xpos[3 * body_], d_->xpos[3 * body_ + 1], d_->xpos[3 * body_ + 2]);
-}
-
-double EpisodeRenderer::TaskQuantity(const Eigen::VectorXd& qpos) {
-  if (qpos.size() != m_->nq) throw std::invalid_argument("qpos size is not the model's nq");
-  if (kind_ == PlantKind::kCartPole) return qpos(hinge_adr_) * kRadToDeg;
-  if (kind_ == PlantKind::kMjcf) {  // largest deviation of a mapped joint from its operating pose
-    double d = 0.0;
-    for (size_t j = 0; j < settings_.mapped_qpos_adr.size(); ++j)
-      d = std::max(d, std::abs(qpos(settings_.mapped_qpos_adr[j]) - settings_.mapped_origin(j)));
-    return d;
-  }
-  return (BodyPosition(qpos) - target_world_).norm();
 }
 
 void EpisodeRenderer::FrameEpisodes(const std::vector<RecordedEpisode>& episodes) {
@@ -239,17 +212,17 @@ void EpisodeRenderer::FrameEpisodes(const std::vector<RecordedEpisode>& episodes
     if (!ep.frames.empty() && ep.frames.back().qpos.size() == m_->nq && ep.frames.back().qpos.allFinite())
       extend(ep.frames.back().qpos);
   }
-  if (kind_ == PlantKind::kPointMass) {
+  if (view_.target) {
     lo = lo.cwiseMin((target_world_.array() - body_radius_).matrix());
     hi = hi.cwiseMax((target_world_.array() + body_radius_).matrix());
   }
   if (!(lo.array() <= hi.array()).all()) lo = hi = Eigen::Vector3d::Zero();
 
   const Eigen::Vector3d center = 0.5 * (lo + hi);
-  // The paper plants: at least 0.25 m each way. A generic model: at least twice its largest
-  // moving part, so a small body that moves little (a 1 cm ball) still fills the view.
-  double floor = 0.25;
-  if (kind_ == PlantKind::kMjcf) {
+  // At least the view's half-extent each way, or (0) twice the largest moving part, so a small
+  // body that moves little (a 1 cm ball) still fills the view.
+  double floor = view_.min_half_extent;
+  if (!(floor > 0)) {
     floor = 0.0;
     for (int g = 0; g < m_->ngeom; ++g)
       if (m_->body_weldid[m_->geom_bodyid[g]] != 0 && m_->geom_type[g] != mjGEOM_PLANE) floor = std::max(floor, 2.0 * m_->geom_rbound[g]);
@@ -259,10 +232,11 @@ void EpisodeRenderer::FrameEpisodes(const std::vector<RecordedEpisode>& episodes
   const Eigen::Vector3d half = (0.5 * (hi - lo)).cwiseMax(floor);
   const double tan_half = std::tan(0.5 * m_->vis.global.fovy * M_PI / 180.0);
   const double aspect = double(settings_.width) / settings_.height;
-  // Cart-pole: side view along +y (x to the right, z up). Point mass: top view (x right, y up).
-  // A generic model: the side view unless its moving parts spread more in y than in z (a
-  // planar arm or mass moving in the horizontal plane).
-  const bool side = kind_ == PlantKind::kCartPole || (kind_ == PlantKind::kMjcf && (hi - lo)(1) <= (hi - lo)(2));
+  // Side view along +y (x to the right, z up) or top view (x right, y up); kAuto: the side view
+  // unless the moving parts spread more in y than in z (a planar arm or mass moving in the
+  // horizontal plane).
+  const bool side = view_.framing == PlantView::Framing::kSide ||
+                    (view_.framing == PlantView::Framing::kAuto && (hi - lo)(1) <= (hi - lo)(2));
   const double h_half = half(0), v_half = side ? half(2) : half(1), depth = side ? half(1) : half(2);
   // Leave room for the overlays: the network bars take the bottom ~22 % of the frame, the info
   // block the top ~18 %.
@@ -299,13 +273,13 @@ void EpisodeRenderer::AddInertiaBoxes() {
   }
 }
 
-void EpisodeRenderer::AddPointMassDecor(const RecordedEpisode& ep, size_t i) {
+void EpisodeRenderer::AddTargetDecor(const RecordedEpisode& ep, size_t i) {
   auto add = [&]() -> mjvGeom* {
     if (scn_.ngeom >= scn_.maxgeom) return nullptr;
     return &scn_.geoms[scn_.ngeom++];
   };
-  // Target and its tolerance disc (the task check, docs/method.md §3).
-  const double tol = std::max(settings_.target_tolerance, 1e-3);
+  // Target and its tolerance disc (the task check, e.g. docs/method.md §3).
+  const double tol = std::max(view_.target->tolerance, 1e-3);
   // Decorations lie just under the body's centre plane, so the body is drawn over them.
   const double dz = -0.9 * body_radius_;
   const mjtNum pos[3] = {target_world_(0), target_world_(1), target_world_(2) + dz};
@@ -361,20 +335,24 @@ void EpisodeRenderer::DrawOverlays(const RecordedEpisode& ep, size_t i, double x
   InfoLines info;
   info.Add("time", Format("%.2f s", f.time));
   if (ep.k >= 0) info.Add("episode", "k = " + std::to_string(ep.k));
-  if (kind_ == PlantKind::kCartPole) {
-    info.Add("theta", Format("%+.2f deg", f.qpos(hinge_adr_) * kRadToDeg));
-    info.Add("cart", Format("%+.3f m", f.qpos(slide_adr_)));
-  } else if (kind_ == PlantKind::kMjcf) {  // each mapped joint's deviation from the operating pose
-    for (size_t j = 0; j < settings_.mapped_qpos_adr.size(); ++j) {
-      const double dq = f.qpos(settings_.mapped_qpos_adr[j]) - settings_.mapped_origin(j);
-      info.Add(settings_.mapped_names[j], settings_.mapped_is_hinge[j] ? Format("%+.3f deg", dq * kRadToDeg)
-                                                                      : Format("%+.4f m", dq));
+  for (const PlantView::Readout& r : view_.readouts) {
+    std::string text;
+    switch (r.kind) {
+      case PlantView::Readout::Kind::kText:
+        text = r.format;
+        break;
+      case PlantView::Readout::Kind::kTargetDistance:
+        text = Format(r.format.c_str(), (BodyPosition(f.qpos) - target_world_).norm());
+        break;
+      case PlantView::Readout::Kind::kValues: {
+        double v[2] = {0.0, 0.0};
+        for (size_t k = 0; k < r.qpos_adr.size() && k < 2; ++k)
+          v[k] = (f.qpos(r.qpos_adr[k]) - (r.origin.empty() ? 0.0 : r.origin[k])) * r.scale;
+        text = r.qpos_adr.size() == 1 ? Format(r.format.c_str(), v[0]) : Format(r.format.c_str(), v[0], v[1]);
+        break;
+      }
     }
-  } else {
-    info.Add("to target", Format("%.3f", (BodyPosition(f.qpos) - target_world_).norm()));
-    info.Add("position", "(" + Format("%+.3f", f.qpos(slide_adr_)) + ", " + Format("%+.3f", f.qpos(slide2_adr_)) + ")");
-    info.Add("target", "(" + Format("%+.3f", settings_.target(0)) + ", " + Format("%+.3f", settings_.target(1)) +
-                           ")  green, 5 % disc");
+    info.Add(r.label, text);
   }
   DrawInfo(con_, viewport_, info);
   std::string caption = ep.title;
@@ -399,7 +377,7 @@ const Image& EpisodeRenderer::RenderFrame(const RecordedEpisode& ep, size_t i, d
   gl_.MakeCurrent();
   SetConfiguration(ep.frames[i].qpos);
   UpdateScene();
-  if (kind_ == PlantKind::kPointMass && settings_.overlays) AddPointMassDecor(ep, i);
+  if (view_.target && settings_.overlays) AddTargetDecor(ep, i);
   mjr_render(viewport_, &scn_, &con_);
   if (settings_.overlays) DrawOverlays(ep, i, x_scale);
   ReadPixels();

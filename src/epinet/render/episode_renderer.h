@@ -12,35 +12,25 @@
 #include <string>
 #include <vector>
 
+#include "epinet/core/plant_view.h"
+#include "epinet/core/recording.h"
 #include "epinet/render/gl_context.h"
 #include "epinet/render/image.h"
-#include "epinet/core/kinds.h"
-#include "epinet/core/recording.h"
 
 namespace epinet::render {
-
-using epinet::PlantKind;
 
 struct RenderSettings {
   int width = 640;
   int height = 480;
-  // "auto": a fixed free camera framing the recorded motion (side view for the cart-pole,
-  // top view for the point mass); "free": MuJoCo's default free camera; otherwise the name of
-  // a camera in the model.
+  // "auto": a fixed free camera framing the recorded motion as the plant's view says (a side or
+  // a top view); "free": MuJoCo's default free camera; otherwise the name of a camera in the
+  // model.
   std::string camera = "auto";
   bool shadows = false;
   bool reflections = false;
   bool skybox = true;  // the model's skybox, if any (off: black background, ~2x faster side views)
   int multisamples = 0;
   bool overlays = true;
-  Eigen::Vector2d target{1.0, 0.0};  // point mass: target p_T in slide-joint coordinates
-  double target_tolerance = 0.05;    // point mass: radius of the task's tolerance disc (the task's bound)
-  // Generic MJCF plant: the mapped joints (qpos address, name, hinge or slide) and their
-  // operating pose, for the overlay of each joint's deviation.
-  std::vector<int> mapped_qpos_adr;
-  std::vector<std::string> mapped_names;
-  std::vector<char> mapped_is_hinge;
-  Eigen::VectorXd mapped_origin;
 };
 
 // Limits of the frame size (llvmpipe's renderbuffer limit is far above this).
@@ -48,11 +38,12 @@ constexpr int kMaxFrameSize = 8192;
 
 class EpisodeRenderer {
  public:
-  // Copies `model` (the caller keeps its own) and sets its offscreen buffer to the frame size.
-  // @throws ConfigError for a zero/negative/oversized frame, an unknown camera (the message
-  // lists the model's cameras) or a model without the plant's joints (cart-pole: a slide and a
-  // hinge; point mass: two slides); std::runtime_error if the GL context cannot be made.
-  EpisodeRenderer(const mjModel* model, PlantKind kind, const RenderSettings& settings);
+  // Copies `model` (the caller keeps its own) and sets its offscreen buffer to the frame size;
+  // `view` is what the plant shows besides the scene (its spec's PlantSpec::View).
+  // @throws ConfigError for a zero/negative/oversized frame or an unknown camera (the message
+  // lists the model's cameras); std::invalid_argument for a view whose addresses are not the
+  // model's; std::runtime_error if the GL context cannot be made.
+  EpisodeRenderer(const mjModel* model, const PlantView& view, const RenderSettings& settings);
   ~EpisodeRenderer();
   EpisodeRenderer(const EpisodeRenderer&) = delete;
   EpisodeRenderer& operator=(const EpisodeRenderer&) = delete;
@@ -62,8 +53,8 @@ class EpisodeRenderer {
   // model's initial configuration.
   void FrameEpisodes(const std::vector<RecordedEpisode>& episodes);
 
-  // Frame `i` of `ep` with overlays (time, k, task quantity, network bars; point-mass target
-  // and path so far). `x_scale` > 0 is the bar scale (EpisodeXScale). The image is owned by the
+  // Frame `i` of `ep` with overlays (time, k, the view's readouts, network bars; the view's
+  // target and the path so far). `x_scale` > 0 is the bar scale (EpisodeXScale). The image is owned by the
   // renderer and valid until the next call.  @throws std::invalid_argument if the frame's
   // qpos size is not the model's nq.
   const Image& RenderFrame(const RecordedEpisode& ep, size_t i, double x_scale);
@@ -73,22 +64,19 @@ class EpisodeRenderer {
   // A full-frame title card.
   const Image& RenderTitleCard(const std::string& title, const std::string& subtitle);
 
-  // The task quantity at configuration `qpos`: the pole angle θ in degrees (cart-pole) or the
-  // distance |p − p_T| to the target (point mass).
-  double TaskQuantity(const Eigen::VectorXd& qpos);
-
   const RenderSettings& settings() const { return settings_; }
+  const PlantView& view() const { return view_; }
   const mjModel* model() const { return m_; }
 
  private:
   void SetConfiguration(const Eigen::VectorXd& qpos);
   void UpdateScene();
-  void AddPointMassDecor(const RecordedEpisode& ep, size_t i);
+  void AddTargetDecor(const RecordedEpisode& ep, size_t i);
   void DrawOverlays(const RecordedEpisode& ep, size_t i, double x_scale);
   void ReadPixels();
   Eigen::Vector3d BodyPosition(const Eigen::VectorXd& qpos);
 
-  PlantKind kind_;
+  PlantView view_;
   RenderSettings settings_;
   GlContext gl_;
   mjModel* m_ = nullptr;
@@ -100,18 +88,19 @@ class EpisodeRenderer {
   mjrRect viewport_{0, 0, 0, 0};
   std::vector<unsigned char> readback_;  // bottom-up rows from mjr_readPixels
   Image image_;
-  // Plant mapping: cart-pole slide/hinge qpos addresses; point mass: the two slides and the
-  // body they move.
-  int slide_adr_ = -1, hinge_adr_ = -1, slide2_adr_ = -1, body_ = -1;
+  // The view's target: the body that should reach it, the target's world position and the
+  // body's size (largest rbound of its geoms).
+  int body_ = -1;
   Eigen::Vector3d target_world_ = Eigen::Vector3d::Zero();
-  double body_radius_ = 0.0;  // largest rbound of the point-mass body's geoms
-  // Point-mass path of the episode last rendered (world positions of every frame).
+  double body_radius_ = 0.0;
+  // Path of the target's body in the episode last rendered (world positions of every frame).
   const RecordedEpisode* path_episode_ = nullptr;
   size_t path_frames_ = 0;
   std::vector<Eigen::Vector3d> path_;
   std::vector<size_t> path_keep_;  // indices of the thinned path
-  // Plant mjcf: moving bodies with mass but no geom the scene draws, shown as their
-  // equivalent-inertia boxes (half sizes per body), as MuJoCo's inertia visualisation does.
+  // With PlantView::light_and_show_unseen: moving bodies with mass but no geom the scene draws,
+  // shown as their equivalent-inertia boxes (half sizes per body), as MuJoCo's inertia
+  // visualisation does.
   std::vector<int> unseen_bodies_;
   std::vector<Eigen::Vector3d> unseen_half_;
   void AddInertiaBoxes();

@@ -23,12 +23,6 @@ int TextWidth(const mjrContext& con, const std::string& txt) {
 
 }  // namespace
 
-std::string Format(const char* fmt, double v) {
-  char buf[64];
-  std::snprintf(buf, sizeof buf, fmt, v);
-  return buf;
-}
-
 void DrawInfo(const mjrContext& con, mjrRect viewport, const InfoLines& info) {
   if (info.labels.empty()) return;
   mjr_overlay(mjFONT_NORMAL, mjGRID_TOPLEFT, viewport, Join(info.labels).c_str(), Join(info.values).c_str(), &con);

@@ -4,6 +4,8 @@
 // greyed out) and full-frame title cards.
 #pragma once
 
+#include "epinet/core/format.h"
+
 #include <mujoco/mujoco.h>
 
 #include <Eigen/Dense>
@@ -36,7 +38,5 @@ void DrawNetworkBars(const mjrContext& con, mjrRect viewport, const Eigen::Vecto
 void DrawTitleCard(const mjrContext& con, mjrRect viewport, const std::string& title,
                    const std::string& subtitle);
 
-// Fixed-point text, e.g. Format("%+.1f deg", v).
-std::string Format(const char* fmt, double v);
 
 }  // namespace epinet::render

@@ -1,175 +1,115 @@
-// Run settings: a struct whose defaults are the paper's values (docs/method.md §3, §4), read from
-// and written to JSON so every run records exactly what it used.
+// Run settings: one struct whose defaults are the paper's values (docs/method.md §3, §4), read from
+// and written to JSON through one key table (config_keys.h), so every run records exactly what it
+// used. A Config is what a run asks for: the same struct plus the set of keys it names; resolving
+// it (plants/resolve.h) fills the defaults that depend on other keys and checks the whole.
 #pragma once
 
 #include <Eigen/Dense>
 #include <cstdint>
 #include <nlohmann/json.hpp>
 #include <optional>
+#include <set>
 #include <stdexcept>
 #include <string>
 #include <vector>
 
 #include "epinet/core/error.h"
 #include "epinet/core/kinds.h"
-#include "epinet/models/linear_model.h"
 #include "epinet/learning/learn_result.h"
 #include "epinet/learning/least_squares.h"
 #include "epinet/learning/strategy.h"
+#include "epinet/models/linear_model.h"
 
 namespace epinet {
 
 using json = nlohmann::json;
-
-// Default stop-rule tolerance of the cart-pole on the MuJoCo backend (the point mass is linear
-// on MuJoCo too and keeps 1e-6). The plant is nonlinear, so the Bellman
-// regression is no longer exact: its H fluctuates from episode to episode by the nonlinear
-// remainder (cart-pole trained at θ0 ≤ 2°: ‖ΔH‖/‖H‖ ≈ 2e-4…2e-3 once converged, measured),
-// and a tolerance below that floor only runs to max_iter.
-constexpr double kMujocoTol = 1e-3;
-// Discount annealing and lesion recovery on the MuJoCo cart-pole run through unstable closed
-// loops; their data must stay in the pendulum's linear regime (at the paper's θ0 ≤ 10° a 5-step
-// rollout of W = 0 reaches ~40° and the regression is meaningless). Their defaults there:
-constexpr double kMujocoSmallSignalTheta0Deg = 0.01;
-constexpr double kMujocoSmallSignalSigma2 = 1e-6;
 
 // Resolve refuses runs whose regression (docs/method.md §2) would need more memory than this,
 // estimated before anything is allocated: $EPINET_MAX_MEMORY_GB, else kDefaultMemoryLimitGB.
 constexpr double kDefaultMemoryLimitGB = 8.0;
 double MemoryLimitBytes();
 
-// Generic MJCF plant (docs/method.md §9) defaults, per mapped joint type: the half-width of
-// the initial pose spread (rad for a hinge, m for a slide) and the exploration variance are
-// small-signal, so that the data stay in the model's linear regime and off its limits: at a
-// generic operating point the model's second-order terms leave a floor on ‖ΔH‖/‖H‖ that scales
-// with the signal (≈ 5e-5 at 1e-4, 5e-7 at 1e-6, measured); the stop rule's tolerance sits above
-// it. Cost weights on Ψ and ν: the cart-pole's (ρ_θ = ρ_ω = 10 on a hinge, ρ_p = ρ_v = 1 on a
-// slide); S = R = 2 as in both paper plants.
-constexpr double kMjcfHingeSpread = 1e-6;
-constexpr double kMjcfSlideSpread = 1e-6;
-constexpr double kMjcfSigma2 = 1e-10;
-constexpr double kMjcfHingeWeight = 10.0;
-constexpr double kMjcfSlideWeight = 1.0;
-constexpr double kMjcfNetworkWeight = 2.0;
-constexpr double kMjcfTol = 1e-5;
-
-// The initial policy W0 (docs/method.md §4): "zero", the cart-pole's "nominal" design, "paper"
-// (W* of the paper's Euler model) or a given n × n' matrix.
+// The initial policy W0 (docs/method.md §4): "zero", the plant's "nominal" design (where the
+// plant has one), "paper" (W* of the paper's Euler model) or a given n × n' matrix.
 enum class InitialPolicy { kZero, kNominal, kPaper, kMatrix };
 const char* ToString(InitialPolicy w);
 
-// What a run asks for: the keys of a JSON config, every one optional. The keys whose default
-// depends on other keys (T, sigma2, tol, W0, theta0_max) stay unset until Resolve fills them.
-struct Config {
-  PlantKind plant = PlantKind::kPointMass;
-  BackendKind backend = BackendKind::kLinear;  // linear: the paper's Euler model
-  int n = 10;
-  double dt = 0.1;
-  double gamma = 0.99;
-  std::optional<int> T;             // default: 500 point mass, 400 cart-pole
-  std::optional<double> sigma2;     // default 0.01 (MuJoCo cart-pole with annealing/recovery: kMujocoSmallSignalSigma2)
-  std::uint64_t seed = 1;
-  std::optional<double> tol;        // default 1e-6 (MuJoCo cart-pole: kMujocoTol)
-  int max_iter = 50;
-  // Default: zero (point mass), nominal (cart-pole on the linear backend, docs/method.md §4),
-  // paper (cart-pole on MuJoCo: the Euler-designed nominal W0 does not stabilise the sampled
-  // nonlinear plant, the paper's own W* does, docs/method.md §6).
-  std::optional<InitialPolicy> W0;
-  Eigen::MatrixXd W0_matrix;        // n × n', with W0 = kMatrix
-  std::optional<LesionSchedule> lesion;
-  LstsqSolver solver = LstsqSolver::kAuto;
-  double divergence_bound = 1e8;
-  std::optional<double> theta0_max_deg;  // cart-pole D: θ0 ~ U(−θmax, θmax); default 10 (see kMujocoSmallSignalTheta0Deg)
-  PointMassParams pointmass;
-  Eigen::Vector2d target{1.0, 0.0};  // point-mass target p_T
-  CartPoleParams cartpole;
-  // Learner strategy (learning/strategy.h): keys strategy, recover, rollout_length, gamma0,
-  // batch, episode_length.
-  StrategySettings strategy;
-  // MuJoCo backend (docs/method.md §6). The paper model's physics are then read out of the MJCF.
-  std::string model;                   // MJCF file; "" = models/<plant>.xml
-  std::vector<std::string> joints;     // mapped joints in order; empty = all, in model order
-  std::vector<std::string> actuators;  // mapped actuators; empty = all, in model order
-  double fall_angle_deg = 90.0;        // cart-pole on MuJoCo: |θ| beyond this ends a run as "fell"
-  // Generic MJCF plant (plant "mjcf", docs/method.md §9).
-  std::string keyframe;                // operating pose: this keyframe, "" = qpos0
-  // Cost weights: empty = the per-joint-type default, one value = every entry, else one per
-  // entry (m for qpos/qvel, n for x/u). initial_spread: half-width per mapped joint.
-  std::vector<double> cost_qpos, cost_qvel, cost_x, cost_u, initial_spread;
-  // Filled from the model before Resolve (backends' ResolveSettings), never from JSON.
-  int joint_count = 2;
-  int actuator_count = 0;
-  std::vector<char> joint_is_hinge;    // per mapped joint
-  bool plant_set = false;              // the config named a plant
-  bool backend_set = false;            // the config named a backend
-  bool strategy_set = false;           // the config named a strategy
-};
-
-// The complete settings of a run, every default filled in and checked (Resolve). Code below
-// the command line takes them as `const Settings&`; to change a key, change the Config and
-// resolve again.
-struct Settings {
-  PlantKind plant = PlantKind::kPointMass;
+// The complete settings of a run. The learner's own loop settings (gamma, sigma2, T, tol,
+// max_iter, divergence_bound, solver, lesion) are its PolicyIterationSettings part, handed to the
+// learner as they are. Code below the command line takes `const Settings&` and never re-derives a
+// default; to change a key, change the Config and resolve again.
+struct Settings : PolicyIterationSettings {
+  std::string plant = "pointmass";  // a registered plant (plants/registry.h)
   BackendKind backend = BackendKind::kLinear;
   int n = 10;
   double dt = 0.1;
-  double gamma = 0.99;
-  int T = 500;
-  double sigma2 = 0.01;
   std::uint64_t seed = 1;
-  double tol = 1e-6;
-  int max_iter = 50;
   InitialPolicy W0 = InitialPolicy::kZero;
-  Eigen::MatrixXd W0_matrix;
-  std::optional<LesionSchedule> lesion;
-  LstsqSolver solver = LstsqSolver::kAuto;
-  double divergence_bound = 1e8;
+  Eigen::MatrixXd W0_matrix;  // n × n', with W0 = kMatrix
+  StrategySettings strategy;
+  // The paper plants (docs/method.md §3, §4): the cart-pole's D, θ0 ~ U(−θmax, θmax), and the
+  // physical parameters of both; the point mass's target p_T.
   double theta0_max_deg = 10.0;
   PointMassParams pointmass;
   Eigen::Vector2d target{1.0, 0.0};
   CartPoleParams cartpole;
-  StrategySettings strategy;
-  std::string model;
-  std::vector<std::string> joints;
-  std::vector<std::string> actuators;
-  double fall_angle_deg = 90.0;
-  // Generic MJCF plant: operating keyframe, cost weights (m, m, n, n), initial pose spread (m).
+  // MuJoCo backend (docs/method.md §6).
+  std::string model;                   // MJCF file; "" = the plant's shipped model
+  std::vector<std::string> joints;     // mapped joints in order; empty = the plant's default
+  std::vector<std::string> actuators;  // mapped actuators; empty = all, in model order
+  double fall_angle_deg = 90.0;        // a mapped hinge beyond this ends a run as "fell"
+  // Generic MJCF plant (docs/method.md §9): operating keyframe ("" = qpos0), cost weights on
+  // qpos/qvel (m entries once resolved), x/u (n entries), initial pose spread (m entries). Before
+  // resolution a list may also hold one value (every entry) or none (the plant's default).
   std::string keyframe;
-  Eigen::VectorXd cost_qpos, cost_qvel, cost_x, cost_u, initial_spread;
+  std::vector<double> cost_qpos, cost_qvel, cost_x, cost_u, initial_spread;
+  // Facts of the mapped model, filled by the plant when it resolves (never read from JSON).
   int joint_count = 2;
   int actuator_count = 0;
-  std::vector<char> joint_is_hinge;
+  std::vector<char> joint_is_hinge;  // per mapped joint
+  // The config keys this run uses (filled by Resolve); config.json writes null for the others.
+  std::set<std::string> used;
 
   // Plant position dimension m: both paper plants have two coordinates (Ψ = [p1, p2] or [p, θ]);
   // the generic plant one per mapped joint.
   int m() const { return joint_count; }
   int state_dim() const { return 2 * m() + n; }
   int feature_count() const;  // p = (n'+n)(n'+n+1)/2
+  // The learner's loop settings, as the learner takes them.
+  const PolicyIterationSettings& learner() const { return *this; }
+};
+
+// What a run asks for: settings whose keys are set only where `given` names them; every other
+// key keeps the paper's default or, where its default depends on other keys (T, sigma2, tol, W0,
+// theta0_max, strategy), is filled by Resolve.
+struct Config {
+  Settings values;
+  std::set<std::string> given;  // config keys set (dotted for physics.* and cost.*)
+
+  bool Given(const std::string& key) const { return given.count(key) > 0; }
+  // Sets one config key from a JSON value, checked exactly as the same key of a config file
+  // (config_keys.h); a dotted key names an entry of an object key ("physics.mp", "cost.qpos").
+  // @throws ConfigError naming the key.
+  Config& Set(const std::string& key, const json& value);
 };
 
 struct ResolveOptions {
   // Studies of the threshold T = p (docs/method.md §2) run under-determined regressions on
   // purpose; everywhere else T < p is refused.
   bool allow_underdetermined = false;
+  // A recorded config.json read back for another use (e.g. its b and shapes on another backend)
+  // may hold keys the new context does not use; everywhere else such a key is refused.
+  bool allow_unused_keys = false;
 };
 
-// Parses a JSON config on top of `base`; every key is optional.
-// @throws ConfigError naming the offending key or value.
-Config ConfigFromJson(const json& j, Config base = {});
-// Every key ConfigFromJson accepts at the top level of a config, in the order of the README's table.
-const std::vector<std::string>& ConfigKeys();
-// Reads and parses FILE.  @throws ConfigError if it is missing or malformed.
-Config ConfigFromFile(const std::string& path, Config base = {});
-// Fills the defaults that depend on other keys (T, sigma2, tol, W0, theta0_max) and checks the
-// whole: T ≥ p, shapes, ranges.  @throws ConfigError.
-Settings Resolve(const Config& c, const ResolveOptions& options = {});
+// The checks every plant's settings pass once their defaults are filled in: ranges, T against
+// the p unknowns of the regression (`size_note` names the sizes in the message), W0's shape, the
+// strategy's keys, the regression's memory and the lesioned units.  @throws ConfigError.
+void CheckCommonSettings(const Settings& s, const ResolveOptions& options, const std::string& size_note);
 
-// The model-mapping rules of `epinet learn` once its flags are on top of the config, shared with
-// the Python module: a model given without a plant (`model_without_plant`: a --model flag and no
-// --plant) is the generic MJCF plant unless the config names one; the MJCF plant runs on MuJoCo
-// unless a backend was named; a model, joints or actuators need the MuJoCo backend otherwise.
-// @throws ConfigError.
-void ApplyModelRules(Config& c, bool model_without_plant);
-json SettingsToJson(const Settings& s);
+// Expands a resolved weight list to `defaults.size()` entries (empty = `defaults`, one value =
+// every entry).  @throws ConfigError naming `key` and `what` on another count.
+std::vector<double> ExpandWeights(const std::vector<double>& v, const Eigen::VectorXd& defaults,
+                                  const std::string& key, const std::string& what);
 
 }  // namespace epinet

@@ -1,5 +1,8 @@
 #include "epinet/studies/beyond_paper.h"
 
+#include "epinet/plants/resolve.h"
+#include "epinet/setup/config_keys.h"
+
 #include <algorithm>
 #include <cmath>
 #include <map>
@@ -62,10 +65,10 @@ std::vector<int> LesionSubset(int n, double fraction, std::uint64_t seed, int su
 LesionTrial RunLesionTrial(Config c, const std::vector<int>& units, LesionTiming timing, bool recover,
                            Strategy with) {
   if (recover) {
-    c.strategy.kind = with;
-    c.strategy.recover = true;
+    c.Set("strategy", ToString(with));
+    c.Set("recover", true);
   }
-  c.lesion = LesionAt(timing, units);
+  c.Set("lesion", LesionJson(LesionAt(timing, units)));
   const Settings s = Resolve(c);
   const std::unique_ptr<PlantBackend> backend = MakeBackend(s);
   const LearnReport rep = RunLearn(s, *backend);
@@ -98,10 +101,10 @@ std::vector<RecoveryCell> RecoveryTable(const RecoveryTableSpec& spec) {
       for (std::uint64_t seed : spec.seeds)
         for (int sub = 0; sub < spec.subsets; ++sub) {
           Config base = spec.base;
-          base.seed = seed;
-          base.strategy.kind = Strategy::kPaper;
-          base.strategy.recover = false;
-          const std::vector<int> units = LesionSubset(base.n, fraction, seed, sub);
+          base.Set("seed", seed);
+          base.Set("strategy", ToString(Strategy::kPaper));
+          base.Set("recover", false);
+          const std::vector<int> units = LesionSubset(base.values.n, fraction, seed, sub);
           ++c.trials;
           const LesionTrial plain = RunLesionTrial(base, units, timing, /*recover=*/false);
           const LesionTrial rec = RunLesionTrial(base, units, timing, /*recover=*/true, spec.with);
@@ -123,9 +126,9 @@ std::vector<ZeroStartRun> AnnealFromZero(const Config& base, const std::vector<s
   std::vector<ZeroStartRun> out;
   for (std::uint64_t seed : seeds) {
     Config c = base;
-    c.seed = seed;
-    c.W0 = InitialPolicy::kZero;
-    c.strategy.kind = Strategy::kAnneal;
+    c.Set("seed", seed);
+    c.Set("W0", ToString(InitialPolicy::kZero));
+    c.Set("strategy", ToString(Strategy::kAnneal));
     const Settings s = Resolve(c);
     const LearnReport rep = RunLearn(s);
     ZeroStartRun r;
@@ -159,8 +162,8 @@ std::vector<AccuracyCurve> SamplesToAccuracy(const Config& base, const std::vect
   for (Strategy kind : strategies)
     for (std::uint64_t seed : seeds) {
       Config c = base;
-      c.seed = seed;
-      c.strategy.kind = kind;
+      c.Set("seed", seed);
+      c.Set("strategy", ToString(kind));
       const Settings s = Resolve(c);
       if (!backend) backend = MakeBackend(s);
       const LearnReport rep = RunLearn(s, *backend);

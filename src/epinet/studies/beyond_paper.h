@@ -98,7 +98,7 @@ std::vector<ZeroStartRun> AnnealFromZero(const Config& base, const std::vector<s
 
 // ---- Samples-to-accuracy curves -----------------------------------------------------------
 struct AccuracyCurve {
-  PlantKind plant = PlantKind::kPointMass;
+  std::string plant;
   Strategy strategy = Strategy::kPaper;
   std::uint64_t seed = 0;
   std::vector<long long> samples;  // cumulative environment steps after each iteration

@@ -1,5 +1,9 @@
 #include "epinet/studies/reproduce.h"
 
+#include "epinet/plants/registry.h"
+#include "epinet/plants/resolve.h"
+#include "epinet/setup/config_keys.h"
+
 #include <unistd.h>
 
 #include <algorithm>
@@ -34,7 +38,7 @@
 #include "epinet/backends/mujoco_backend.h"
 #include "epinet/jobs/gap_job.h"
 #include "epinet/mujoco/model.h"
-#include "epinet/setup/problem.h"
+#include "epinet/plants/problem.h"
 
 namespace epinet {
 namespace {
@@ -51,11 +55,11 @@ std::string Bool(bool b) { return b ? "1" : "0"; }
 
 // The paper's settings for a plant on a backend; experiments change keys of this Config and
 // resolve it once.
-Config Base(PlantKind plant, BackendKind backend, std::uint64_t seed) {
+Config Base(const PlantSpec* plant, BackendKind backend, std::uint64_t seed) {
   Config c;
-  c.plant = plant;
-  c.backend = backend;
-  c.seed = seed;
+  c.values.plant = plant->name();
+  c.values.backend = backend;
+  c.Set("seed", seed);
   return c;
 }
 
@@ -72,8 +76,8 @@ BackendRun Learn(const Settings& s) {
 }
 
 // "plant,backend" of a CSV row.
-std::string Key(PlantKind plant, BackendKind backend) {
-  return std::string(ToString(plant)) + "," + ToString(backend);
+std::string Key(const PlantSpec* plant, BackendKind backend) {
+  return std::string(plant->name()) + "," + ToString(backend);
 }
 
 std::string UnitsString(const std::vector<int>& u) {
@@ -82,16 +86,10 @@ std::string UnitsString(const std::vector<int>& u) {
   return Join(s, ';');
 }
 
-// Plant coordinates of a trajectory point: point mass (p1, p2); cart-pole (p, θ in degrees).
-std::pair<double, double> Coordinates(const Problem& pr, const Eigen::VectorXd& Om) {
-  if (pr.settings.plant == PlantKind::kPointMass) return {Om(0) + pr.settings.target(0), Om(1) + pr.settings.target(1)};
-  return {Om(0), Om(1) / kDeg};
-}
-
 void TrajectoryRows(const Problem& pr, const TaskOutcome& task, const std::string& prefix,
                     std::vector<std::string>& rows, size_t max_steps = 1000000) {
   for (size_t t = 0; t < task.trajectory.size() && t < max_steps; ++t) {
-    const auto [a, b] = Coordinates(pr, task.trajectory[t]);
+    const auto [a, b] = pr.plant().PlotCoordinates(pr, task.trajectory[t]);
     rows.push_back(prefix + "," + Int(static_cast<long long>(t)) + "," + Num(t * pr.settings.dt) + "," + Num(a) +
                    "," + Num(b));
   }
@@ -107,17 +105,17 @@ std::vector<std::pair<int, int>> NineElements(int m) {
 
 // ---- experiments -------------------------------------------------------------------------
 
-TableRows Convergence(PlantKind plant, BackendKind backend, std::uint64_t seed, bool detail) {
+TableRows Convergence(const PlantSpec* plant, BackendKind backend, std::uint64_t seed, bool detail) {
   const Settings s = Resolve(Base(plant, backend, seed));
   const BackendRun run = Learn(s);
   return ConvergenceTables(run.rep, *run.backend, detail);
 }
 
-TableRows EpisodeLength(PlantKind plant, BackendKind backend, double ratio, std::uint64_t seed) {
+TableRows EpisodeLength(const PlantSpec* plant, BackendKind backend, double ratio, std::uint64_t seed) {
   Config c = Base(plant, backend, seed);
   const int p = Resolve(c).feature_count();
-  c.T = std::max(1, static_cast<int>(std::lround(ratio * p)));
-  c.max_iter = 30;
+  c.Set("T", std::max(1, static_cast<int>(std::lround(ratio * p))));
+  c.Set("max_iter", 30);
   const Settings s = Resolve(c, {/*allow_underdetermined=*/true});
   const LearnReport rep = Learn(s).rep;
   TableRows t;
@@ -128,23 +126,23 @@ TableRows EpisodeLength(PlantKind plant, BackendKind backend, double ratio, std:
   return t;
 }
 
-TableRows Threshold(PlantKind plant, int n, int offset) {
+TableRows Threshold(const PlantSpec* plant, int n, int offset) {
   Config c = Base(plant, BackendKind::kLinear, 1);
-  c.n = n;
+  c.Set("n", n);
   const int p = FeatureCount(2 * 2 + 2 * n);  // n' + n = 2m + 2n, m = 2
-  c.T = p + offset;
-  c.max_iter = 40;
+  c.Set("T", p + offset);
+  c.Set("max_iter", 40);
   const Settings s = Resolve(c, {/*allow_underdetermined=*/true});
   const LearnReport rep = Learn(s).rep;
   TableRows t;
-  t["threshold"].push_back(std::string(ToString(plant)) + "," + Int(n) + "," + Int(p) + "," + Int(s.T) + "," + Int(offset) + "," +
+  t["threshold"].push_back(std::string(plant->name()) + "," + Int(n) + "," + Int(p) + "," + Int(s.T) + "," + Int(offset) + "," +
                            ToString(rep.learn.status) + "," + Num(rep.W_rel_err));
   return t;
 }
 
-TableRows Discount(PlantKind plant, BackendKind backend, double gamma) {
+TableRows Discount(const PlantSpec* plant, BackendKind backend, double gamma) {
   Config c = Base(plant, backend, 1);
-  c.gamma = gamma;
+  c.Set("gamma", gamma);
   const Settings s = Resolve(c);
   const BackendRun run = Learn(s);
   const LearnReport& rep = run.rep;
@@ -167,9 +165,9 @@ TableRows Discount(PlantKind plant, BackendKind backend, double gamma) {
   return t;
 }
 
-TableRows Exploration(PlantKind plant, BackendKind backend, double sigma2, std::uint64_t seed) {
+TableRows Exploration(const PlantSpec* plant, BackendKind backend, double sigma2, std::uint64_t seed) {
   Config c = Base(plant, backend, seed);
-  c.sigma2 = sigma2;
+  c.Set("sigma2", sigma2);
   const Settings s = Resolve(c);
   const LearnReport rep = Learn(s).rep;
   TableRows t;
@@ -182,10 +180,10 @@ TableRows Exploration(PlantKind plant, BackendKind backend, double sigma2, std::
   return t;
 }
 
-TableRows LesionTimingRun(PlantKind plant, BackendKind backend, LesionTiming timing) {
+TableRows LesionTimingRun(const PlantSpec* plant, BackendKind backend, LesionTiming timing) {
   Config c = Base(plant, backend, 1);
-  const std::vector<int> units = RandomUnits(c.n, c.n / 2, 1);
-  c.lesion = LesionAt(timing, units);
+  const std::vector<int> units = RandomUnits(c.values.n, c.values.n / 2, 1);
+  c.Set("lesion", LesionJson(LesionAt(timing, units)));
   const Settings s = Resolve(c);
   const BackendRun run = Learn(s);
   const LearnReport& rep = run.rep;
@@ -211,10 +209,10 @@ TableRows LesionTimingRun(PlantKind plant, BackendKind backend, LesionTiming tim
   return t;
 }
 
-TableRows Robustness(PlantKind plant, BackendKind backend, LesionTiming timing, int percent, std::uint64_t seed,
+TableRows Robustness(const PlantSpec* plant, BackendKind backend, LesionTiming timing, int percent, std::uint64_t seed,
                      int subset, bool recover = false) {
   const Config c = Base(plant, backend, seed);
-  const std::vector<int> units = LesionSubset(c.n, percent / 100.0, seed, subset);
+  const std::vector<int> units = LesionSubset(c.values.n, percent / 100.0, seed, subset);
   const LesionTrial trial = RunLesionTrial(c, units, timing, recover);
   TableRows t;
   t[recover ? "recovery" : "robustness"].push_back(Key(plant, backend) + "," + ToString(timing) + "," + Int(percent) +
@@ -226,11 +224,12 @@ TableRows Robustness(PlantKind plant, BackendKind backend, LesionTiming timing, 
 }
 
 // Environment steps against accuracy for Algorithm 1 and for sample reuse (beyond the paper).
-TableRows Samples(PlantKind plant, BackendKind backend, Strategy strategy, std::uint64_t seed) {
+TableRows Samples(const PlantSpec* plant, BackendKind backend, Strategy strategy, std::uint64_t seed) {
   // At the paper's θ0 ≤ 10° the MuJoCo cart-pole is lost by both learners (see the gap study);
-  // at θ0 ≤ 2° Algorithm 1 converges there, so the comparison is made at that range.
+  // at θ0 ≤ 2° Algorithm 1 converges there, so the comparison is made at the plant's MuJoCo range.
   Config base = Base(plant, backend, seed);
-  if (backend == BackendKind::kMujoco && plant == PlantKind::kCartPole) base.theta0_max_deg = 2.0;
+  if (backend == BackendKind::kMujoco)
+    if (const std::optional<double> range = plant->mujoco_training_theta0_max()) base.Set("theta0_max", *range);
   const AccuracyCurve c = SamplesToAccuracy(base, {strategy}, {seed}, 1e-8).front();
   TableRows t;
   for (size_t i = 0; i < c.samples.size(); ++i)
@@ -239,10 +238,10 @@ TableRows Samples(PlantKind plant, BackendKind backend, Strategy strategy, std::
   return t;
 }
 
-// The cart-pole from W0 = 0 by discount annealing (beyond the paper).
-TableRows AnnealFromZeroRun(BackendKind backend, std::uint64_t seed) {
-  Config c = Base(PlantKind::kCartPole, backend, seed);
-  c.max_iter = backend == BackendKind::kLinear ? 200 : 80;
+// A plant with an unstable open loop from W0 = 0 by discount annealing (beyond the paper).
+TableRows AnnealFromZeroRun(const PlantSpec* plant, BackendKind backend, std::uint64_t seed) {
+  Config c = Base(plant, backend, seed);
+  c.Set("max_iter", backend == BackendKind::kLinear ? 200 : 80);
   const ZeroStartRun run = AnnealFromZero(c, {seed}).front();
   TableRows t;
   for (size_t k = 0; k < run.gamma.size(); ++k)
@@ -253,11 +252,12 @@ TableRows AnnealFromZeroRun(BackendKind backend, std::uint64_t seed) {
   return t;
 }
 
-// The nonlinear-vs-linearised gap study on the MuJoCo cart-pole (epinet gap): basins of
-// attraction of four kinds of controllers on both plants, and the open-loop divergence table.
-TableRows Gap(bool quick) {
-  const Config c = Base(PlantKind::kCartPole, BackendKind::kMujoco, 1);
-  const double dt = c.dt;
+// The nonlinear-vs-linearised gap study on MuJoCo (epinet gap) of a plant whose gap axis sweeps
+// (the cart-pole): basins of attraction of four kinds of controllers on both plants, and the
+// open-loop divergence table.
+TableRows Gap(const PlantSpec* plant, bool quick) {
+  const Config c = Base(plant, BackendKind::kMujoco, 1);
+  const double dt = c.values.dt;
   GapSettings g;
   if (quick) {
     g.theta0_step_deg = 1.0;
@@ -300,7 +300,7 @@ std::string K(const std::string& experiment, const Parts&... parts) {
 TableRows ConvergenceTables(const LearnReport& rep, const PlantBackend& backend, bool detail) {
   const Problem& pr = rep.problem;
   TableRows t;
-  const std::string key = Key(pr.settings.plant, pr.settings.backend) + "," + Int(static_cast<long long>(pr.settings.seed));
+  const std::string key = Key(&pr.plant(), pr.settings.backend) + "," + Int(static_cast<long long>(pr.settings.seed));
   for (size_t i = 0; i < rep.learn.history.size(); ++i) {
     const auto& r = rep.learn.history[i];
     const auto& m = rep.metrics[i];
@@ -308,7 +308,7 @@ TableRows ConvergenceTables(const LearnReport& rep, const PlantBackend& backend,
                                Num(m.H_eval_err) + "," + Num(r.dH_rel) + "," + ToString(rep.learn.status));
   }
   if (!detail) return t;
-  const std::string pb = Key(pr.settings.plant, pr.settings.backend);
+  const std::string pb = Key(&pr.plant(), pr.settings.backend);
   for (const auto& [name, M] : {std::pair<std::string, Eigen::MatrixXd>{"W_star", rep.W_star}, {"W_learned", rep.learn.W}})
     for (int i = 0; i < M.rows(); ++i)
       for (int j = 0; j < M.cols(); ++j)
@@ -375,7 +375,7 @@ std::vector<ExperimentRun> PlanRuns(const ReproduceOptions& opt) {
   };
   const int seeds = opt.quick ? 2 : 5;
   const int subsets = opt.quick ? 1 : 4;
-  const std::vector<PlantKind> plants = {PlantKind::kPointMass, PlantKind::kCartPole};
+  const std::vector<const PlantSpec*> plants = PaperPlants();
   const std::vector<LesionTiming> timings = {LesionTiming::kBefore, LesionTiming::kAtK1, LesionTiming::kAfterConvergence};
   std::vector<ExperimentRun> runs;
   auto add = [&](const std::string& e, std::string key, std::function<TableRows()> f) {
@@ -383,7 +383,8 @@ std::vector<ExperimentRun> PlanRuns(const ReproduceOptions& opt) {
   };
   // The gap study first: it is the longest single run, so the pool starts it early.
   if (selected("gap") && std::find(opt.backends.begin(), opt.backends.end(), BackendKind::kMujoco) != opt.backends.end())
-    add("gap", K("gap", "quick=" + Bool(opt.quick)), [q = opt.quick] { return Gap(q); });
+    for (const PlantSpec* p : plants)
+      if (p->Gap().sweep) add("gap", K("gap", "quick=" + Bool(opt.quick)), [p, q = opt.quick] { return Gap(p, q); });
   for (const auto& b : opt.backends)
     for (const auto& p : plants) {
       if (selected("convergence"))
@@ -414,7 +415,7 @@ std::vector<ExperimentRun> PlanRuns(const ReproduceOptions& opt) {
       const int beyond_seeds = opt.quick && mj ? 1 : seeds;
       const int rec_subsets = mj ? std::min(subsets, 2) : subsets;
       const std::vector<int> rec_percents = opt.quick && mj ? std::vector<int>{50} : std::vector<int>{20, 50, 80};
-      if (selected("recovery") && p == PlantKind::kCartPole)
+      if (selected("recovery") && p->open_loop_unstable())
         for (LesionTiming tm : timings)
           for (int pc : rec_percents)
             for (int sd = 1; sd <= beyond_seeds; ++sd)
@@ -424,13 +425,13 @@ std::vector<ExperimentRun> PlanRuns(const ReproduceOptions& opt) {
       if (selected("samples"))
         for (Strategy st : {Strategy::kPaper, Strategy::kReuse})
           for (int sd = 1; sd <= beyond_seeds; ++sd) add("samples", K("samples", Key(p, b), ToString(st), sd), [=] { return Samples(p, b, st, sd); });
-      if (selected("anneal") && p == PlantKind::kCartPole)
-        for (int sd = 1; sd <= beyond_seeds; ++sd) add("anneal", K("anneal", ToString(b), sd), [=] { return AnnealFromZeroRun(b, sd); });
+      if (selected("anneal") && p->open_loop_unstable())
+        for (int sd = 1; sd <= beyond_seeds; ++sd) add("anneal", K("anneal", ToString(b), sd), [=] { return AnnealFromZeroRun(p, b, sd); });
     }
   if (selected("threshold"))
-    for (PlantKind p : plants)
+    for (const PlantSpec* p : plants)
       for (int n : {2, 4, 6, 8, 10, 12, 16})
-        for (int off : {-1, 0}) add("threshold", K("threshold", ToString(p), "n=" + Int(n), "offset=" + Int(off)), [=] { return Threshold(p, n, off); });
+        for (int off : {-1, 0}) add("threshold", K("threshold", p->name(), "n=" + Int(n), "offset=" + Int(off)), [=] { return Threshold(p, n, off); });
   return runs;
 }
 

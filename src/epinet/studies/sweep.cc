@@ -1,5 +1,8 @@
 #include "epinet/studies/sweep.h"
 
+#include "epinet/plants/resolve.h"
+#include "epinet/setup/config_keys.h"
+
 #include <sys/resource.h>
 #include <unistd.h>
 
@@ -132,7 +135,9 @@ void SetPath(json& j, const std::string& key, const json& value, const std::stri
 Settings ResolvePoint(const json& j, bool allow_underdetermined) {
   Config c = ConfigFromJson(j);
   ApplyModelRules(c, false);  // as `epinet learn --config FILE`
-  return ResolveSettings(c, {allow_underdetermined});
+  ResolveOptions options;
+  options.allow_underdetermined = allow_underdetermined;
+  return Resolve(c, options);
 }
 
 std::string Num(double v) { return CsvNumber(v); }
