@@ -15,7 +15,7 @@
 #include "epinet/backends/mujoco_backend.h"
 #include "epinet/jobs/learn_job.h"
 #include "epinet/jobs/linearize_job.h"
-#include "epinet/jobs/mjcf_gap_job.h"
+#include "epinet/jobs/joint_gap_job.h"
 #include "epinet/plants/mjcf.h"
 #include "epinet/plants/resolve.h"
 #include "epinet/plants/registry.h"
@@ -159,9 +159,9 @@ TEST_F(MjcfLearn, LimitsAreCountedAndNamed) {
 // the grid (a linear closed loop scales); on MuJoCo the basin of the off-axis pole ends before.
 TEST_F(MjcfLearn, GapSweepsTheFirstHinge) {
   Config c = ConfigFromJson({{"plant", "mjcf"}, {"model", Model("off_axis_pole")}});
-  MjcfGapSettings g;
+  JointGapSettings g;
   g.points = 12;
-  const MjcfGapResult r = RunMjcfGap(c, g);
+  const JointGapResult r = RunJointGap(c, g);
   EXPECT_EQ(r.joint, "hinge");
   EXPECT_EQ(r.unit, "deg");
   EXPECT_EQ(r.rows.size(), 24u);
@@ -170,7 +170,7 @@ TEST_F(MjcfLearn, GapSweepsTheFirstHinge) {
   EXPECT_GE(mj, 5.0);   // measured 18 deg (grid of 2 deg)
   EXPECT_LT(mj, 60.0);
   g.joint = "nope";
-  EXPECT_THROW(RunMjcfGap(c, g), ConfigError);
+  EXPECT_THROW(RunJointGap(c, g), ConfigError);
 }
 
 struct CliRun {

@@ -14,7 +14,7 @@
 #include "epinet/core/output_set.h"
 #include "epinet/jobs/learn_job.h"
 #include "epinet/jobs/gap_job.h"
-#include "epinet/jobs/mjcf_gap_job.h"
+#include "epinet/jobs/joint_gap_job.h"
 #include "epinet/core/progress.h"
 #include "epinet/jobs/linearize_job.h"
 #include "epinet/mujoco/model.h"
@@ -23,7 +23,7 @@ namespace epinet {
 namespace {
 
 struct LinearizeFlags {
-  std::string model, plant = "cartpole", out, keyframe;
+  std::string model, plant = DefaultStudyPlant().name(), out, keyframe;
   std::vector<std::string> joints, actuators;
   double dt = 0.1, eps = kLinearizeEps;
   bool quiet = false;
@@ -48,10 +48,10 @@ int DoLinearize(const LinearizeFlags& f) {
 constexpr int kMaxGapGrid = 100000;  // initial angles of the gap grid
 
 struct GapFlags {
-  std::string plant = "cartpole", config, out, model;
+  std::string plant = DefaultStudyPlant().name(), config, out, model;
   std::optional<long long> seed;
   GapSettings gap;
-  MjcfGapSettings mjcf;
+  JointGapSettings mjcf;
   bool no_plot = false, quiet = false;
 };
 
@@ -72,11 +72,11 @@ int DoGap(const GapFlags& f) {
         f.out.empty() ? "runs/gap-" + f.plant + "-" + std::filesystem::path(s.values.model).stem().string() : f.out;
     Resolve(s);  // checks the config and the model before any work
     OutputSet set(out, "--out", ReplacingSet("gap.json"));
-    const MjcfGapResult r = RunMjcfGap(s, f.mjcf);
-    WriteMjcfGapOutputs(set.staging(), r);
+    const JointGapResult r = RunJointGap(s, f.mjcf);
+    WriteJointGapOutputs(set.staging(), r);
     const std::string note = f.no_plot ? std::string() : PlotGap(set.staging());  // gap.png: scripts/plot_gap.py
     set.Commit();
-    if (!f.quiet) std::cout << MjcfGapSummary(r) << "  output     " << out << "/\n";
+    if (!f.quiet) std::cout << JointGapSummary(r) << "  output     " << out << "/\n";
     if (!note.empty()) std::cerr << "epinet gap: " << note << "\n";
     return 0;
   }
@@ -114,11 +114,14 @@ Subcommand AddGapCommand(CLI::App& app) {
       "learned on the linear model and W learned on MuJoCo (per training range) run noise-free from a grid\n"
       "of initial angles on the linear model and on MuJoCo; writes gap.csv, gap_trajectories.csv,\n"
       "openloop.csv, gap.json and gap.png.");
-  c->add_option("--plant", f->plant,
-                "cartpole (the study) | pointmass (a sanity check: no gap expected) | mjcf (--model FILE: W* of its "
-                "linearisation from a grid of perturbations of one joint, on MuJoCo and on the linearisation)")
-      ->check(CLI::IsMember(PlantNames()))
-      ->capture_default_str();
+  std::string plants;
+  for (const PlantSpec* p : Plants())
+    plants += (plants.empty() ? "" : " | ") + std::string(p->name()) +
+              (p->takes_any_model() ? " (--model FILE: W* of its linearisation from a grid of perturbations of one "
+                                      "joint, on MuJoCo and on the linearisation)"
+               : p->Gap().sweep     ? " (the study: a grid of initial angles)"
+                                    : " (a sanity check: no gap expected)");
+  c->add_option("--plant", f->plant, plants)->check(CLI::IsMember(PlantNames()))->capture_default_str();
   c->add_option("--config", f->config, "JSON config (as for learn; backend is ignored: both are used)");
   c->add_option("--model", f->model, "MJCF file (default models/PLANT.xml)");
   c->add_option("--seed", f->seed, "random seed (b, exploration noise, initial states)");
@@ -128,9 +131,10 @@ Subcommand AddGapCommand(CLI::App& app) {
                 "training ranges theta0_max (deg) of the controllers learned on MuJoCo, comma-separated")
       ->delimiter(',')
       ->capture_default_str();
-  c->add_option("--joint", f->mjcf.joint, "plant mjcf: the mapped joint to perturb (default: the first hinge)");
-  c->add_option("--max", f->mjcf.max, "plant mjcf: largest perturbation, deg (hinge) or m (slide); default 60 / 0.5");
-  c->add_option("--points", f->mjcf.points, "plant mjcf: grid points")->capture_default_str();
+  const std::string any = std::string("plant ") + AnyModelPlant().name() + ": ";
+  c->add_option("--joint", f->mjcf.joint, any + "the mapped joint to perturb (default: the first hinge)");
+  c->add_option("--max", f->mjcf.max, any + "largest perturbation, deg (hinge) or m (slide); default 60 / 0.5");
+  c->add_option("--points", f->mjcf.points, any + "grid points")->capture_default_str();
   c->add_option("--out", f->out, "output directory (default runs/gap-PLANT)");
   c->add_flag("--no-plot", f->no_plot, "do not run scripts/plot_gap.py");
   c->add_flag("--quiet", f->quiet, "print nothing on success");

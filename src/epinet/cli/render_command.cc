@@ -6,6 +6,7 @@
 
 #include "epinet/cli/commands.h"
 #include "epinet/plants/registry.h"
+#include "epinet/core/format.h"
 #include "epinet/core/progress.h"
 #include "epinet/setup/settings.h"
 #include "epinet/mujoco/model.h"
@@ -68,7 +69,11 @@ Subcommand AddRenderCommand(CLI::App& app) {
       "render",
       "Render episodes of the MuJoCo plant headless (OSMesa) to an MP4 and/or PNG frames: a learned policy\n"
       "(from --policy, or learned first on the linear model), lesioned networks, or every learning episode.");
-  c->add_option("--plant", f->job.plant, "cartpole | pointmass (default: the plant of --policy, else cartpole)")
+  std::string durations;
+  for (const PlantSpec* p : Plants())
+    durations += (durations.empty() ? "" : ", ") + Format("%g s ", p->render_seconds()) + p->name();
+  c->add_option("--plant", f->job.plant,
+                PlantChoicesHelp() + " (default: the plant of --policy, else " + DefaultStudyPlant().name() + ")")
       ->check(CLI::IsMember(PlantNames()));
   c->add_option("--model", f->job.model,
                 "MJCF model (default: the model --policy was learned on, else models/PLANT.xml)");
@@ -78,8 +83,9 @@ Subcommand AddRenderCommand(CLI::App& app) {
   c->add_option("--config", f->job.config, "JSON settings for learning first (as epinet learn --config)");
   c->add_option("--seed", f->seed, "random seed when learning first");
   f->theta0 = c->add_option("--theta0", f->job.theta0_deg,
-                            "cart-pole start angle in degrees; plant mjcf: the first mapped hinge's start "
-                            "(default: the task's start scaled to 1 deg / 1 cm)")
+                            "start angle in degrees of the plant's task start (the cart-pole's theta0); plant " +
+                                std::string(AnyModelPlant().name()) +
+                                ": the first mapped hinge's start (default: the task's start scaled to 1 deg / 1 cm)")
                   ->capture_default_str();
   c->add_option("--episodes", f->episodes,
                 "policy: one episode of the (learned) policy; learning: every learning episode W_0, W_1, ... "
@@ -98,7 +104,7 @@ Subcommand AddRenderCommand(CLI::App& app) {
   c->add_option("--height", f->job.render.height, "frame height in pixels")->capture_default_str();
   c->add_option("--fps", f->job.out.fps, "frames per second of simulated time (and of the video)")
       ->capture_default_str();
-  c->add_option("--duration", f->job.duration_s, "simulated seconds per episode (default 8 cart-pole, 10 point mass)");
+  c->add_option("--duration", f->job.duration_s, "simulated seconds per episode (default " + durations + ")");
   c->add_option("--frames", f->frames, "also write PNG frames DIR/frame_000000.png, ... (old ones are replaced)");
   c->add_option("--out", f->out,
                 "MP4 file (H.264, yuv420p; needs ffmpeg). Default renders/PLANT[-learning][-lesion].mp4, "

@@ -57,7 +57,7 @@ struct OpenLoopRow {
 };
 
 struct GapResult {
-  std::string plant = "cartpole";
+  std::string plant;  // the registered plant studied
   std::vector<GapRow> rows;
   std::vector<GapTrajectory> trajectories;
   std::vector<OpenLoopRow> openloop;

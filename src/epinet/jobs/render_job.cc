@@ -162,19 +162,11 @@ Source LearnPolicy(const Settings& s) {
   return src;
 }
 
-// Without a policy: the first paper plant with an unstable open loop (a balancing task shows the
-// controller at work), else the first paper plant.
-std::string DefaultPlant() {
-  for (const PlantSpec* p : PaperPlants())
-    if (p->open_loop_unstable()) return p->name();
-  return PaperPlants().front()->name();
-}
-
 }  // namespace
 
 void ResolvePolicyDefaults(RenderJobSettings& job) {
   if (job.policy.empty()) {
-    if (job.plant.empty()) job.plant = DefaultPlant();
+    if (job.plant.empty()) job.plant = DefaultStudyPlant().name();
     return;
   }
   std::error_code ec;

@@ -15,20 +15,20 @@
 namespace epinet::render {
 
 struct RenderJobSettings {
-  std::string plant;                // "cartpole" | "pointmass"; "" = the policy's, else cartpole
+  std::string plant;                // a registered plant; "" = the policy's, else DefaultStudyPlant()
   std::string model;                // MJCF; "" = the policy's MuJoCo model, else models/<plant>.xml
   std::string config;               // JSON settings for learning (as `epinet learn --config`)
   std::optional<std::uint64_t> seed;
   std::string policy;               // result.json of `epinet learn`; "" = learn first
-  double theta0_deg = 5.0;          // cart-pole start angle (the task check's 5°)
-  bool theta0_set = false;          // plant mjcf: --theta0 given (else the scaled task start)
+  double theta0_deg = 5.0;          // start amplitude of the plant's task start (the cart-pole's θ0, deg)
+  bool theta0_set = false;          // --theta0 given (the generic plant then starts its first hinge there)
   bool learning = false;            // render every learning episode W_k (title card each)
   std::vector<int> lesion;          // lesioned units (columns of b zeroed)
   // When the lesion happens: "render" (only in the rendered episodes: the policy is used as
   // learned), an episode index K or "converged" (the learner runs on the lesioned plant from
   // then on, paper §III-C; needs learning, i.e. no --policy).
   std::string lesion_at = "render";
-  double duration_s = 0.0;          // simulated seconds per episode; 0 = 8 s cart-pole, 10 s point mass
+  double duration_s = 0.0;          // simulated seconds per episode; 0 = the plant's (PlantSpec::render_seconds)
   RenderSettings render;
   OutputSettings out;
 };

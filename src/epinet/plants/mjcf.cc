@@ -33,6 +33,8 @@ class Mjcf final : public PlantSpec {
   bool builds_W0_with_problem() const override { return false; }
   bool holds_operating_point() const override { return true; }
   bool reports_limits() const override { return true; }
+  int task_steps(const Settings& s) const override { return std::max(s.T, kMjcfTaskSteps); }
+  double return_fraction() const override { return kMjcfTaskFinalFraction; }
   std::string DefaultModelPath() const override { return ""; }
 
   void Resolve(const Config& c, Settings& s, const ResolveOptions& options) const override {
@@ -107,7 +109,7 @@ class Mjcf final : public PlantSpec {
     auto error = [&](const Eigen::VectorXd& O) { return O.head(m).cwiseProduct(scale).norm(); };
     const Eigen::VectorXd Omega0 = TaskStart(pr, 0.0);
     const long limits0 = plant.limit_counts().ctrl_clamped + plant.limit_counts().joint_limit;
-    TaskOutcome out = RunTaskEpisode(pr, plant, W, Omega0, std::max(s.T, kMjcfTaskSteps));
+    TaskOutcome out = RunTaskEpisode(pr, plant, W, Omega0, task_steps(s));
     double max_hinge = 0.0;
     for (const Eigen::VectorXd& O : out.trajectory)
       for (int i = 0; i < m; ++i)

@@ -116,6 +116,11 @@ class PlantSpec {
   virtual nlohmann::json TaskJson(const Problem& problem, const TaskOutcome& task) const = 0;
   // The summary's "task" line, without the leading label.
   virtual std::string TaskLine(const Problem& problem, const TaskOutcome& task) const = 0;
+  // Control steps of the task episode (and of a perturbation study's episodes).
+  virtual int task_steps(const Settings& s) const { return s.T; }
+  // A perturbation has returned when the final |Ψ| is within this fraction of it (the generic
+  // task's criterion; the joint gap study uses it).
+  virtual double return_fraction() const { return 0.01; }
   // The plant counts limit activity per iteration (iterations.csv columns, result.json "limits").
   virtual bool reports_limits() const { return false; }
 

@@ -36,6 +36,12 @@ std::vector<const PlantSpec*> PaperPlants() {
   return out;
 }
 
+const PlantSpec& DefaultStudyPlant() {
+  for (const PlantSpec* p : PaperPlants())
+    if (p->Gap().sweep) return *p;
+  return *PaperPlants().front();
+}
+
 const PlantSpec& AnyModelPlant() {
   for (const PlantSpec* p : Plants())
     if (p->takes_any_model()) return *p;

@@ -22,5 +22,8 @@ std::vector<std::string> PlantNames();
 std::vector<const PlantSpec*> PaperPlants();
 // The plant a model given without a plant is (PlantSpec::takes_any_model).
 const PlantSpec& AnyModelPlant();
+// The plant the gap study, the renderer and linearize default to: the first paper plant whose
+// gap axis sweeps (the cart-pole: a balancing task shows the gap and the controller at work).
+const PlantSpec& DefaultStudyPlant();
 
 }  // namespace epinet

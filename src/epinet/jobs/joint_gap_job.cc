@@ -1,4 +1,4 @@
-#include "epinet/jobs/mjcf_gap_job.h"
+#include "epinet/jobs/joint_gap_job.h"
 
 #include <algorithm>
 #include <cmath>
@@ -12,14 +12,13 @@
 #include "epinet/known_model/lqr.h"
 #include "epinet/models/linear_plant.h"
 #include "epinet/core/closed_loop.h"
-#include "epinet/plants/mjcf.h"
 #include "epinet/plants/problem.h"
 #include "epinet/plants/registry.h"
 #include "epinet/plants/resolve.h"
 
 namespace epinet {
 
-MjcfGapResult RunMjcfGap(const Config& base, const MjcfGapSettings& g) {
+JointGapResult RunJointGap(const Config& base, const JointGapSettings& g) {
   Config c = base;
   c.values.plant = AnyModelPlant().name();
   c.values.backend = BackendKind::kMujoco;
@@ -49,9 +48,9 @@ MjcfGapResult RunMjcfGap(const Config& base, const MjcfGapSettings& g) {
   const Eigen::MatrixXd W = DiscountedDare(ref.A, ref.B, pr.cost.Q, pr.cost.R, s.gamma).W;
   std::unique_ptr<MujocoPlant> mujoco = backend.MakeMujocoPlant(pr);
   LinearPlant linear(pr.reference, pr.b, s.dt);
-  const int m = s.m(), steps = std::max(s.T, kMjcfTaskSteps);
+  const int m = s.m(), steps = pr.plant().task_steps(s);
 
-  MjcfGapResult res;
+  JointGapResult res;
   res.joint = map.joint_names[j];
   res.unit = hinge ? "deg" : "m";
   const std::function<bool(const Eigen::VectorXd&)> fell = pr.plant().Fell(s);
@@ -73,20 +72,20 @@ MjcfGapResult RunMjcfGap(const Config& base, const MjcfGapSettings& g) {
       const ClosedLoopResult r = RunClosedLoop(plant, W, Omega0, o);
       const bool bad = r.diverged || r.stopped;
       const LimitCounts l1 = plant.limit_counts();
-      MjcfGapRow row;
+      JointGapRow row;
       row.delta = delta;
       row.plant = which == 0 ? "mujoco" : "linearised";
       row.limit_steps = (l1.ctrl_clamped - l0.ctrl_clamped) + (l1.joint_limit - l0.joint_limit);
       row.final_rel = bad ? std::numeric_limits<double>::infinity() : r.Omega.head(m).norm() / (delta * unit);
       row.max_abs_dev = bad ? std::numeric_limits<double>::infinity() : std::max(dev, delta * unit) / unit;
-      row.returned = !bad && row.limit_steps == 0 && row.final_rel <= kMjcfTaskFinalFraction;
+      row.returned = !bad && row.limit_steps == 0 && row.final_rel <= pr.plant().return_fraction();
       res.rows.push_back(row);
     }
   }
   nlohmann::json basins;
   for (const char* p : {"mujoco", "linearised"}) {
     double basin = 0.0;
-    for (const MjcfGapRow& r : res.rows) {
+    for (const JointGapRow& r : res.rows) {
       if (r.plant != p) continue;
       if (!r.returned) break;
       basin = r.delta;
@@ -105,18 +104,18 @@ MjcfGapResult RunMjcfGap(const Config& base, const MjcfGapSettings& g) {
   return res;
 }
 
-void WriteMjcfGapOutputs(const std::string& dir, const MjcfGapResult& r) {
+void WriteJointGapOutputs(const std::string& dir, const JointGapResult& r) {
   EnsureDirectory(dir);
   std::ostringstream csv;
   csv << "delta_" << r.unit << ",plant,returned,final_rel,max_abs_dev_" << r.unit << ",limit_steps\n";
-  for (const MjcfGapRow& row : r.rows)
+  for (const JointGapRow& row : r.rows)
     csv << CsvNumber(row.delta) << ',' << row.plant << ',' << (row.returned ? 1 : 0) << ',' << CsvNumber(row.final_rel)
         << ',' << CsvNumber(row.max_abs_dev) << ',' << row.limit_steps << '\n';
   WriteFileAtomic(dir + "/gap.csv", csv.str());
   WriteFileAtomic(dir + "/gap.json", r.summary.dump(2) + "\n");
 }
 
-std::string MjcfGapSummary(const MjcfGapResult& r) {
+std::string JointGapSummary(const JointGapResult& r) {
   char buf[256];
   std::snprintf(buf, sizeof buf,
                 "epinet gap: %s, joint %s perturbed up to %g %s; W* of MuJoCo's linearisation returns from up to\n"
