@@ -243,8 +243,35 @@ TEST(LstsqData, EpisodeMatrixEqualsItsRowFeatures) {
   }
 }
 
-TEST(LstsqNames, RoundTripAndOneLineError) {
-  for (LstsqSolver s : kAll) EXPECT_EQ(ParseLstsqSolver(ToString(s)), s);
+// The solver table: every row's name parses back to its solver and prints as itself.
+class LstsqNames : public ::testing::TestWithParam<LstsqSolverInfo> {};
+
+TEST_P(LstsqNames, NameRoundTrips) {
+  EXPECT_EQ(ParseLstsqSolver(GetParam().name), GetParam().solver);
+  EXPECT_STREQ(ToString(GetParam().solver), GetParam().name);
+}
+
+TEST_P(LstsqNames, HasADescription) { EXPECT_GT(std::strlen(GetParam().description), 10u); }
+
+TEST_P(LstsqNames, IsListedInTheNames) {
+  const std::string names = ", " + LstsqSolverNames() + ",";
+  EXPECT_NE(names.find(std::string(", ") + GetParam().name + ","), std::string::npos) << names;
+}
+
+INSTANTIATE_TEST_SUITE_P(EverySolver, LstsqNames, ::testing::ValuesIn(LstsqSolverTable()),
+                         [](const ::testing::TestParamInfo<LstsqSolverInfo>& i) { return std::string(i.param.name); });
+
+TEST(LstsqNamesTable, OneRowPerSolverInEnumOrder) {
+  ASSERT_EQ(LstsqSolverTable().size(), std::size(kAll));
+  for (size_t i = 0; i < std::size(kAll); ++i) EXPECT_EQ(LstsqSolverTable()[i].solver, kAll[i]) << i;
+}
+
+TEST(LstsqNamesTable, NamesJoinWithTheSeparator) {
+  EXPECT_EQ(LstsqSolverNames(), "auto, qr, colpiv_qr, csne, cholqr2, normal, mixed");
+  EXPECT_EQ(LstsqSolverNames(" | "), "auto | qr | colpiv_qr | csne | cholqr2 | normal | mixed");
+}
+
+TEST(LstsqNamesTable, UnknownNameIsAOneLineErrorListingEveryName) {
   try {
     ParseLstsqSolver("svd");
     FAIL() << "no exception";
@@ -252,10 +279,11 @@ TEST(LstsqNames, RoundTripAndOneLineError) {
     const std::string what = e.what();
     EXPECT_NE(what.find("\"svd\""), std::string::npos) << what;
     EXPECT_EQ(what.find('\n'), std::string::npos);
-    for (LstsqSolver s : kAll) EXPECT_NE(what.find(ToString(s)), std::string::npos) << what;
+    EXPECT_NE(what.find(LstsqSolverNames()), std::string::npos) << what;
   }
-  EXPECT_EQ(PolicyIterationSettings{}.solver, LstsqSolver::kAuto);
 }
+
+TEST(LstsqNamesTable, AutoIsTheLearnersDefault) { EXPECT_EQ(PolicyIterationSettings{}.solver, LstsqSolver::kAuto); }
 
 // `qr`, `colpiv_qr` and `normal` reproduce the original solver bit for bit (fresh object, reused
 // object, convenience function), on the learner's regressions, rank-deficient and wide ones.

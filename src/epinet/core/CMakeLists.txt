@@ -1,5 +1,5 @@
 # Plant interface, initial-state distribution, costs, kinds, errors, units, atomic output,
-# version and data paths.
+# version and data paths, the thread team.
 # The interpreter of the plotting scripts: the first Python 3 that can import matplotlib, among
 # the one CMake finds first on PATH and the system's /usr/bin/python3 (Debian's python3-matplotlib
 # is installed for the latter; a PATH-first interpreter such as a pyenv one may lack it).
@@ -31,8 +31,9 @@ add_custom_target(epinet_git_commit
   BYPRODUCTS ${PROJECT_BINARY_DIR}/generated/epinet/core/git_commit.h
   COMMENT "Recording the git commit" VERBATIM)
 epinet_add_layer(core
-  SOURCES closed_loop.cc format.cc io.cc journal.cc kinds.cc output_set.cc paths.cc progress.cc strict.cc subprocess.cc version.cc
-  DEPS Eigen3::Eigen nlohmann_json::nlohmann_json ${CMAKE_DL_LIBS})
+  SOURCES closed_loop.cc format.cc io.cc journal.cc kinds.cc output_set.cc paths.cc progress.cc strict.cc
+          subprocess.cc thread_team.cc version.cc
+  DEPS Eigen3::Eigen nlohmann_json::nlohmann_json Threads::Threads ${CMAKE_DL_LIBS})
 add_dependencies(epinet_core epinet_git_commit)
 # One Eigen memory layout for the library and everything that links it (an installed epinet
 # built with -march=native has 64-byte aligned Eigen allocations; a consumer built without it

@@ -71,10 +71,10 @@
 // "qr" on the untouched Φ. The diagonal ratio can underestimate κ, but then the corrections do
 // not contract and the fallback is taken: digits are never lost silently.
 //
-// Threads. The Gram-matrix kernels run on a small team of threads owned by the LeastSquares
-// object. Every kernel splits its result into blocks whose layout depends only on (T, p) and
-// computes each block with one sequential Eigen call, so θ is bit-identical for any number of
-// threads. The calling thread takes part and never waits for a helper that has not started a
+// Threads. The Gram-matrix kernels (gram_kernels.h) run on a ThreadTeam (core/thread_team.h)
+// owned by the LeastSquares object. Every kernel splits its result into blocks whose layout
+// depends only on (T, p) and computes each block with one sequential Eigen call, so θ is
+// bit-identical for any number of threads. The calling thread takes part and never waits for a helper that has not started a
 // block (a helper descheduled by other load costs only its help). Eigen itself stays sequential.
 #pragma once
 
@@ -85,24 +85,29 @@
 
 namespace epinet {
 
-namespace lstsq_internal {
-// A block of a symmetric result computed by one sequential matrix-product call.
-struct Tile {
-  Eigen::Index r0, c0, rows, cols;
-};
-class TaskTeam;
-// Packing buffers of Eigen's product kernels for one thread of the team (raw aligned storage).
-struct PackSpace {
-  Eigen::VectorXd a, b;
-};
-}  // namespace lstsq_internal
+class ThreadTeam;
+namespace gram {
+struct Tile;
+struct PackSpace;
+}  // namespace gram
 
 enum class LstsqSolver { kAuto, kQR, kColPivQR, kCSNE, kCholQR2, kNormal, kMixed };
+
+// The one table of the solvers: each one's name (configs, JSON, iterations.csv), enum value and a
+// one-line description (help texts), in the order of the enum. ParseLstsqSolver, ToString and
+// LstsqSolverNames read it.
+struct LstsqSolverInfo {
+  LstsqSolver solver;
+  const char* name;
+  const char* description;
+};
+const std::vector<LstsqSolverInfo>& LstsqSolverTable();
 const char* ToString(LstsqSolver s);
 // @throws std::invalid_argument naming the value and the accepted names.
 LstsqSolver ParseLstsqSolver(const std::string& name);
-// "auto, qr, colpiv_qr, csne, cholqr2, normal, mixed" (for messages and docs).
-const char* LstsqSolverNames();
+// Every name in table order, joined: "auto, qr, colpiv_qr, csne, cholqr2, normal, mixed" by
+// default, "auto | qr | …" with " | " (for messages, help texts and docs).
+std::string LstsqSolverNames(const std::string& separator = ", ");
 
 struct LstsqResult {
   Eigen::VectorXd theta;       // p (LeastSquares::Solve: NaN when !full_rank)
@@ -168,7 +173,7 @@ struct LstsqDiagnostics {
 // after Reserve) it allocates no O(Tp) or O(p²) storage again, and auto, csne, mixed and cholqr2
 // allocate nothing at all: the packing buffers of their product kernels belong to the workspace
 // too, one set per thread of the team (memory fresh from the system costs a page fault per
-// 4 KiB on first touch; see least_squares.cc). qr's and normal's Eigen kernels take their own
+// 4 KiB on first touch; see gram_kernels.h). qr's and normal's Eigen kernels take their own
 // blocks, and colpiv_qr allocates O(p) vectors.
 class LeastSquares {
  public:
@@ -207,12 +212,12 @@ class LeastSquares {
   void SolveCholQR2(Eigen::MatrixXd& Phi, const Eigen::VectorXd& y);
   void FinishFromDiagonal(Eigen::Index T, Eigen::Index p);
   bool FactorGram(Eigen::Index T, Eigen::Index p, bool automatic);
-  lstsq_internal::TaskTeam* Team();  // nullptr when one thread
+  ThreadTeam* Team();  // nullptr when one thread
   void ReservePacking(Eigen::Index T, Eigen::Index p, bool in_float, bool cholqr2);
 
   LstsqOptions options_;
   int threads_ = 1;
-  std::unique_ptr<lstsq_internal::TaskTeam> team_;  // created on the first parallel solve
+  std::unique_ptr<ThreadTeam> team_;  // created on the first parallel solve
   LstsqResult out_;
   LstsqDiagnostics diag_;
   double mixed_outlook_;        // ρ̂ for the next kAuto solve
@@ -229,8 +234,8 @@ class LeastSquares {
   Eigen::MatrixXf gram_f_;      // p × p: its Gram matrix and Cholesky factor (lower, float)
   Eigen::VectorXf vec_f_;       // p: float right-hand side
   Eigen::MatrixXd partial_;     // p × chunks: partial sums of the fused pass
-  std::vector<lstsq_internal::Tile> tiles_;  // task list of the current parallel step
-  std::vector<lstsq_internal::PackSpace> pack_;  // per team slot: the product kernels' packing
+  std::vector<gram::Tile> tiles_;      // task list of the current parallel step
+  std::vector<gram::PackSpace> pack_;  // per team slot: the product kernels' packing
   struct {
     Eigen::Index T = -1, p = -1;
     bool in_float = false, cholqr2 = false;

@@ -3,11 +3,13 @@
 #include <algorithm>
 #include <atomic>
 #include <chrono>
+#include <cstddef>
 #include <cstdio>
 #include <mutex>
 #include <thread>
 
 #include "epinet/core/progress.h"
+#include "epinet/core/thread_team.h"
 #include "epinet/learning/least_squares.h"
 
 namespace epinet {
@@ -31,7 +33,7 @@ int PoolJobs(int jobs) {
 std::vector<std::string> RunPool(size_t count, const PoolOptions& opt, const std::function<std::string(size_t)>& run) {
   std::vector<std::string> errors(count);
   const int jobs = PoolJobs(opt.jobs);
-  std::atomic<size_t> next{0}, done{0};
+  std::atomic<size_t> done{0};
   std::mutex print_mutex;
   const auto t0 = std::chrono::steady_clock::now();
   // On a terminal a progress bar; otherwise (a log file, a batch job) a line every tenth.
@@ -49,25 +51,21 @@ std::vector<std::string> RunPool(size_t count, const PoolOptions& opt, const std
                  count, Eta(el).c_str(), Eta(eta).c_str());
     std::fflush(stderr);
   };
-  auto worker = [&] {
+  // The caller and min(jobs, count) − 1 helpers take the runs one at a time.
+  ThreadTeam team(static_cast<int>(std::min<size_t>(static_cast<size_t>(jobs), count)));
+  ParallelFor(&team, static_cast<std::ptrdiff_t>(count), [&](std::ptrdiff_t i) {
     // Runs already fill the cores: one thread per least-squares solve (θ does not change).
     const ScopedLstsqThreads lstsq_threads(jobs > 1 ? 1 : 0);
-    for (;;) {
-      const size_t k = next.fetch_add(1);
-      if (k >= count) return;
-      std::string note;
-      try {
-        note = run(k);
-      } catch (const std::exception& e) {
-        errors[k] = e.what();
-        if (errors[k].empty()) errors[k] = "unknown error";
-      }
-      report_progress(done.fetch_add(1) + 1, note);
+    const auto k = static_cast<size_t>(i);
+    std::string note;
+    try {
+      note = run(k);
+    } catch (const std::exception& e) {
+      errors[k] = e.what();
+      if (errors[k].empty()) errors[k] = "unknown error";
     }
-  };
-  std::vector<std::thread> pool;
-  for (int k = 0; k < std::min<int>(jobs, static_cast<int>(count)); ++k) pool.emplace_back(worker);
-  for (auto& th : pool) th.join();
+    report_progress(done.fetch_add(1) + 1, note);
+  });
   bar.Finish();
   return errors;
 }

@@ -17,10 +17,11 @@ struct PoolOptions {
   bool progress = true;     // false: silent (--quiet)
 };
 
-// Runs run(k) for k = 0 … count−1 on min(jobs, count) threads. run returns a short note for the
-// progress line (the experiment, the point). An exception from run(k) is caught and its message
-// stored in the returned vector at k ("" = success). Every least-squares solve inside runs on
-// one thread when jobs > 1 (the runs already fill the cores).
+// Runs run(k) for k = 0 … count−1 on min(jobs, count) threads, the caller's included (a
+// ThreadTeam, core/thread_team.h). run returns a short note for the progress line (the
+// experiment, the point). An exception from run(k) is caught and its message stored in the
+// returned vector at k ("" = success). Every least-squares solve inside runs on one thread when
+// jobs > 1 (the runs already fill the cores).
 std::vector<std::string> RunPool(size_t count, const PoolOptions& options, const std::function<std::string(size_t)>& run);
 
 // The number of worker threads RunPool uses for `jobs` (0 = hardware concurrency).
