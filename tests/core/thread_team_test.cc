@@ -75,10 +75,15 @@ TEST_P(ThreadTeamSizes, AnExceptionReachesTheCallerAfterEveryTaskRan) {
                            }),
                std::runtime_error);
   EXPECT_EQ(ran.load(), GetParam() < 2 ? 6 : 64) << "on the team the remaining tasks still run";
-  // The team is usable again.
-  std::atomic<int> again{0};
-  ParallelFor(&team, 10, [&](std::ptrdiff_t) { again.fetch_add(1); });
-  EXPECT_EQ(again.load(), 10);
+}
+
+TEST_P(ThreadTeamSizes, RunsTheNextJobAfterAnException) {
+  ThreadTeam team(GetParam());
+  EXPECT_THROW(ParallelFor(&team, 8, [](std::ptrdiff_t) { throw std::runtime_error("every task"); }),
+               std::runtime_error);
+  std::atomic<int> ran{0};
+  ParallelFor(&team, 10, [&](std::ptrdiff_t) { ran.fetch_add(1); });
+  EXPECT_EQ(ran.load(), 10);
 }
 
 INSTANTIATE_TEST_SUITE_P(Threads, ThreadTeamSizes, ::testing::Values(0, 1, 2, 3));

@@ -10,6 +10,7 @@
 #include <filesystem>
 #include <fstream>
 #include <limits>
+#include <ostream>
 #include <random>
 #include <string>
 
@@ -51,6 +52,10 @@ extern "C" void* malloc(size_t size) {
 #endif
 
 namespace epinet {
+
+// Parameterised tests print a solver table row by its name.
+void PrintTo(const LstsqSolverInfo& info, std::ostream* os) { *os << info.name; }
+
 namespace {
 
 using Eigen::MatrixXd;

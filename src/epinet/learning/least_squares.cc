@@ -230,6 +230,14 @@ void LeastSquares::Equilibrate(MatrixXd& Phi) {
   }
 }
 
+// Corrections that do not converge, or a Q₁ far from orthonormal, show that κ lies beyond the Gram
+// matrix's resolution although every pivot of its factor looked resolved: the rank is below p
+// (the diagonal cannot say by how much).
+void LeastSquares::ReportUnresolved() {
+  out_.full_rank = false;
+  out_.rank = std::min(out_.rank, static_cast<int>(diag_r_.size()) - 1);
+}
+
 void LeastSquares::FinishFromDiagonal(Index T, Index p) {
   const double dmax = diag_r_.size() ? diag_r_.maxCoeff() : 0.0;
   const double thresh = dmax * static_cast<double>(std::max(T, p)) * kEps;
@@ -398,9 +406,13 @@ bool LeastSquares::SolveSemiNormal(const MatrixXd& Phi, const VectorXd& y, bool 
     if (k > 0 && contraction > kMaxContraction) break;  // stagnating or diverging
     previous = eps_k;
   }
-  if (automatic && !converged) {
-    diag_.fallback = "the semi-normal corrections did not converge";
-    return false;
+  if (!converged) {
+    if (automatic) {
+      diag_.fallback = "the semi-normal corrections did not converge";
+      return false;
+    }
+    ReportUnresolved();
+    return true;
   }
   if (!x.allFinite()) {
     out_.full_rank = false;
@@ -524,9 +536,20 @@ void LeastSquares::SolveCholQR2(MatrixXd& Phi, const VectorXd& y) {
   // Q₁ᵀQ₁ = R₂ᵀR₂.
   gram2_.resize(p, p);
   GramLower(Phi, gram2_, tiles_, team, pack_.data());
+  // ‖Q₁ᵀQ₁ − I‖_F = ‖I − R₁⁻ᵀAᵀAR₁⁻¹‖_F is the contraction of the semi-normal corrections on the
+  // same factor (≈ c u κ²): above kMaxContraction κ lies beyond what R₁ resolves, although
+  // every pivot looked resolved, and CholeskyQR2 loses digits.
+  double off = 0.0;
+  for (Index j = 0; j < p; ++j)
+    off += (gram2_(j, j) - 1.0) * (gram2_(j, j) - 1.0) + 2.0 * gram2_.col(j).tail(p - j - 1).squaredNorm();
+  diag_.orthogonality = std::sqrt(off);
+  if (!(diag_.orthogonality <= kMaxContraction)) {
+    ReportUnresolved();
+    return;
+  }
   const Index info = CholeskyLower(gram2_, tiles_, team, pack_.data());
   if (info >= 0 || !gram2_.diagonal().allFinite()) {
-    out_.full_rank = false;  // cannot happen for cond(R₁) ≲ u^{-1/2}
+    ReportUnresolved();  // not seen below the orthogonality bound
     return;
   }
   // diag(R) = diag(R₂) ∘ diag(R₁); the rank stays the one certified by R₁.

@@ -63,7 +63,14 @@
 // "cholqr2" count a pivot towards the rank only above that level (pivots after a breakdown count
 // as 0). A rank-deficient Φ (T < p, a zero column, an input that is a linear function of the
 // state as with exploration σ² = 0) gives a breakdown or an unresolved pivot: full_rank = false.
-// The Gram-matrix solvers need T ≥ p; for T < p (or p = 0) they run "qr" (used = kQR).
+// The diagonal ratio can underestimate κ (a Kahan-like R): then the semi-normal corrections do
+// not converge, and CholeskyQR2's Q₁ is far from orthonormal (‖Q₁ᵀQ₁ − I‖_F, the same c u κ²,
+// above kMaxContraction); an explicitly chosen "csne" or "cholqr2" (and "mixed" once it has
+// continued as "csne") then reports full_rank = false with rank = p − 1 (at least one direction
+// lies below the method's resolution) instead of a θ that has lost its digits. "normal" makes
+// no rank claim: the √ of its LDLᵀ pivots sits near √ε for a dependent column, above its
+// threshold (it is for comparison only). The Gram-matrix solvers need T ≥ p; for T < p (or
+// p = 0) they run "qr" (used = kQR).
 //
 // "auto" keeps the semi-normal result only if T ≥ p, the Cholesky factorisation succeeds with
 // finite pivots that are all resolved, cond_estimate ≤ LstsqOptions::auto_cond_limit (1e5:
@@ -164,6 +171,7 @@ struct LstsqDiagnostics {
   double correction = -1.0;        // ‖δ‖/‖x‖ of the last correction; −1 if none was applied
   const char* fallback = "";       // why kAuto fell back to QR ("" if it did not)
   const char* mixed_fallback = "";  // why kAuto / kMixed left the mixed-precision path ("" if not)
+  double orthogonality = -1.0;      // cholqr2: ‖Q₁ᵀQ₁ − I‖_F (≈ c u κ²); −1 if Q₁ was not formed
   // Wall time of the phases of a Gram-matrix solve (s): G = ΦᵀΦ and its scaling, the Cholesky
   // factorisation, the solves and corrections (or CholeskyQR2's second pass).
   double gram_s = 0.0, factor_s = 0.0, solve_s = 0.0;
@@ -211,6 +219,7 @@ class LeastSquares {
   bool SolveMixed(const Eigen::MatrixXd& Phi, const Eigen::VectorXd& y);
   void SolveCholQR2(Eigen::MatrixXd& Phi, const Eigen::VectorXd& y);
   void FinishFromDiagonal(Eigen::Index T, Eigen::Index p);
+  void ReportUnresolved();
   bool FactorGram(Eigen::Index T, Eigen::Index p, bool automatic);
   ThreadTeam* Team();  // nullptr when one thread
   void ReservePacking(Eigen::Index T, Eigen::Index p, bool in_float, bool cholqr2);
