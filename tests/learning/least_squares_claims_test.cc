@@ -36,9 +36,9 @@ struct Claims {
   // (a), (b) Rank: the solver's own decision reports a repeated column and a rounding-level
   // combination of columns with T ≥ p ("" = claimed; else why not).
   const char* no_rank_claim;
-  // (b) A dependence below the Gram matrix's resolution (angle 1e-7): kGram solvers report it
-  // rank deficient from a factor that succeeded; kHouseholder ones resolve it (their threshold
-  // is max(T,p) ε), as `auto` does through its fallback to qr.
+  // (b) A dependence below the Gram matrix's resolution (angle 2e-6, T = 1e5): kGram solvers
+  // report it rank deficient from a factor that succeeded; kHouseholder ones resolve it (their
+  // threshold is max(T,p) ε), as `auto` does through its fallback to qr.
   enum Resolution { kGram, kHouseholder, kNone } resolution;
   // (d) As accurate as Householder QR ("" = claimed).
   const char* no_accuracy_claim;
@@ -178,19 +178,24 @@ TEST_P(SolverClaims, RoundingLevelCombinationIsRankDeficient) {
   EXPECT_EQ(s.result.rank, p - 1);
 }
 
-// The last column equals another plus noise at 1e-7 of its norm: the Schur complement 1e-14 is
-// resolved by the Cholesky factorisation (it succeeds, every pivot positive), but the pivot
-// 1e-7 lies below the Gram matrix's resolution √(max(T,p) ε) ≈ 3e-7. (At 1e-9 the Schur
-// complement 1e-18 drowns in rounding and the factorisation breaks down instead, as for an
-// exact copy.)
-// y is consistent up to 1e-10, so QR's error stays near c u κ (no κ² ‖r‖ term).
-Problem NearlyDependent() {
-  const int T = 400, p = 30;
-  Problem pr{Gaussian(T, p, 19), VectorXd()};
-  VectorXd noise = Gaussian(T, 1, 21);
-  noise /= noise.norm();
-  pr.Phi.col(p - 1) = pr.Phi.col(2) + 1e-7 * pr.Phi.col(2).norm() * noise;
-  pr.y = pr.Phi * Gaussian(p, 1, 22) + 1e-10 * Gaussian(T, 1, 20);
+// The last column equals another plus noise at 2e-6 of its norm, T = 100000: the Schur
+// complement 4e-12 is resolved by the Cholesky factorisation (it succeeds, every pivot positive),
+// but the pivot 2e-6 lies below the Gram matrix's resolution √(max(T,p) ε) ≈ 4.7e-6. κ ≈ 5e5 is
+// small enough for the semi-normal corrections to converge (c u κ² ≈ 1e-4) and for Q₁ to be
+// nearly orthonormal, so the rank check alone stands between a Gram solver and a full-rank
+// answer. (At an angle of 1e-9 the Schur complement 1e-18 drowns in rounding and the
+// factorisation breaks down instead, as for an exact copy.) y is consistent up to 1e-10, so QR's
+// error stays near c u κ (no κ² ‖r‖ term).
+const Problem& NearlyDependent() {
+  static const Problem pr = [] {
+    const int T = 100000, p = 10;
+    Problem r{Gaussian(T, p, 19), VectorXd()};
+    VectorXd noise = Gaussian(T, 1, 21);
+    noise /= noise.norm();
+    r.Phi.col(p - 1) = r.Phi.col(2) + 2e-6 * r.Phi.col(2).norm() * noise;
+    r.y = r.Phi * Gaussian(p, 1, 22) + 1e-10 * Gaussian(T, 1, 20);
+    return r;
+  }();
   return pr;
 }
 
@@ -198,7 +203,7 @@ Problem NearlyDependent() {
 TEST_P(SolverClaims, UnresolvedGramPivotIsRankDeficient) {
   if (claims().resolution != Claims::kGram)
     GTEST_SKIP() << "decides the rank from Householder R (next test) or makes no rank claim";
-  const Problem pr = NearlyDependent();
+  const Problem& pr = NearlyDependent();
   const Solved s = SolveCopy(pr.Phi, pr.y, solver());
   ASSERT_TRUE(std::isfinite(s.result.cond_estimate)) << "the double factorisation succeeded";
   EXPECT_FALSE(s.result.full_rank);
@@ -206,18 +211,17 @@ TEST_P(SolverClaims, UnresolvedGramPivotIsRankDeficient) {
   EXPECT_TRUE(s.result.theta.array().isNaN().all());
 }
 
-// Householder QR resolves the same Φ (κ ≈ 1e7 is within its threshold max(T,p) ε), as `auto`
-// does through its fallback; θ then has the error c u κ of a backward-stable method (measured
-// 8e-11…2.5e-10).
+// Householder QR resolves the same Φ (κ ≈ 5e5 is well within its threshold max(T,p) ε), as
+// `auto` does through its fallback; θ then has the error c u κ of a backward-stable method.
 TEST_P(SolverClaims, HouseholderResolvesWhatTheGramMatrixCannot) {
   if (claims().resolution != Claims::kHouseholder)
     GTEST_SKIP() << "a Gram-matrix solver (previous test) or no rank claim";
-  const Problem pr = NearlyDependent();
+  const Problem& pr = NearlyDependent();
   const Solved s = SolveCopy(pr.Phi, pr.y, solver());
   ASSERT_TRUE(s.result.full_rank);
   EXPECT_EQ(s.result.rank, pr.Phi.cols());
-  EXPECT_GT(s.result.cond_estimate, 1e6);
-  EXPECT_LT(RelErr(s.result.theta, Oracle(pr.Phi, pr.y)), 1e-7);
+  EXPECT_GT(s.result.cond_estimate, 1e5);
+  EXPECT_LT(RelErr(s.result.theta, Oracle(pr.Phi, pr.y)), 1e-8);
 }
 
 // Φ = Q K, Q orthonormal, K the Kahan matrix (K_ii = sⁱ, K_ij = −c sⁱ for j > i; s = sin 1.2,
