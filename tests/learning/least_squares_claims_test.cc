@@ -18,6 +18,7 @@
 
 #include "epinet/jobs/learn_job.h"
 #include "epinet/learning/least_squares.h"
+#include "learning/least_squares_oracle.h"
 #include "epinet/setup/settings.h"
 
 namespace epinet {
@@ -96,18 +97,8 @@ Problem Synthetic(int T, int p, double kappa, double decades, unsigned seed) {
   return pr;
 }
 
-// The least-squares solution in 64-bit-mantissa arithmetic (long double), column-equilibrated
-// Householder QR: ~2048× more precise than any double solver.
-VectorXd Oracle(const MatrixXd& Phi, const VectorXd& y) {
-  using MatL = Eigen::Matrix<long double, Eigen::Dynamic, Eigen::Dynamic>;
-  using VecL = Eigen::Matrix<long double, Eigen::Dynamic, 1>;
-  MatL A = Phi.cast<long double>();
-  VecL d = A.colwise().norm().transpose();
-  for (Eigen::Index j = 0; j < A.cols(); ++j) A.col(j) /= d(j);
-  VecL x = A.householderQr().solve(VecL(y.cast<long double>()));
-  return (x.array() / d.array()).matrix().cast<double>();
-}
-
+// The extended-precision oracle (least_squares_oracle.h).
+VectorXd Oracle(const MatrixXd& Phi, const VectorXd& y) { return testing::LongDoubleLeastSquares(Phi, y); }
 double RelErr(const VectorXd& a, const VectorXd& b) { return (a - b).norm() / b.norm(); }
 bool SameBits(const VectorXd& a, const VectorXd& b) {
   return a.size() == b.size() && std::memcmp(a.data(), b.data(), sizeof(double) * a.size()) == 0;

@@ -19,6 +19,7 @@
 #include "epinet/jobs/learn_job.h"
 #include "epinet/known_model/lqr.h"
 #include "epinet/learning/least_squares.h"
+#include "learning/least_squares_oracle.h"
 #include "epinet/learning/policy_iteration.h"
 #include "epinet/learning/quadratic_features.h"
 #include "epinet/plants/problem.h"
@@ -204,18 +205,8 @@ Synthetic MakeSynthetic(int T, int p, double kappa, double scale_decades, unsign
   return s;
 }
 
-// The least-squares solution in 64-bit-mantissa arithmetic (long double), column-equilibrated
-// Householder QR: ~2048× more precise than any double solver.
-VectorXd Oracle(const MatrixXd& Phi, const VectorXd& y) {
-  using MatL = Eigen::Matrix<long double, Eigen::Dynamic, Eigen::Dynamic>;
-  using VecL = Eigen::Matrix<long double, Eigen::Dynamic, 1>;
-  MatL A = Phi.cast<long double>();
-  VecL d = A.colwise().norm().transpose();
-  for (Eigen::Index j = 0; j < A.cols(); ++j) A.col(j) /= d(j);
-  VecL x = A.householderQr().solve(VecL(y.cast<long double>()));
-  return (x.array() / d.array()).matrix().cast<double>();
-}
-
+// The extended-precision oracle (least_squares_oracle.h).
+VectorXd Oracle(const MatrixXd& Phi, const VectorXd& y) { return testing::LongDoubleLeastSquares(Phi, y); }
 const LstsqSolver kAll[] = {LstsqSolver::kAuto,    LstsqSolver::kQR,     LstsqSolver::kColPivQR,
                             LstsqSolver::kCSNE,    LstsqSolver::kCholQR2, LstsqSolver::kNormal,
                             LstsqSolver::kMixed};
