@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include <atomic>
+#include <chrono>
 #include <cstddef>
 #include <set>
 #include <stdexcept>
@@ -84,6 +85,18 @@ TEST_P(ThreadTeamSizes, RunsTheNextJobAfterAnException) {
   std::atomic<int> ran{0};
   ParallelFor(&team, 10, [&](std::ptrdiff_t) { ran.fetch_add(1); });
   EXPECT_EQ(ran.load(), 10);
+}
+
+// Run returns only once every task has returned, also those running on helpers: tasks that
+// take 10 ms each, so that the helpers take some of them while the caller runs its own.
+TEST_P(ThreadTeamSizes, ReturnsAfterEveryTaskReturned) {
+  ThreadTeam team(GetParam());
+  std::atomic<int> returned{0};
+  ParallelFor(&team, 6, [&](std::ptrdiff_t) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    returned.fetch_add(1);
+  });
+  EXPECT_EQ(returned.load(), 6);
 }
 
 INSTANTIATE_TEST_SUITE_P(Threads, ThreadTeamSizes, ::testing::Values(0, 1, 2, 3));
