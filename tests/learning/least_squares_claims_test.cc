@@ -19,6 +19,7 @@
 #include "epinet/jobs/learn_job.h"
 #include "epinet/learning/least_squares.h"
 #include "learning/least_squares_oracle.h"
+#include "epinet/plants/resolve.h"
 #include "epinet/setup/settings.h"
 
 namespace epinet {
@@ -418,8 +419,8 @@ class LearnerClaims : public ::testing::TestWithParam<LstsqSolverInfo> {};
 // deficient, and the run stops at its first regression with `rank_deficient`.
 TEST_P(LearnerClaims, ZeroExplorationEndsRankDeficient) {
   Config c;
-  c.sigma2 = 0.0;
-  c.solver = GetParam().solver;
+  c.Set("sigma2", 0.0);
+  c.Set("solver", GetParam().name);
   const LearnReport rep = RunLearn(Resolve(c));
   EXPECT_EQ(rep.learn.status, LearnStatus::kRankDeficient);
   EXPECT_EQ(rep.learn.iterations, 1);
@@ -429,9 +430,9 @@ TEST_P(LearnerClaims, ZeroExplorationEndsRankDeficient) {
 // `rank_deficient` at the first regression.
 TEST_P(LearnerClaims, OneRowShortEndsRankDeficient) {
   Config c;
-  c.solver = GetParam().solver;
+  c.Set("solver", GetParam().name);
   const int p = Resolve(c).feature_count();
-  c.T = p - 1;
+  c.Set("T", p - 1);
   const LearnReport rep = RunLearn(Resolve(c, {/*allow_underdetermined=*/true}));
   EXPECT_EQ(rep.learn.status, LearnStatus::kRankDeficient);
   EXPECT_EQ(rep.learn.iterations, 1);
