@@ -310,9 +310,13 @@ TEST_P(SolverClaims, BadlyScaledColumnsKeepTheConditionEstimate) {
   const Scaled& s = BadlyScaled();
   const Solved well = SolveCopy(s.well.Phi, s.well.y, solver());
   const Solved bad = SolveCopy(s.well.Phi * s.d.asDiagonal(), s.well.y, solver());
-  // The normal equations' pivoted LDLᵀ may pick its (nearly equal, after equilibration) pivots in
-  // another order, which moves its estimate (measured 13 %); the float factor rounds in float.
-  const double tol = solver() == LstsqSolver::kNormal ? 0.25 : (solver() == LstsqSolver::kMixed ? 1e-4 : 1e-9);
+  // After equilibration every column has unit norm, so a pivoting factorisation breaks ties by
+  // rounding, which differs between the two problems and between CPUs (-march=native): the normal
+  // equations' pivoted LDLᵀ may pick its pivots in another order (measured 13 %), and so may
+  // column-pivoting QR (0 on the build machine, 2.3 % on the CI machine). A missed
+  // equilibration would move the estimate by 12 decades. The float factor rounds in float.
+  const bool pivots = solver() == LstsqSolver::kNormal || solver() == LstsqSolver::kColPivQR;
+  const double tol = pivots ? 0.25 : (solver() == LstsqSolver::kMixed ? 1e-4 : 1e-9);
   EXPECT_NEAR(bad.result.cond_estimate / well.result.cond_estimate, 1.0, tol);
   EXPECT_LT(well.result.cond_estimate, 100.0);
 }
