@@ -1,13 +1,11 @@
 #include "epinet/learning/policy_iteration.h"
 
-#include <chrono>
 #include <cmath>
-#include <limits>
-#include <sstream>
-#include <stdexcept>
+#include <string>
+#include <utility>
 
+#include "epinet/learning/learner_loop.h"
 #include "epinet/learning/quadratic_features.h"
-#include "epinet/learning/greedy_policy.h"
 
 namespace epinet {
 
@@ -67,17 +65,10 @@ void CollectEpisode(Plant& plant, const CostWeights& cost, const InitialStateDis
     data.Z.row(t).head(ns) = Omega.transpose();
     data.Z.row(t).tail(n) = u.transpose();
     const Eigen::VectorXd& next = plant.Step(u);
-    const double norm = next.norm();
-    if (!std::isfinite(norm) || norm > s.divergence_bound) {
-      data.status = LearnStatus::kDiverged;
-      std::ostringstream msg;
-      msg << "state norm " << norm << " exceeded the bound " << s.divergence_bound << " at step " << t;
-      data.message = msg.str();
-      break;
-    }
-    if (s.fell && s.fell(next)) {
-      data.status = LearnStatus::kFell;
-      data.message = "the task failed (fell) at step " + std::to_string(t);
+    const StateCheck check = CheckState(next, s.divergence_bound, s.fell);
+    if (check.cut != StateCut::kNone) {
+      data.status = check.cut == StateCut::kFell ? LearnStatus::kFell : LearnStatus::kDiverged;
+      data.message = DescribeCut(check, s.divergence_bound) + " at step " + std::to_string(t);
       break;
     }
     data.Z_next.row(t).head(ns) = next.transpose();
@@ -94,13 +85,10 @@ void CollectEpisode(Plant& plant, const CostWeights& cost, const InitialStateDis
 LearnResult RunPolicyIteration(Plant& plant, const CostWeights& cost,
                                const InitialStateDistribution& D, const Eigen::MatrixXd& W0,
                                const PolicyIterationSettings& s, Rng& rng) {
-  using Clock = std::chrono::steady_clock;
-  const auto t_start = Clock::now();
   const int ns = plant.state_dim(), n = plant.input_dim(), N = ns + n;
   CheckLearnerInputs(plant, cost, D, W0, s);
 
-  LearnResult result;
-  Eigen::MatrixXd W = W0, H_prev;
+  Eigen::MatrixXd W = W0;
   EpisodeData data;
   // One workspace for the whole run: after Reserve no solve allocates O(Tp) or O(p²) storage.
   LeastSquares lstsq;
@@ -111,82 +99,36 @@ LearnResult RunPolicyIteration(Plant& plant, const CostWeights& cost,
   data.y.setZero(s.T);
   data.Z.setZero(s.T, N);
   data.Z_next.setZero(s.T, N);
-  bool lesion_applied = !s.lesion.has_value();
-  plant.SetLesion({});
-  result.status = LearnStatus::kMaxIter;
-  result.message = "reached max_iter without meeting the stop rule";
+  LearnerLoop loop(plant, s, "reached max_iter without meeting the stop rule");
 
   for (int k = 0; k < s.max_iter; ++k) {
-    const auto t0 = Clock::now();
-    if (!lesion_applied && !s.lesion->after_convergence && k >= s.lesion->at_episode) {
-      plant.SetLesion(s.lesion->units);
-      lesion_applied = true;
-      result.lesion_episode = k;
-    }
+    loop.Begin(k);
     CollectEpisode(plant, cost, D, W, s, rng, data);
-    result.iterations = k + 1;
+    IterationRecord rec = loop.Record(s.gamma, W);
+    const std::string where = "episode " + std::to_string(k) + ": ";
     if (data.status != LearnStatus::kConverged) {
-      result.status = data.status;
-      result.message = "episode " + std::to_string(k) + ": " + data.message;
+      loop.End(data.status, where + data.message);  // a cut episode leaves no record
       break;
     }
-    const LstsqResult& ls = lstsq.Solve(data.Phi, data.y, s.solver);
-    IterationRecord rec;
-    rec.k = k;
-    rec.gamma = s.gamma;
     rec.samples = data.steps;
-    rec.W = W;
     rec.episode_cost = data.cost;
-    rec.lesioned = lesion_applied && s.lesion.has_value();
-    rec.rank = ls.rank;
-    rec.cond_estimate = ls.cond_estimate;
-    rec.solver_used = ls.used;
+    const LstsqResult& ls = lstsq.Solve(data.Phi, data.y, s.solver);
+    RecordRegression(rec, ls);
     if (!ls.full_rank) {
-      result.status = LearnStatus::kRankDeficient;
-      result.message = "episode " + std::to_string(k) + ": the regression has rank " +
-                       std::to_string(ls.rank) + " < p = " + std::to_string(FeatureCount(N)) +
-                       " (T = " + std::to_string(s.T) + ")";
-      rec.seconds = std::chrono::duration<double>(Clock::now() - t0).count();
-      rec.limits_total = plant.limit_counts();
-      result.history.push_back(std::move(rec));
+      loop.Fail(std::move(rec), LearnStatus::kRankDeficient,
+                where + "the regression has rank " + std::to_string(ls.rank) + " < p = " +
+                    std::to_string(FeatureCount(N)) + " (T = " + std::to_string(s.T) + ")");
       break;
     }
     rec.H = UnpackSymmetric(ls.theta, N);
-    try {
-      rec.W_next = GreedyPolicy(rec.H, n);
-    } catch (const std::domain_error& e) {
-      result.status = LearnStatus::kDiverged;
-      result.message = "episode " + std::to_string(k) + ": " + e.what();
-      rec.seconds = std::chrono::duration<double>(Clock::now() - t0).count();
-      rec.limits_total = plant.limit_counts();
-      result.history.push_back(std::move(rec));
+    if (!loop.Improve(rec, where)) break;
+    W = rec.W_next;
+    if (loop.Keep(std::move(rec)) == LoopStep::kConverged) {
+      loop.End(LearnStatus::kConverged, "met the stop rule after " + std::to_string(k + 1) + " episodes");
       break;
     }
-    rec.dH_rel = H_prev.size() ? (rec.H - H_prev).norm() / rec.H.norm()
-                               : std::numeric_limits<double>::quiet_NaN();
-    W = rec.W_next;
-    H_prev = rec.H;
-    rec.seconds = std::chrono::duration<double>(Clock::now() - t0).count();
-    const bool stop = rec.dH_rel <= s.tol;
-    rec.limits_total = plant.limit_counts();
-      result.history.push_back(std::move(rec));
-    if (stop) {
-      if (!lesion_applied && s.lesion->after_convergence) {
-        plant.SetLesion(s.lesion->units);
-        lesion_applied = true;
-        result.lesion_episode = k + 1;
-        continue;
-      }
-      if (lesion_applied) {
-        result.status = LearnStatus::kConverged;
-        result.message = "met the stop rule after " + std::to_string(k + 1) + " episodes";
-        break;
-      }
-    }
   }
-  result.W = W;
-  result.wall_s = std::chrono::duration<double>(Clock::now() - t_start).count();
-  return result;
+  return loop.Finish(W);
 }
 
 }  // namespace epinet

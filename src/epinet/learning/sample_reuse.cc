@@ -1,143 +1,119 @@
 #include "epinet/learning/sample_reuse.h"
 
-#include <chrono>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
+#include <string>
+#include <utility>
 
-#include "epinet/learning/greedy_policy.h"
+#include "epinet/learning/learner_loop.h"
 #include "epinet/learning/quadratic_features.h"
 
 namespace epinet {
+namespace {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+// Steps per episode. @throws std::invalid_argument on inconsistent settings.
+int EpisodeLength(const ReuseSettings& rs, const PolicyIterationSettings& ps) {
+  if (rs.batch < 1 || rs.max_episodes < rs.batch)
+    throw std::invalid_argument("reuse batch must lie in [1, max_episodes]");
+  const int E = rs.episode_length > 0 ? rs.episode_length : ps.T;
+  if (E < 1) throw std::invalid_argument("episode_length must be positive");
+  return E;
+}
+
+// The transitions kept for re-evaluation and the episodes to add before the next regression.
+struct EpisodeStore {
+  EpisodeStore(int ns, int n, int batch) : buf(ns, n), wanted(batch) {}
+  // The wanted on-policy episodes (u = W Ω + ε) into buf, their steps and cost added to rec;
+  // it stops at the first episode cut short and returns that one's outcome (else the last).
+  RolloutOutcome Collect(Plant& plant, const CostWeights& cost, const InitialStateDistribution& D,
+                         const Eigen::MatrixXd& W, const RolloutRequest& req, Rng& rng, IterationRecord& rec) {
+    RolloutOutcome ro;
+    for (int e = 0; e < wanted && ro.cuts == 0; ++e) {
+      ro = CollectRollouts(plant, cost, D, W, req, rng, buf);
+      rec.samples += ro.steps;
+      rec.episode_cost += ro.cost;
+    }
+    stored += wanted;
+    wanted = 0;
+    return ro;
+  }
+  // After a lesion the stored transitions of the intact plant no longer satisfy the lesioned
+  // plant's Bellman identity: start again from a fresh batch.
+  void DropIntact(int batch) {
+    buf.Clear();
+    stored = 0;
+    wanted = batch;
+  }
+  TransitionBuffer buf;
+  int stored = 0;  // episodes in buf
+  int wanted;      // episodes to collect before the next regression
+};
+
+// Policy iteration converges quadratically on exact data: a step that no longer shrinks ‖ΔH‖
+// (its ratio to the previous step above stall_ratio) means the stored data limit the accuracy.
+bool Stalled(double dH_rel, double prev_dH, double stall_ratio) {
+  return std::isfinite(prev_dH) && dH_rel > stall_ratio * prev_dH;
+}
+
+}  // namespace
 
 LearnResult RunSampleReuse(Plant& plant, const CostWeights& cost, const InitialStateDistribution& D,
                            const Eigen::MatrixXd& W0, const PolicyIterationSettings& ps,
                            const ReuseSettings& rs, Rng& rng) {
-  using Clock = std::chrono::steady_clock;
-  const auto t_start = Clock::now();
-  const int ns = plant.state_dim(), n = plant.input_dim(), N = ns + n;
+  const int ns = plant.state_dim(), n = plant.input_dim();
   CheckLearnerInputs(plant, cost, D, W0, ps);
-  if (rs.batch < 1 || rs.max_episodes < rs.batch) throw std::invalid_argument("reuse batch must lie in [1, max_episodes]");
-  const int E = rs.episode_length > 0 ? rs.episode_length : ps.T;
-  if (E < 1) throw std::invalid_argument("episode_length must be positive");
+  const int E = EpisodeLength(rs, ps);
+  RolloutRequest episode = RolloutRequestFor(ps, E, E);
+  episode.cut_is_fatal = true;
 
-  LearnResult result;
-  result.status = LearnStatus::kMaxIter;
-  result.message = "reached max_iter without meeting the stop rule";
-  Eigen::MatrixXd W = W0, H_prev;
-  TransitionBuffer buf(ns, n);
-  bool lesion_applied = !ps.lesion.has_value();
-  plant.SetLesion({});
-  int want_episodes = rs.batch;  // episodes to collect before the next regression
-  int stored = 0;                // episodes in the buffer
-  double prev_dH = std::numeric_limits<double>::quiet_NaN();
-
+  LearnerLoop loop(plant, ps, "reached max_iter without meeting the stop rule");
+  Eigen::MatrixXd W = W0;
+  EpisodeStore store(ns, n, rs.batch);
+  double prev_dH = kNaN;
   for (int k = 0; k < ps.max_iter; ++k) {
-    const auto t0 = Clock::now();
-    if (!lesion_applied && !ps.lesion->after_convergence && k >= ps.lesion->at_episode) {
-      plant.SetLesion(ps.lesion->units);
-      lesion_applied = true;
-      result.lesion_episode = k;
-      if (k > 0) {  // the stored transitions belong to the intact plant
-        buf.Clear();
-        stored = 0;
-        want_episodes = rs.batch;
-      }
-    }
-    IterationRecord rec;
-    rec.k = k;
-    rec.gamma = ps.gamma;
-    rec.W = W;
-    rec.lesioned = lesion_applied && ps.lesion.has_value();
-    result.iterations = k + 1;
-    bool failed = false;
-    for (int e = 0; e < want_episodes; ++e) {
-      RolloutRequest req;
-      req.length = E;
-      req.total_steps = E;
-      req.sigma2 = ps.sigma2;
-      req.divergence_bound = ps.divergence_bound;
-      req.fell = ps.fell;
-      req.cut_is_fatal = true;
-      const RolloutOutcome ro = CollectRollouts(plant, cost, D, W, req, rng, buf);
-      rec.samples += ro.steps;
-      rec.episode_cost += ro.cost;
-      ++stored;
-      if (ro.cuts > 0) {
-        result.status = ro.grew ? LearnStatus::kDiverged : LearnStatus::kFell;
-        result.message = "iteration " + std::to_string(k) + ": " + ro.message;
-        failed = true;
-        break;
-      }
-    }
-    want_episodes = 0;
-    auto finish = [&]() {
-      rec.seconds = std::chrono::duration<double>(Clock::now() - t0).count();
-      rec.limits_total = plant.limit_counts();
-      result.history.push_back(std::move(rec));
-    };
-    if (failed) {
-      finish();
+    if (loop.Begin(k) && k > 0) store.DropIntact(rs.batch);
+    IterationRecord rec = loop.Record(ps.gamma, W);
+    const std::string where = "iteration " + std::to_string(k) + ": ";
+    const RolloutOutcome ro = store.Collect(plant, cost, D, W, episode, rng, rec);
+    if (ro.cuts > 0) {
+      loop.Fail(std::move(rec), ro.grew ? LearnStatus::kDiverged : LearnStatus::kFell, where + ro.message);
       break;
     }
-    const Evaluation ev = EvaluatePolicy(buf, W, ps.gamma, ps.solver);
-    rec.rank = ev.ls.rank;
-    rec.cond_estimate = ev.ls.cond_estimate;
-    rec.solver_used = ev.ls.used;
+    const Evaluation ev = EvaluatePolicy(store.buf, W, ps.gamma, ps.solver);
+    RecordRegression(rec, ev.ls);
     if (!ev.ls.full_rank) {
-      if (stored < rs.max_episodes) {  // more excitation, same policy
-        want_episodes = 1;
-        finish();
+      if (store.stored < rs.max_episodes) {  // more excitation, same policy
+        store.wanted = 1;
+        loop.Commit(std::move(rec));
         continue;
       }
-      result.status = LearnStatus::kRankDeficient;
-      result.message = "iteration " + std::to_string(k) + ": the regression over " + std::to_string(buf.size()) +
-                       " stored samples has rank " + std::to_string(ev.ls.rank) + " < p = " +
-                       std::to_string(FeatureCount(N));
-      finish();
+      loop.Fail(std::move(rec), LearnStatus::kRankDeficient,
+                where + "the regression over " + std::to_string(store.buf.size()) + " stored samples has rank " +
+                    std::to_string(ev.ls.rank) + " < p = " + std::to_string(FeatureCount(ns + n)));
       break;
     }
     rec.H = ev.H;
-    try {
-      rec.W_next = GreedyPolicy(rec.H, n);
-    } catch (const std::domain_error& e) {
-      result.status = LearnStatus::kDiverged;
-      result.message = "iteration " + std::to_string(k) + ": " + e.what();
-      finish();
-      break;
-    }
-    rec.dH_rel = H_prev.size() ? (rec.H - H_prev).norm() / rec.H.norm() : std::numeric_limits<double>::quiet_NaN();
-    const bool stop = rec.dH_rel <= ps.tol;
-    // Policy iteration converges quadratically on exact data: a step that no longer shrinks
-    // ‖ΔH‖ means the stored data limit the accuracy; add an on-policy episode.
-    if (!stop && std::isfinite(prev_dH) && rec.dH_rel > rs.stall_ratio * prev_dH && stored < rs.max_episodes)
-      want_episodes = 1;
+    if (!loop.Improve(rec, where)) break;
+    // Stalled before the stop rule is met: add an on-policy episode.
+    if (!loop.stop_rule().Met(rec.dH_rel) && Stalled(rec.dH_rel, prev_dH, rs.stall_ratio) &&
+        store.stored < rs.max_episodes)
+      store.wanted = 1;
     prev_dH = rec.dH_rel;
     W = rec.W_next;
-    H_prev = rec.H;
-    finish();
-    if (stop) {
-      if (!lesion_applied && ps.lesion->after_convergence) {
-        plant.SetLesion(ps.lesion->units);
-        lesion_applied = true;
-        result.lesion_episode = k + 1;
-        buf.Clear();
-        stored = 0;
-        want_episodes = rs.batch;
-        prev_dH = std::numeric_limits<double>::quiet_NaN();
-        continue;
-      }
-      if (lesion_applied) {
-        result.status = LearnStatus::kConverged;
-        result.message = "met the stop rule after " + std::to_string(k + 1) + " iterations on " +
-                         std::to_string(stored) + " stored episode(s)";
-        break;
-      }
+    const LoopStep next = loop.Keep(std::move(rec));
+    if (next == LoopStep::kLesioned) {
+      store.DropIntact(rs.batch);
+      prev_dH = kNaN;
+    } else if (next == LoopStep::kConverged) {
+      loop.End(LearnStatus::kConverged, "met the stop rule after " + std::to_string(k + 1) + " iterations on " +
+                                            std::to_string(store.stored) + " stored episode(s)");
+      break;
     }
   }
-  result.W = W;
-  result.wall_s = std::chrono::duration<double>(Clock::now() - t_start).count();
-  return result;
+  return loop.Finish(W);
 }
 
 }  // namespace epinet

@@ -4,6 +4,7 @@
 #include <limits>
 #include <sstream>
 
+#include "epinet/learning/learner_loop.h"
 #include "epinet/learning/quadratic_features.h"
 
 namespace epinet {
@@ -126,24 +127,17 @@ RolloutOutcome CollectRollouts(Plant& plant, const CostWeights& cost, const Init
       const double c = Omega.dot(cost.Q * Omega) + u.dot(cost.R * u);
       const Eigen::VectorXd& next = plant.Step(u);
       ++out.steps;
-      const double norm = next.norm();
-      std::ostringstream msg;
-      if (!std::isfinite(norm) || norm > req.divergence_bound) {
-        msg << "state norm " << norm << " exceeded the bound " << req.divergence_bound;
-        out.grew = true;
-      } else if (norm > limit) {
-        msg << "state norm " << norm << " grew past " << req.growth_cut << " x the initial size";
-        out.grew = true;
-      } else if (req.fell && req.fell(next)) {
-        msg << "the task failed (fell)";
-      } else {
+      const StateCheck check = CheckState(next, req.divergence_bound, req.fell, limit);
+      if (check.cut == StateCut::kNone) {
         buf.Add(Omega, u, c, next);
         out.cost += c;
         ++recorded;
         Omega = next;
         continue;
       }
-      out.message = msg.str() + " at step " + std::to_string(t) + " of rollout " + std::to_string(out.rollouts - 1);
+      if (check.cut != StateCut::kFell) out.grew = true;
+      out.message = DescribeCut(check, req.divergence_bound, req.growth_cut) + " at step " + std::to_string(t) +
+                    " of rollout " + std::to_string(out.rollouts - 1);
       cut = true;
       break;
     }
@@ -155,6 +149,16 @@ RolloutOutcome CollectRollouts(Plant& plant, const CostWeights& cost, const Init
     }
   }
   return out;
+}
+
+RolloutRequest RolloutRequestFor(const PolicyIterationSettings& ps, int length, int total_steps) {
+  RolloutRequest req;
+  req.length = length;
+  req.total_steps = total_steps;
+  req.sigma2 = ps.sigma2;
+  req.divergence_bound = ps.divergence_bound;
+  req.fell = ps.fell;
+  return req;
 }
 
 double InitialStateScale(const InitialStateDistribution& D) {

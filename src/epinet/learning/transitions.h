@@ -79,6 +79,9 @@ struct RolloutOutcome {
   bool grew = false; // a rollout exceeded growth_cut or the divergence bound
   std::string message;
 };
+// A request for total_steps transitions in rollouts of `length` steps with the exploration
+// noise, divergence bound and task check of ps (no growth cut, cuts not fatal).
+RolloutRequest RolloutRequestFor(const PolicyIterationSettings& ps, int length, int total_steps);
 RolloutOutcome CollectRollouts(Plant& plant, const CostWeights& cost, const InitialStateDistribution& D,
                                const Eigen::MatrixXd& W, const RolloutRequest& req, Rng& rng,
                                TransitionBuffer& buf);
