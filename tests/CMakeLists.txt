@@ -22,6 +22,7 @@ epinet_add_test(test_lqr known_model/lqr_test.cc LIBS epinet_known_model epinet_
 epinet_add_test(test_models models/linear_model_test.cc LIBS epinet_plants)
 epinet_add_test(test_learner learning/policy_iteration_test.cc LIBS epinet_jobs)
 epinet_add_test(test_learner_loop learning/learner_loop_test.cc LIBS epinet_learning)
+epinet_add_test(test_transitions learning/transitions_test.cc LIBS epinet_learning)
 epinet_add_test(test_least_squares learning/least_squares_test.cc LIBS epinet_jobs)
 epinet_add_test(test_least_squares_claims learning/least_squares_claims_test.cc LIBS epinet_jobs)
 epinet_add_test(test_gram_kernels learning/gram_kernels_test.cc LIBS epinet_learning)

@@ -1,19 +1,22 @@
 // The loop every learner strategy shares (docs/method.md §2 and §5, paper §II and §III-C): the
-// stop rule, the lesion schedule, the per-iteration records and the checks that cut an episode
-// short. A strategy supplies only what it does inside an iteration (collect data with the
-// policy W_k in use, learn H_k, take W_{k+1}); LearnerLoop does the rest:
+// stop rule, the lesion schedule, the per-iteration records, the greedy step and the checks
+// that cut an episode short. A strategy supplies how it collects data with the policy W_k in
+// use and learns H_k; LearnerLoop does the rest (policy_iteration.cc is this pattern):
 //
 //   LearnerLoop loop(plant, ps, "reached max_iter without meeting the stop rule");
 //   for (int k = 0; k < ps.max_iter; ++k) {
 //     loop.Begin(k);                                   // clock; a lesion due at k applies
 //     ... collect with W (CheckState says when an episode must stop) ...
 //     IterationRecord rec = loop.Record(gamma, W);     // counts iteration k
-//     ... learn rec.H (RecordRegression); on failure loop.Fail(std::move(rec), status, why) ...
-//     if (!loop.Improve(rec, where)) break;            // W_{k+1}, dH_rel; ends as diverged
+//     ... learn rec.H (RecordRegression); on failure loop.Fail(std::move(rec), status, why); break;
+//     if (!loop.Improve(rec, where)) break;            // W_{k+1} and dH_rel, or ends as diverged
 //     W = rec.W_next;
 //     if (loop.Keep(std::move(rec)) == LoopStep::kConverged) { loop.End(kConverged, ...); break; }
 //   }
 //   return loop.Finish(W);
+//
+// A strategy that stores data drops what it holds of the intact plant when Begin returns true
+// or Keep returns kLesioned (sample_reuse.cc).
 #pragma once
 
 #include <Eigen/Dense>
