@@ -175,5 +175,11 @@ TEST(StrictTest, IntegersRealsListsAndShards) {
   EXPECT_EQ(ClosestName("xyzzyq", {"learn", "merge"}), "");
 }
 
+TEST(Io, CsvNumbersRoundTrip) {
+  for (double v : {0.1, 1.0 / 3.0, 1e-300, -2.5e17, 123456789.0}) EXPECT_EQ(std::stod(CsvNumber(v)), v);
+  EXPECT_EQ(CsvNumber(0.1), "0.1");
+  EXPECT_EQ(CsvNumber(std::numeric_limits<double>::quiet_NaN()), "nan");
+}
+
 }  // namespace
 }  // namespace epinet

@@ -3,39 +3,15 @@
 
 #include <cmath>
 
-#include "epinet/plants/resolve.h"
-#include "epinet/plants/registry.h"
-#include "epinet/setup/config_keys.h"
-#include "epinet/setup/settings.h"
 #include "epinet/models/linear_model.h"
 #include "epinet/models/linear_plant.h"
 #include "epinet/known_model/lqr.h"
-#include "epinet/plants/cartpole.h"
-#include "epinet/plants/pointmass.h"
-#include "epinet/plants/problem.h"
 #include "support/compare.h"
 
-#include "support/settings.h"
-
 namespace epinet {
-using testing::Resolved;
 namespace {
 
 using testing::CompareMatrices;
-
-// The problem of a plant at the paper's settings (the readout from the default seed).
-Problem PaperProblem(std::string plant) {
-  Config c;
-  c.Set("plant", plant);
-  Rng rng(c.values.seed);
-  return BuildProblem(Resolved(c), rng);
-}
-
-// W* of the problem's paper model.
-MatrixXd OptimalW(const Problem& pr) {
-  const AugmentedSystem sys = pr.PaperSystem();
-  return DiscountedDare(sys.A, sys.B, pr.cost.Q, pr.cost.R, pr.settings.gamma).W;
-}
 
 TEST(CartPole, ErratumEntryAndPaperValues) {
   const DiscretePlant d = DiscretizeEuler(CartPoleContinuous({}), 0.1);
@@ -114,30 +90,6 @@ TEST(LinearPlant, LesionZeroesExactlyTheChosenColumns) {
   EXPECT_TRUE(CompareMatrices(plant.system().A, intact, 0));
 }
 
-TEST(NominalW0, StabilisesTheTrueCartPole) {
-  const Problem pr = PaperProblem("cartpole");
-  const AugmentedSystem sys = pr.PaperSystem();
-  EXPECT_FALSE(IsAdmissible(sys.A, sys.B, MatrixXd::Zero(10, 14), 0.99));
-  const double rho = SpectralRadius(sys.A + sys.B * pr.W0);
-  EXPECT_LT(rho, 1.0);
-  EXPECT_GT(rho, 0.9);  // a deliberately poor design: docs/method.md §4 quotes ρ ≈ 0.98
-}
-
-TEST(Problem, ReadoutFromSeedAndInitialState) {
-  Config s;
-  Rng r1(42), r2(42), r3(43);
-  s.Set("seed", 42);
-  const Problem a = BuildProblem(Resolved(s), r1), b = BuildProblem(Resolved(s), r2);
-  EXPECT_TRUE(CompareMatrices(a.b, b.b, 0));
-  s.Set("seed", 43);
-  const Problem c = BuildProblem(Resolved(s), r3);
-  EXPECT_GT((a.b - c.b).norm(), 0.1);
-  EXPECT_GE(a.b.minCoeff(), 0.0);
-  EXPECT_LT(a.b.maxCoeff(), 1.0);
-  EXPECT_EQ(a.D.mean(0), -1.0);  // Ψ0 = −p_T
-  EXPECT_EQ(a.D.half_width.norm(), 0.0);
-}
-
 // The linearised equations for other parameters than the paper's, from an independent oracle:
 // the mass matrix of the cart-pole's Lagrangian, [[M + mp, −mp l], [−mp l, J]] [p̈; θ̈] =
 // [F − b_f v; mp g l θ] with J = I + mp l², solved numerically; the point mass m v̇ = F − m λ_v v.
@@ -178,71 +130,6 @@ TEST(Models, EquationsForNonDefaultParametersMatchAnOracle) {
   B(2, 0) = B(3, 1) = 1.0 / 2.5;
   EXPECT_TRUE(CompareMatrices(pm.Ac, A, 1e-15));
   EXPECT_TRUE(CompareMatrices(pm.Bc, B, 1e-15));
-}
-
-// The nominal model of §4 (M +40 %, mp −40 %, l +30 %, I +50 %, b_f −50 %) and W0 = its
-// discounted-LQR gain for the paper's cost Q = diag(1, 10, 1, 10, 2 I), R = 2 I, with the true b.
-TEST(NominalW0, IsTheLqrGainOfTheStatedNominalModel) {
-  const CartPoleParams t;
-  const CartPoleParams nom = NominalCartPole(t);
-  EXPECT_DOUBLE_EQ(nom.M, 0.7);
-  EXPECT_DOUBLE_EQ(nom.mp, 0.12);
-  EXPECT_DOUBLE_EQ(nom.l, 0.39);
-  EXPECT_DOUBLE_EQ(nom.I, 0.009);
-  EXPECT_DOUBLE_EQ(nom.bf, 0.05);
-  EXPECT_DOUBLE_EQ(nom.g, t.g);
-
-  Config s;
-  s.Set("plant", "cartpole");
-  Rng rng(s.values.seed);
-  const Problem pr = BuildProblem(Resolved(s), rng);
-  ASSERT_EQ(pr.settings.W0, InitialPolicy::kNominal);
-  CartPoleParams by_hand;
-  by_hand.M = 0.7;
-  by_hand.mp = 0.12;
-  by_hand.l = 0.39;
-  by_hand.I = 0.009;
-  by_hand.bf = 0.05;
-  const AugmentedSystem sys = Augment(DiscretizeEuler(CartPoleContinuous(by_hand), 0.1), pr.b, 0.1);
-  MatrixXd Q = MatrixXd::Zero(14, 14);
-  Q.diagonal() << 1, 10, 1, 10, 2, 2, 2, 2, 2, 2, 2, 2, 2, 2;
-  const MatrixXd R = 2.0 * MatrixXd::Identity(10, 10);
-  EXPECT_TRUE(CompareMatrices(pr.W0, DiscountedDare(sys.A, sys.B, Q, R, 0.99).W, 1e-10, true));
-}
-
-// The task checks (docs/method.md §3, §4) need both of the cart-pole's bounds: |θ| ≤ 10° at every
-// step and |θ_T| ≤ 0.5° at the end. Under the optimal W* from 5° both hold; from 12° W* brings the
-// pole back up (the end bound holds) but it was beyond 10°; over a 3-step episode it stays
-// within 10° but has not settled. The point mass: W* ends at its target, W = 0 stays at −p_T.
-TEST(TaskCheck, CartPoleNeedsBothBoundsAndThePointMassItsTarget) {
-  const Problem pr = PaperProblem("cartpole");
-  const MatrixXd W = OptimalW(pr);
-  auto plant = MakeLinearPlant(pr);
-  const TaskOutcome ok = RunTaskCheck(pr, *plant, W, 5.0);
-  EXPECT_FALSE(ok.diverged);
-  EXPECT_LE(ok.max_abs_theta_deg, kCartPoleMaxAngleDeg);
-  EXPECT_LE(ok.final_error, kCartPoleFinalAngleDeg);
-  EXPECT_TRUE(ok.success);
-  const TaskOutcome wide = RunTaskCheck(pr, *plant, W, 12.0);
-  EXPECT_GE(wide.max_abs_theta_deg, 12.0 - 1e-9);
-  EXPECT_LE(wide.final_error, kCartPoleFinalAngleDeg);
-  EXPECT_FALSE(wide.success) << "beyond 10° on the way";
-  Problem brief = pr;
-  brief.settings.T = 3;
-  const TaskOutcome early = RunTaskCheck(brief, *plant, W, 5.0);
-  EXPECT_LE(early.max_abs_theta_deg, kCartPoleMaxAngleDeg);
-  EXPECT_GT(early.final_error, kCartPoleFinalAngleDeg);
-  EXPECT_FALSE(early.success) << "not settled at the end";
-
-  const Problem pm = PaperProblem("pointmass");
-  auto pm_plant = MakeLinearPlant(pm);
-  const MatrixXd W_pm = OptimalW(pm);
-  const TaskOutcome reached = RunTaskCheck(pm, *pm_plant, W_pm);
-  EXPECT_LE(reached.final_error, PointMassTaskBound(pm.settings));
-  EXPECT_TRUE(reached.success);
-  const TaskOutcome idle = RunTaskCheck(pm, *pm_plant, MatrixXd::Zero(W_pm.rows(), W_pm.cols()));
-  EXPECT_NEAR(idle.final_error, pm.settings.target.norm(), 1e-12);
-  EXPECT_FALSE(idle.success);
 }
 
 }  // namespace

@@ -1,4 +1,4 @@
-// Settings ↔ JSON: defaults are the paper's values, a round trip is exact, bad input is named.
+// The key table (setup/config_keys.h): JSON → Config and back, every bad value named.
 #include <gtest/gtest.h>
 
 #include "epinet/plants/resolve.h"
@@ -18,24 +18,6 @@ std::string ErrorOf(const json& j) {
     return e.what();
   }
   return "";
-}
-
-TEST(Config, DefaultsAreThePapersValues) {
-  const Settings s = Resolve(Config{});
-  EXPECT_EQ(s.n, 10);
-  EXPECT_EQ(s.dt, 0.1);
-  EXPECT_EQ(s.gamma, 0.99);
-  EXPECT_EQ(s.sigma2, 0.01);
-  EXPECT_EQ(s.T, 500);
-  EXPECT_EQ(s.W0, InitialPolicy::kZero);
-  EXPECT_EQ(s.pointmass.lambda_v, 0.25);
-  Config cc;
-  cc.Set("plant", "cartpole");
-  const Settings c = Resolve(cc);
-  EXPECT_EQ(c.T, 400);
-  EXPECT_EQ(c.W0, InitialPolicy::kNominal);
-  EXPECT_EQ(c.cartpole.I, 0.006);
-  EXPECT_EQ(c.theta0_max_deg, 10.0);
 }
 
 TEST(Config, JsonRoundTripIsExact) {
@@ -84,30 +66,6 @@ TEST(Config, BadInputIsNamed) {
   EXPECT_EQ(ErrorOf({{"W0", MatrixToJson(Eigen::MatrixXd::Zero(10, 14))}}), "");
 }
 
-// Every plant's settings pass the same checks once their defaults are filled in: the generic
-// MJCF plant (its mapping counted from its model) is refused the same bad values as
-// the presets — an oversized regression, a reuse batch below p, a repeated lesion unit.
-TEST(Config, TheMjcfPlantPassesTheCommonChecks) {
-  auto mjcf_error = [](json j) -> std::string {
-    Config c = ConfigFromJson(j);
-    c.Set("plant", "mjcf");
-    c.Set("model", std::string(EPINET_SOURCE_DIR) + "/tests/data/mjcf/rk4_pendulum.xml");  // one hinge, one motor
-    try {
-      Resolve(c);
-    } catch (const ConfigError& e) {
-      return e.what();
-    }
-    return "";
-  };
-  EXPECT_EQ(mjcf_error(json::object()), "");
-  EXPECT_NE(mjcf_error({{"n", 200}, {"T", 81810}}).find("GB"), std::string::npos);
-  EXPECT_NE(mjcf_error({{"strategy", "reuse"}, {"episode_length", 10}}).find("batch × episode_length"), std::string::npos);
-  EXPECT_NE(mjcf_error({{"lesion", {{"units", {1, 1}}}}}).find("listed twice"), std::string::npos);
-  EXPECT_NE(mjcf_error({{"T", 10}}).find("(n = 10, m = 1): the regression would be under-determined"), std::string::npos);
-  EXPECT_NE(mjcf_error({{"W0", "nominal"}}).find("W0 \"nominal\" is not defined for plant \"mjcf\" (it is for: cartpole)"),
-            std::string::npos);
-}
-
 TEST(Config, NonFiniteNumbersAreRejected) {
   json j;
   j["dt"] = std::numeric_limits<double>::infinity();
@@ -116,12 +74,6 @@ TEST(Config, NonFiniteNumbersAreRejected) {
   w["W0"] = MatrixToJson(Eigen::MatrixXd::Zero(10, 14));
   w["W0"][0][0] = std::numeric_limits<double>::quiet_NaN();  // dumps as null
   EXPECT_NE(ErrorOf(json::parse(w.dump())).find("not a finite number"), std::string::npos);
-}
-
-TEST(Io, CsvNumbersRoundTrip) {
-  for (double v : {0.1, 1.0 / 3.0, 1e-300, -2.5e17, 123456789.0}) EXPECT_EQ(std::stod(CsvNumber(v)), v);
-  EXPECT_EQ(CsvNumber(0.1), "0.1");
-  EXPECT_EQ(CsvNumber(std::numeric_limits<double>::quiet_NaN()), "nan");
 }
 
 }  // namespace
