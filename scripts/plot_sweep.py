@@ -23,10 +23,7 @@ from collections import OrderedDict
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 
-from report_lib import FAIL_COLOR, ReportError, is_ok, read_csv, save_figure, style  # noqa: E402
-
-RUNS = "run:i,replicate:i,seed:i,status,iterations:i,W_rel_err:f,J_ratio:f,task_success:b,samples:i,p:i,T:i,regression_bytes:f"
-TIMING = "run:i,wall_s:f,learn_s:f,s_per_iteration:f,peak_rss_kb:f"
+from report_lib import FAIL_COLOR, ReportError, is_ok, read_csv, save_figure, style, table_schema  # noqa: E402
 
 
 def number(s):
@@ -46,8 +43,8 @@ def load(d):
         raise ReportError(f"{path}: cannot be read ({e})") from None
     if not isinstance(manifest, dict) or manifest.get("kind") != "sweep" or not isinstance(manifest.get("columns"), list):
         raise ReportError(f"{path}: not the manifest of an epinet sweep")
-    runs = read_csv(os.path.join(d, "runs.csv"), RUNS)
-    timing = {r["run"]: r for r in read_csv(os.path.join(d, "timing.csv"), TIMING)}
+    runs = read_csv(os.path.join(d, "runs.csv"), table_schema(manifest, path, "runs"))
+    timing = {r["run"]: r for r in read_csv(os.path.join(d, "timing.csv"), table_schema(manifest, path, "timing"))}
     for r in runs:
         t = timing.get(r["run"])
         if t is None:

@@ -31,50 +31,12 @@ from report_doc import Doc, code, link  # noqa: E402
 from report_lib import (FAIL_COLOR, ReportError, basin, fail_style, fmt_censored,  # noqa: E402
                         fmt_censored_range, fmt_failures, fmt_num, fmt_range, is_ok, panel_message,
                         plural, read_csv, save_figure, split_ok, status_grid, status_word,
-                        style, summarize_runs, STATUS_LEGEND)
+                        style, summarize_runs, table_schema, STATUS_LEGEND)
 
 PLANTS = ["pointmass", "cartpole"]
 TITLE = {"pointmass": "point mass", "cartpole": "cart-pole"}
 TIMINGS = ["before", "k1", "converged"]
 TIMING_WORDS = {"before": "before learning", "k1": "at k1 = 5", "converged": "after convergence"}
-
-# The columns report.py reads, with their types (i int, f float, b 0/1 flag, s string); the
-# C++ writes them (reproduce.cc, TableHeaders). Extra columns are allowed and kept as text.
-SCHEMAS = {
-    "convergence": "run:i,plant,backend,seed:i,k:i,W_rel_err:f,J_ratio_minus_1:f,H_eval_err:f,dH_rel:f,status",
-    "heatmap": "run:i,plant,backend,matrix,i:i,j:i,value:f",
-    "w_elements": "run:i,plant,backend,k:i,element,value:f,optimum:f",
-    "activity": "run:i,plant,backend,t:i,unit:i,x:f",
-    "trajectories": "run:i,plant,backend,controller,t:i,time:f,q1:f,q2:f",
-    "episode_length": "run:i,plant,backend,n:i,p:i,T:i,T_over_p:f,seed:i,status,W_rel_err:f,iterations:i",
-    "threshold": "run:i,plant,n:i,p:i,T:i,T_minus_p:i,status,W_rel_err:f",
-    "discount": "run:i,plant,backend,gamma:f,W_star_task_success:b,W_star_final_error:f,W_star_rho:f,"
-                "learned_status,learned_W_rel_err:f,learned_task_success:b",
-    "discount_cost": "run:i,plant,backend,gamma:f,t:i,cost:f",
-    "exploration": "run:i,plant,backend,sigma2:f,seed:i,status,W_rel_err:f,iterations:i,task_success:b",
-    "exploration_w": "run:i,plant,backend,sigma2:f,seed:i,element,value:f,optimum:f",
-    "lesion_timing": "run:i,plant,backend,timing,k:i,lesioned:b,rel_to_intact_opt:f,rel_to_lesioned_opt:f",
-    "lesion_trajectories": "run:i,plant,backend,timing,condition,t:i,time:f,q1:f,q2:f",
-    "robustness": "run:i,plant,backend,timing,percent:i,seed:i,subset:i,units,status,task_success:b,"
-                  "dare_task_success:b,W_rel_err:f",
-    "recovery": "run:i,plant,backend,timing,percent:i,seed:i,subset:i,units,status,task_success:b,"
-                "dare_task_success:b,W_rel_err:f",
-    "samples": "run:i,plant,backend,strategy,seed:i,k:i,samples:i,W_rel_err:f",
-    "anneal": "run:i,backend,seed:i,k:i,gamma:f,samples:i,W_rel_err:f,status,task_success:b",
-    "gap": "run:i,controller,plant,theta0_deg:f,success:b,max_abs_theta_deg:f,cost:f",
-    "gap_training": "run:i,controller,backend,theta0_max_deg:f,status,iterations:i,W_rel_err:f,W_rel_err_paper:f,"
-                    "task_success:b",
-    "gap_openloop": "run:i,theta0_deg:f,mujoco_deg:f,linearised_deg:f,euler_deg:f",
-    "gap_trajectories": "run:i,controller,plant,theta0_deg:f,time:f,theta_deg:f",
-    # One problem (fixed b) learned under several exploration-noise seeds: the spread of the
-    # learned policies with σ². Optional; the exploration figure uses it when present.
-    "exploration_noise": "run:i,plant,backend,sigma2:f,problem_seed:i,noise_seed:i,status,W_rel_err:f,"
-                         "iterations:i,task_success:b",
-    "exploration_noise_w": "run:i,plant,backend,sigma2:f,problem_seed:i,noise_seed:i,element,value:f,optimum:f",
-    # One row per lesion-timing run (the run's own status; lesion_timing.csv has none, and a run
-    # that fails at once has no rows there). Optional; inferred from the other CSVs without it.
-    "lesion_runs": "run:i,plant,backend,timing,status,iterations:i,task_success:b",
-}
 
 # The task check of docs/method.md §3–§4 (RunTaskCheck), re-applied to a stored trajectory where a table has
 # no task_success column: point mass within 5 % of |p_T| = 1 at the end; cart-pole |θ| ≤ 10°
@@ -107,7 +69,7 @@ def load(d):
     for name in manifest["tables"]:
         if not isinstance(name, str) or not name or "/" in name:
             raise ReportError(f"{mpath}: malformed table name {name!r}")
-        tables[name] = read_csv(os.path.join(d, name + ".csv"), SCHEMAS.get(name))
+        tables[name] = read_csv(os.path.join(d, name + ".csv"), table_schema(manifest, mpath, name))
     return manifest, tables
 
 

@@ -166,16 +166,35 @@ def _flag(s):
     return int(s)
 
 
-TYPES = {"i": _int, "f": _float, "b": _flag, "s": str}
+# Column types: those a set's manifest.json records ("schema", studies/table_schema.h) and the
+# one-letter forms of the scripts' own specs (i, f, b, s).
+TYPES = {"int": _int, "real": _float, "flag": _flag, "text": str, "i": _int, "f": _float, "b": _flag, "s": str}
 
 
 def parse_schema(spec):
-    """'plant:s,seed:i,W_rel_err:f' -> [(name, converter)]."""
+    """'plant:text,seed:int,W_rel_err:real' (or 'plant,seed:i,W_rel_err:f') -> [(name, converter)].
+    Raises KeyError for an unknown type."""
     cols = []
     for item in spec.split(","):
         name, _, t = item.partition(":")
         cols.append((name, TYPES[t or "s"]))
     return cols
+
+
+def table_schema(manifest, mpath, name):
+    """The columns of table `name` as its set's manifest records them ("schema": {TABLE:
+    "run:int,plant:text,..."}): [(name, converter)]. Raises ReportError naming the manifest when
+    there is none or it is malformed."""
+    schema = manifest.get("schema")
+    if not isinstance(schema, dict):
+        raise ReportError(f"{mpath}: malformed (no key 'schema', the columns of its tables)")
+    spec = schema.get(name)
+    if not isinstance(spec, str) or not spec:
+        raise ReportError(f"{mpath}: malformed (no schema for table {name!r})")
+    try:
+        return parse_schema(spec)
+    except KeyError as e:
+        raise ReportError(f"{mpath}: malformed schema of table {name!r} (unknown type {e.args[0]!r})") from None
 
 
 def read_csv(path, schema=None, required=True):

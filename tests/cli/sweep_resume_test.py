@@ -1,10 +1,11 @@
 #!/usr/bin/env python3
-"""Kill + resume test of `epinet sweep`: a sweep killed with SIGKILL once some runs have finished,
-then restarted with --resume, writes a runs.csv byte-identical to an uninterrupted sweep, having
-redone only the runs that were not finished (the manifest's "resumed" count). The killed run
-leaves the output directory as it was (here: absent). Resuming a finished sweep recomputes
-nothing (its rows come from the set in --out). Finished runs of another grid are not taken, from
-point files or from a finished set: changing the grid and resuming redoes everything.
+"""Kill + resume test of `epinet sweep`: a sweep killed with SIGKILL once some runs have finished
+(their records in the journal of .OUT.partial), then restarted with --resume, writes a runs.csv
+byte-identical to an uninterrupted sweep, having redone only the runs that were not finished (the
+manifest's "resumed" count). The killed run leaves the output directory as it was (here: absent),
+and a rerun without --resume over it is refused. Resuming a finished sweep recomputes nothing
+(its rows come from the set in --out). Finished runs of another grid are not taken, from an
+unfinished run or from a finished set: changing the grid and resuming redoes everything.
 
 Usage: sweep_resume_test.py EPINET [SEED]
 """
@@ -20,6 +21,15 @@ import time
 
 GRID = {"base": {"plant": "pointmass", "max_iter": 12}, "T_per_p": 2, "seeds": 3, "seed": 11,
         "axes": [{"n": [10, 12, 14]}]}
+
+
+def records(journal):
+    """The finished runs in a journal (its whole lines)."""
+    try:
+        with open(journal, "rb") as f:
+            return f.read().count(b"\n")
+    except OSError:
+        return 0
 
 
 def main():
@@ -50,17 +60,17 @@ def main():
         rss = [line.split(",")[-1] for line in open(os.path.join(iso, "timing.csv")).read().split("\n")[1:] if line]
         if len(rss) != total or not all(v.isdigit() and int(v) > 1000 for v in rss):
             failures.append(f"--isolate: peak_rss_kb column {rss}")
-        points = os.path.join(work, ".out.sweep-points")
+        partial = os.path.join(work, ".out.partial")
+        journal = os.path.join(partial, "journal.jsonl")
         out = os.path.join(work, "out")
         for trial in range(2):
             shutil.rmtree(out, ignore_errors=True)
-            shutil.rmtree(points, ignore_errors=True)
+            shutil.rmtree(partial, ignore_errors=True)
             p = subprocess.Popen(common + ["--out", out], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
             want = rng.randint(1, total - 2)
             t0 = time.monotonic()
             while time.monotonic() - t0 < 60 and p.poll() is None:
-                done = [n for n in os.listdir(points) if n.endswith(".point")] if os.path.isdir(points) else []
-                if len(done) >= want:
+                if records(journal) >= want:
                     break
                 time.sleep(0.005)
             if p.poll() is not None:
@@ -68,9 +78,13 @@ def main():
                 continue
             p.send_signal(signal.SIGKILL)
             p.wait()
-            done = len([n for n in os.listdir(points) if n.endswith(".point")])
+            done = records(journal)
             if os.path.exists(out):
                 failures.append(f"trial {trial}: the killed sweep left {out} behind")
+            r = subprocess.run(common + ["--out", out], capture_output=True, text=True)
+            if r.returncode != 2 or "--resume" not in r.stderr or records(journal) != done:
+                failures.append(f"trial {trial}: a rerun without --resume over the unfinished sweep: exit "
+                                f"{r.returncode}, {r.stderr.strip()!r}")
             r = subprocess.run(common + ["--out", out, "--resume"], capture_output=True, text=True)
             if r.returncode != 0:
                 failures.append(f"trial {trial}: --resume exited {r.returncode}: {r.stderr.strip()}")
@@ -81,8 +95,8 @@ def main():
                 failures.append(f"trial {trial}: runs.csv after kill + resume differs from the uninterrupted run")
             if resumed != done or not 0 < resumed < total:
                 failures.append(f"trial {trial}: {resumed} runs resumed, {done} were finished when killed (of {total})")
-            if os.path.exists(points):
-                failures.append(f"trial {trial}: the points area was not removed after the set was committed")
+            if os.path.exists(partial):
+                failures.append(f"trial {trial}: {partial} was not removed after the set was committed")
             print(f"trial {trial}: killed after {done}/{total} runs; --resume redid {total - resumed}; runs.csv identical")
 
         # --resume on the finished set: nothing recomputed, the same runs.csv (and timing.csv: the
@@ -94,10 +108,9 @@ def main():
                 or open(os.path.join(out, "timing.csv"), "rb").read() != timing):
             failures.append(f"--resume of a finished set: exit {r.returncode}, {m['resumed']} of {total} taken")
 
-        # Points of another grid (max_iter changed) are not reused.
+        # Finished runs of another grid (max_iter changed) are not reused.
         shutil.rmtree(out, ignore_errors=True)
         subprocess.run(common + ["--out", out, "--shard", "1/1"], check=True)
-        os.makedirs(points, exist_ok=True)
         other = dict(GRID, base={"plant": "pointmass", "max_iter": 13})
         with open(grid, "w") as f:
             json.dump(other, f)
@@ -110,7 +123,7 @@ def main():
         p = subprocess.Popen(common + ["--out", out, "--force"], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
         t0 = time.monotonic()
         while p.poll() is None and time.monotonic() - t0 < 60:
-            if os.path.isdir(points) and len([n for n in os.listdir(points) if n.endswith(".point")]) >= 2:
+            if records(journal) >= 2:
                 break
             time.sleep(0.005)
         p.send_signal(signal.SIGKILL)
@@ -118,14 +131,14 @@ def main():
         with open(grid, "w") as f:
             json.dump(GRID, f)
         # The set in --out is still the finished one of GRID (the --force run was killed before
-        # it replaced it): its rows are taken, the other grid's point files rejected.
+        # it replaced it): its rows are taken, the other grid's unfinished records rejected.
         subprocess.run(common + ["--out", out, "--resume"], check=True)
         m = json.load(open(os.path.join(out, "manifest.json")))
         if m["resumed"] != total or m["resume_rejected"] < 2:
-            failures.append(f"runs of another grid's points: {m['resumed']} taken (want {total}, from the finished set), "
+            failures.append(f"runs of another grid's unfinished run: {m['resumed']} taken (want {total}, from the finished set), "
                             f"{m['resume_rejected']} rejected by --resume")
         if open(os.path.join(out, "runs.csv"), "rb").read() != ref_csv:
-            failures.append("runs.csv after resuming over another grid's points differs")
+            failures.append("runs.csv after resuming over another grid's unfinished run differs")
         # A finished set of another grid is not taken either: everything is redone.
         with open(grid, "w") as f:
             json.dump(other, f)

@@ -1,18 +1,15 @@
-// Atomic writes and whole output sets (core/io.h, core/output_set.h).
+// Atomic writes, JSON reading and strict parsing (core/io.h, core/strict.h).
 #include <gtest/gtest.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
-#include <atomic>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
-#include <thread>
 #include <vector>
 
 #include "epinet/core/error.h"
 #include "epinet/core/io.h"
-#include "epinet/core/output_set.h"
 #include "epinet/core/strict.h"
 
 namespace epinet {
@@ -83,73 +80,6 @@ TEST_F(IoTest, ReadJsonFileNamesTheKeyOfAnOverflowAndTheLineOfASyntaxError) {
   } catch (const ConfigError& e) {
     EXPECT_NE(std::string(e.what()).find(f.string() + ":2:"), std::string::npos) << e.what();
   }
-}
-
-TEST_F(IoTest, OutputSetReplacesTheOldSetWholeAndOnlyAtCommit) {
-  const fs::path out = dir_ / "out";
-  fs::create_directories(out);
-  WriteFileAtomic((out / "old.txt").string(), "old\n");
-  {
-    OutputSet set(out.string(), "--out");
-    WriteFileAtomic(set.staging() + "/new.txt", "new\n");
-    EXPECT_TRUE(fs::exists(out / "old.txt"));  // nothing visible before the commit
-    EXPECT_FALSE(fs::exists(out / "new.txt"));
-    // A second run into the same output refuses while the first holds the lock.
-    EXPECT_THROW(OutputSet(out.string(), "--out"), ConfigError);
-    set.Commit();
-  }
-  EXPECT_FALSE(fs::exists(out / "old.txt"));
-  EXPECT_EQ(Slurp(out / "new.txt"), "new\n");
-  EXPECT_EQ(std::distance(fs::directory_iterator(dir_), fs::directory_iterator()), 1);  // no staging, no lock
-  {
-    OutputSet abandoned(out.string(), "--out");
-    WriteFileAtomic(abandoned.staging() + "/half.txt", "x");
-  }  // no Commit: the old set stays, the staging directory goes
-  EXPECT_EQ(Slurp(out / "new.txt"), "new\n");
-  EXPECT_FALSE(fs::exists(out / "half.txt"));
-  EXPECT_EQ(std::distance(fs::directory_iterator(dir_), fs::directory_iterator()), 1);
-}
-
-// Runs started at once into sibling outputs under a missing parent (the shards of a job array)
-// all create it, or find it created by another: every one of them commits.
-TEST_F(IoTest, OutputSetsCreateASharedMissingParentConcurrently) {
-  constexpr int kRuns = 8;
-  for (int round = 0; round < 20; ++round) {
-    const fs::path parent = dir_ / ("r" + std::to_string(round)) / "shards";
-    std::atomic<int> ready{0};
-    std::vector<std::string> errors(kRuns);
-    std::vector<std::thread> runs;
-    for (int k = 0; k < kRuns; ++k)
-      runs.emplace_back([&, k] {
-        ++ready;
-        while (ready < kRuns) std::this_thread::yield();
-        try {
-          OutputSet set((parent / std::to_string(k)).string(), "--out");
-          WriteFileAtomic(set.staging() + "/x.txt", std::to_string(k));
-          set.Commit();
-        } catch (const std::exception& e) {
-          errors[k] = e.what();
-        }
-      });
-    for (auto& t : runs) t.join();
-    for (int k = 0; k < kRuns; ++k) {
-      EXPECT_EQ(errors[k], "") << "round " << round << ", run " << k;
-      EXPECT_EQ(Slurp(parent / std::to_string(k) / "x.txt"), std::to_string(k));
-    }
-  }
-}
-
-TEST_F(IoTest, OutputSetRefusesSymlinksFilesAndRemovesTheParentsItCreated) {
-  fs::create_directories(dir_ / "real");
-  fs::create_symlink(dir_ / "real", dir_ / "link");
-  EXPECT_THROW(OutputSet((dir_ / "link").string(), "--out"), ConfigError);
-  WriteFileAtomic((dir_ / "file").string(), "x");
-  EXPECT_THROW(OutputSet((dir_ / "file").string(), "--out"), ConfigError);
-  EXPECT_THROW(OutputSet("", "--out"), ConfigError);
-  EXPECT_THROW(OutputFile((dir_ / "link").string(), "--out"), ConfigError);
-  EXPECT_THROW(OutputFile("/dev/null", "--out"), ConfigError);
-  { OutputSet unused((dir_ / "a" / "b" / "c").string(), "--out"); }
-  EXPECT_FALSE(fs::exists(dir_ / "a"));
 }
 
 TEST(StrictTest, IntegersRealsListsAndShards) {

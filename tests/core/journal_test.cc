@@ -35,13 +35,6 @@ class JournalTest : public ::testing::Test {
   std::string path_;
 };
 
-TEST(ContentHash, IsFnv1a64) {
-  // Published FNV-1a 64 test vectors.
-  EXPECT_EQ(ContentHash(""), "cbf29ce484222325");
-  EXPECT_EQ(ContentHash("a"), "af63dc4c8601ec8c");
-  EXPECT_EQ(ContentHash("foobar"), "85944171f73967e8");
-}
-
 TEST_F(JournalTest, RecordsSurviveReopening) {
   {
     Journal j(path_, "fp1");

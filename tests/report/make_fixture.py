@@ -1,8 +1,8 @@
 #!/usr/bin/python3
-"""A small synthetic `epinet reproduce` directory for the report tests: every table of the
-C++ schema (reproduce.cc, TableHeaders), a few rows each, with failed runs of every status
-(fell, diverged, max_iter, rank_deficient) and a basin that reaches the end of its grid, so
-the report's honesty logic is exercised. Deterministic; a few hundred kB at most.
+"""A small synthetic `epinet reproduce` directory for the report tests: every table the program
+writes (schema.json, the schemas of studies/table_schema.cc), a few rows each, with failed runs
+of every status (fell, diverged, max_iter, rank_deficient) and a basin that reaches the end of
+its grid, so the report's honesty logic is exercised. Deterministic; a few hundred kB at most.
 
 Usage: make_fixture.py DIR [--noise] [--no-version]
   --noise       also write the one-problem exploration tables (exploration_noise*.csv)
@@ -13,32 +13,20 @@ import math
 import os
 import sys
 
-HEADERS = {
-    "convergence": "plant,backend,seed,k,W_rel_err,J_ratio_minus_1,H_eval_err,dH_rel,status",
-    "heatmap": "plant,backend,matrix,i,j,value",
-    "w_elements": "plant,backend,k,element,value,optimum",
-    "activity": "plant,backend,t,unit,x",
-    "trajectories": "plant,backend,controller,t,time,q1,q2",
-    "episode_length": "plant,backend,n,p,T,T_over_p,seed,status,W_rel_err,iterations",
-    "threshold": "plant,n,p,T,T_minus_p,status,W_rel_err",
-    "discount": "plant,backend,gamma,W_star_task_success,W_star_final_error,W_star_rho,learned_status,"
-                "learned_W_rel_err,learned_task_success",
-    "discount_cost": "plant,backend,gamma,t,cost",
-    "exploration": "plant,backend,sigma2,seed,status,W_rel_err,iterations,task_success",
-    "exploration_w": "plant,backend,sigma2,seed,element,value,optimum",
-    "lesion_timing": "plant,backend,timing,k,lesioned,rel_to_intact_opt,rel_to_lesioned_opt",
-    "lesion_trajectories": "plant,backend,timing,condition,t,time,q1,q2",
-    "robustness": "plant,backend,timing,percent,seed,subset,units,status,task_success,dare_task_success,W_rel_err",
-    "recovery": "plant,backend,timing,percent,seed,subset,units,status,task_success,dare_task_success,W_rel_err",
-    "samples": "plant,backend,strategy,seed,k,samples,W_rel_err",
-    "anneal": "backend,seed,k,gamma,samples,W_rel_err,status,task_success",
-    "gap": "controller,plant,theta0_deg,success,max_abs_theta_deg,cost",
-    "gap_training": "controller,backend,theta0_max_deg,status,iterations,W_rel_err,W_rel_err_paper,task_success",
-    "gap_openloop": "theta0_deg,mujoco_deg,linearised_deg,euler_deg",
-    "gap_trajectories": "controller,plant,theta0_deg,time,theta_deg",
-    "exploration_noise": "plant,backend,sigma2,problem_seed,noise_seed,status,W_rel_err,iterations,task_success",
-    "exploration_noise_w": "plant,backend,sigma2,problem_seed,noise_seed,element,value,optimum",
-}
+HERE = os.path.dirname(os.path.abspath(__file__))
+# The schema of every table the program writes, as its manifests record it ("schema"; ctest
+# test_table_schema checks this file against studies/table_schema.cc), and two tables of the
+# report's own that no command writes yet: one problem learned under several noise seeds.
+with open(os.path.join(HERE, "schema.json"), encoding="utf-8") as _f:
+    SCHEMA = json.load(_f)
+SCHEMA.update({
+    "exploration_noise": "run:int,plant:text,backend:text,sigma2:real,problem_seed:int,noise_seed:int,status:text,"
+                         "W_rel_err:real,iterations:int,task_success:flag",
+    "exploration_noise_w": "run:int,plant:text,backend:text,sigma2:real,problem_seed:int,noise_seed:int,element:text,"
+                           "value:real,optimum:real",
+})
+# CSV headers without the leading run id.
+HEADERS = {k: ",".join(c.partition(":")[0] for c in v.split(",")[1:]) for k, v in SCHEMA.items()}
 PLANTS = ["pointmass", "cartpole"]
 BACKENDS = ["linear", "mujoco"]
 NINE = ["W0_0", "W0_2", "W0_4", "W1_0", "W1_2", "W1_4", "W2_0", "W2_2", "W2_4"]
@@ -230,7 +218,7 @@ def make(d, noise=False, version=True):
         written.append(name)
     manifest = {"quick": True, "backends": BACKENDS, "experiments": sorted(written), "shard_index": 0,
                 "shard_count": 1, "runs_total": 97, "runs_in_shard": 97, "tables": written,
-                "mujoco_warnings": 3, "wall_s": 1.5}
+                "schema": {name: SCHEMA[name] for name in written}, "mujoco_warnings": 3, "wall_s": 1.5}
     if version:
         manifest["version"] = "0.0-fixture"
         manifest["git_commit"] = "0123456789abcdef0123456789abcdef01234567"

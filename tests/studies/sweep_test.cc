@@ -14,6 +14,7 @@
 #include "epinet/core/error.h"
 #include "epinet/core/io.h"
 #include "epinet/studies/reproduce.h"
+#include "epinet/studies/runner.h"
 #include "epinet/studies/sweep.h"
 #include "support/process.h"
 
@@ -229,8 +230,7 @@ TEST_F(SweepRuns, RunEqualsEpinetLearn) {
   }
 }
 
-// --keep-runs: each run's learn output, the same run as its runs.csv row; the points area it was
-// built in is gone once the set is assembled.
+// --keep-runs: each run's learn output, the same run as its runs.csv row.
 TEST_F(SweepRuns, KeepRunsWritesEachLearnOutput) {
   const SweepPlan plan = PlanSweep(json::parse(R"({"base": {"max_iter": 20}, "T_per_p": 2, "axes": [{"n": [2, 3]}]})"), "g");
   SweepOptions o;
@@ -251,7 +251,73 @@ TEST_F(SweepRuns, KeepRunsWritesEachLearnOutput) {
               std::string::npos)
         << csv;
   }
-  EXPECT_FALSE(fs::exists(SweepPointsDir(o.out) + "/runs"));
+}
+
+// A sweep started again over its own staging directory (a killed one, resumed) takes every
+// journaled run: the same rows, timing.csv included (taken over, not measured again).
+TEST_F(SweepRuns, SecondRunOverTheSameStagingTakesTheJournaledRuns) {
+  const SweepPlan plan = Plan();
+  Run(plan, "r", 2);
+  const std::string runs = Slurp(dir_ / "r/runs.csv"), timing = Slurp(dir_ / "r/timing.csv");
+  const SweepOutcome again = Run(plan, "r", 2);
+  EXPECT_EQ(again.resumed, plan.runs.size());
+  EXPECT_EQ(Slurp(dir_ / "r/runs.csv"), runs);
+  EXPECT_EQ(Slurp(dir_ / "r/timing.csv"), timing);
+}
+
+// A record of a run that lacks one of its two rows (verified otherwise: checksum, fingerprint,
+// schema) is not taken: the run is computed again.
+TEST_F(SweepRuns, RecordWithoutItsTimingRowIsRedone) {
+  const SweepPlan plan = Plan();
+  Run(plan, "whole", 1);
+  std::istringstream csv(Slurp(dir_ / "whole/runs.csv"));
+  std::string line;
+  std::getline(csv, line);
+  std::getline(csv, line);  // run 0
+  fs::create_directories(dir_ / "cut");
+  std::ofstream(dir_ / "cut/journal.jsonl")
+      << Journal::RecordLine("run 0", SweepJournalFingerprint(plan),
+                             RunRecord("sweep", {{"runs", {line.substr(line.find(',') + 1)}}}));
+  const SweepOutcome cut = Run(plan, "cut", 1);
+  EXPECT_EQ(cut.resumed, 0u);
+  EXPECT_EQ(Slurp(dir_ / "cut/runs.csv"), Slurp(dir_ / "whole/runs.csv"));
+}
+
+class SweepResume : public SweepRuns {
+ protected:
+  // A sweep into a fresh staging directory that, with `resume`, may take the finished set in
+  // dir/finished (shard 1/1 of the plan).
+  SweepOutcome Resume(const SweepPlan& plan, int shard, int shards) {
+    SweepOptions o;
+    o.out = (dir_ / "finished").string();
+    o.staging = (dir_ / ("staging" + std::to_string(++n_))).string();
+    o.shard_index = shard;
+    o.shard_count = shards;
+    o.resume = true;
+    o.progress = false;
+    return RunSweep(plan, o);
+  }
+  int n_ = 0;
+};
+
+TEST_F(SweepResume, FinishedSetOfTheSameGridBuildAndShardIsTaken) {
+  const SweepPlan plan = Plan();
+  Run(plan, "finished", 2);
+  EXPECT_EQ(Resume(plan, 0, 1).resumed, plan.runs.size());
+}
+
+TEST_F(SweepResume, FinishedSetOfAnotherShardIsNotTaken) {
+  const SweepPlan plan = Plan();
+  Run(plan, "finished", 2);
+  EXPECT_EQ(Resume(plan, 0, 2).resumed, 0u);
+}
+
+TEST_F(SweepResume, FinishedSetOfAnotherGridIsNotTaken) {
+  const SweepPlan plan = Plan();
+  json other = plan.grid;
+  other["seed"] = 4;
+  Run(PlanSweep(other, "g"), "finished", 2);
+  EXPECT_EQ(Resume(plan, 0, 1).resumed, 0u);
 }
 
 }  // namespace

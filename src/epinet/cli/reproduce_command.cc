@@ -15,7 +15,9 @@
 #include "epinet/core/output_set.h"
 #include "epinet/core/strict.h"
 #include "epinet/jobs/learn_job.h"
+#include "epinet/studies/output_tables.h"
 #include "epinet/studies/reproduce.h"
+#include "epinet/studies/runner.h"
 #include "epinet/studies/sweep.h"
 
 #ifdef EPINET_WITH_RENDER
@@ -112,32 +114,26 @@ int DoReproduce(const ReproduceFlags& f) {
   // directory, .OUT.partial, and moved into place at the end: the directory holds the old set or
   // the new one. The staging directory outlives a kill, and --resume continues from its journal
   // (docs/journal.md). All of this is checked, and the lock taken, before any run starts.
-  OutputSetOptions so;
-  so.resumable = true;
-  so.resume = f.resume;
-  so.force = f.force;
-  so.marker = "manifest.json";
-  so.resume_keeps = {"journal.jsonl"};
-  OutputSet set(f.out, "--out", so);
+  OutputSet set(f.out, "--out", StudySetOptions(f.resume, f.force));
   if (set.target_holds_set()) {
-    json m;
-    try {
-      m = ReadJsonFile(set.target() + "/manifest.json");
-    } catch (const std::exception&) {
-    }
-    if (!m.is_object() || !m.contains("runs_total") || !m.contains("experiments") || m.contains("command"))
-      throw ConfigError("--out " + f.out + " holds no epinet reproduce set (its manifest.json is not one); refusing to " +
-                        (f.resume ? "resume" : "replace") + " it");
-    if (f.resume) o.journal_imports.push_back(set.target() + "/journal.jsonl");
+    CheckSetKind(set.target(), "reproduce", f.out, f.resume);
+    if (f.resume) o.journal_imports.push_back(set.target() + "/" + kJournalFile);
   }
   o.out = set.staging();
   const auto t0 = std::chrono::steady_clock::now();
-  const ReproduceStats stats = RunReproduce(o);
-  const int n = stats.runs;
-  const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  ReproduceStats stats;
+  double s = 0;
+  try {
+    stats = RunReproduce(o);
+    s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 #ifdef EPINET_WITH_RENDER
-  if (f.video) RenderVideos(o.out, o.quick, f.quiet);
+    if (f.video) RenderVideos(o.out, o.quick, f.quiet);
 #endif
+  } catch (const std::exception&) {
+    set.KeepPartial();  // what finished is resumed by the next run (--resume)
+    throw;
+  }
+  const int n = stats.runs;
   const bool report = o.shard_count == 1 && !f.no_report;
   const std::string report_error = report ? MakeReport(o.out) : "";
   set.Commit();  // the CSVs stand without the report

@@ -9,6 +9,7 @@
 #include "epinet/core/output_set.h"
 #include "epinet/core/strict.h"
 #include "epinet/core/subprocess.h"
+#include "epinet/studies/output_tables.h"
 #include "epinet/studies/sweep.h"
 
 namespace epinet {
@@ -91,15 +92,15 @@ int DoSweep(const SweepFlags& f) {
     return 0;
   }
   if (f.slurm) return DoSlurm(f, plan, plan.grid.dump(2) + "\n");
-  // A directory that holds a sweep (its manifest.json) is continued (--resume) or replaced
-  // (--force), never replaced silently; any other non-empty directory is refused.
-  OutputSetOptions so;
-  so.marker = "manifest.json";
-  so.resume = f.resume;
-  so.force = f.force;
-  OutputSet set(f.out, "--out", so);
+  // The set is built in .OUT.partial, which outlives a kill (and a failed run) and which
+  // --resume continues from its journal (docs/journal.md). A directory that holds a sweep (its
+  // manifest.json) is continued (--resume) or replaced (--force), never replaced silently; one
+  // that holds another command's set, or any other non-empty directory, is refused.
+  OutputSet set(f.out, "--out", StudySetOptions(f.resume, f.force, f.keep_runs ? std::vector<std::string>{"runs"}
+                                                                                 : std::vector<std::string>{}));
+  if (set.target_holds_set()) CheckSetKind(set.target(), "sweep", f.out, f.resume);
   SweepOptions o;
-  o.out = f.out;
+  o.out = set.target();
   o.staging = set.staging();
   o.jobs = f.jobs;
   o.shard_index = k - 1;
@@ -108,13 +109,17 @@ int DoSweep(const SweepFlags& f) {
   o.keep_runs = f.keep_runs;
   o.isolate = f.isolate;
   o.progress = !f.quiet;
-  const SweepOutcome r = RunSweep(plan, o);
   const bool whole = n == 1;
-  if (whole) WriteSweepSummary(o.staging);
+  SweepOutcome r;
+  try {
+    r = RunSweep(plan, o);
+    if (whole) WriteSweepSummary(o.staging);
+  } catch (const std::exception&) {
+    set.KeepPartial();  // the finished runs are resumed by the next run (--resume)
+    throw;
+  }
   const std::string plot_error = whole && !f.no_plot ? MakeSweepFigures(o.staging) : "";
   set.Commit();
-  std::error_code ec;
-  fs::remove_all(SweepPointsDir(f.out), ec);  // the set is in place: the finished points are no longer needed
   if (!plot_error.empty())
     throw std::runtime_error("the figure step failed: " + plot_error + " (the CSVs are in " + f.out + "/)");
   if (f.quiet) return 0;

@@ -31,7 +31,7 @@ add_custom_target(epinet_git_commit
   BYPRODUCTS ${PROJECT_BINARY_DIR}/generated/epinet/core/git_commit.h
   COMMENT "Recording the git commit" VERBATIM)
 epinet_add_layer(core
-  SOURCES closed_loop.cc format.cc io.cc journal.cc kinds.cc output_set.cc paths.cc progress.cc strict.cc subprocess.cc version.cc
+  SOURCES closed_loop.cc format.cc hash.cc io.cc journal.cc kinds.cc output_set.cc paths.cc progress.cc strict.cc subprocess.cc version.cc
   DEPS Eigen3::Eigen nlohmann_json::nlohmann_json ${CMAKE_DL_LIBS})
 add_dependencies(epinet_core epinet_git_commit)
 # One Eigen memory layout for the library and everything that links it (an installed epinet

@@ -5,7 +5,6 @@
 #include <unistd.h>
 
 #include <cerrno>
-#include <cstdint>
 #include <cstring>
 #include <fstream>
 #include <sstream>
@@ -14,18 +13,6 @@
 #include "epinet/core/io.h"
 
 namespace epinet {
-
-std::string ContentHash(std::string_view bytes) {
-  std::uint64_t h = 14695981039346656037ull;
-  for (unsigned char c : bytes) {
-    h ^= c;
-    h *= 1099511628211ull;
-  }
-  static const char* digits = "0123456789abcdef";
-  std::string s(16, '0');
-  for (int i = 15; i >= 0; --i, h >>= 4) s[static_cast<size_t>(i)] = digits[h & 15];
-  return s;
-}
 
 std::string Journal::RecordLine(const std::string& key, const std::string& fingerprint, const nlohmann::json& value) {
   const nlohmann::json record = {{"key", key}, {"fingerprint", fingerprint}, {"value", value}};

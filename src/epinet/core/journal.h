@@ -19,11 +19,9 @@
 
 #include <nlohmann/json.hpp>
 
-namespace epinet {
+#include "epinet/core/hash.h"
 
-// 16 lower-case hex digits of the 64-bit FNV-1a hash of `bytes` (corruption detection, not a
-// cryptographic hash).
-std::string ContentHash(std::string_view bytes);
+namespace epinet {
 
 class Journal {
  public:

@@ -129,7 +129,7 @@ OutputLock::~OutputLock() { Release(false); }
 }  // namespace detail
 
 OutputSet::OutputSet(const std::string& dir, const std::string& what, const OutputSetOptions& options)
-    : lock_(dir, what, /*want_directory=*/true) {
+    : lock_(dir, what, /*want_directory=*/true), resumable_(options.resumable) {
   // We hold the lock: staging or aside directories of this name are left over from killed runs.
   const std::string prefix_staging = "." + lock_.name() + ".staging.", prefix_old = "." + lock_.name() + ".old.";
   const std::string partial = lock_.parent() + "/." + lock_.name() + ".partial";
@@ -157,16 +157,16 @@ OutputSet::OutputSet(const std::string& dir, const std::string& what, const Outp
     if (n.rfind(prefix_staging, 0) == 0 || n.rfind(prefix_old, 0) == 0) RemoveTree(e.path().string());
   }
   if (options.resumable && options.resume && partial_exists) {
-    // Only the named files (the journal) are carried over: anything else in it (a table of an
-    // earlier plan, a figure, or the old set itself if a kill fell inside Commit) is removed, so
-    // the committed set holds exactly what this run writes.
+    // Only the named files and directories (the journal, a sweep's kept runs) are carried over:
+    // anything else in it (a table of an earlier plan, a figure, or the old set itself if a kill
+    // fell inside Commit) is removed, so the committed set holds exactly what this run writes.
     staging_ = partial;
     adopted_partial_ = true;
     std::vector<std::string> drop;
     for (const auto& e : fs::directory_iterator(staging_, ec)) {
       const std::string n = e.path().filename().string();
       if (std::find(options.resume_keeps.begin(), options.resume_keeps.end(), n) == options.resume_keeps.end() ||
-          !e.is_regular_file(ec) || e.is_symlink(ec))
+          e.is_symlink(ec) || !(e.is_regular_file(ec) || e.is_directory(ec)))
         drop.push_back(e.path().string());
     }
     for (const std::string& d : drop) RemoveTree(d);
@@ -181,7 +181,7 @@ OutputSet::OutputSet(const std::string& dir, const std::string& what, const Outp
 }
 
 OutputSet::~OutputSet() {
-  if (!committed_) RemoveTree(staging_);
+  if (!committed_ && !(resumable_ && keep_partial_)) RemoveTree(staging_);
 }
 
 void OutputSet::Commit() {

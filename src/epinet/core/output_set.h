@@ -16,9 +16,10 @@
 // creating the lock file, before any compute. Parents that had to be created are removed
 // again if the run ends without committing.
 //
-// A resumable set (OutputSetOptions::resumable: `reproduce`) stages in `.NAME.partial` instead,
-// a name without the process id that outlives a kill, so that a later run with `resume` adopts
-// the finished part (its journal, docs/journal.md) instead of removing it. Such a command also
+// A resumable set (OutputSetOptions::resumable: `reproduce`, `sweep`) stages in `.NAME.partial`
+// instead, a name without the process id that outlives a kill (and, with KeepPartial(), a
+// failed run), so that a later run with `resume` adopts the finished part (its journal,
+// docs/journal.md) instead of removing it. Such a command also
 // names a marker file of its sets (`manifest.json`): an existing non-empty DIR without it is
 // refused (it is not a set of this command and would be deleted by the swap), and a DIR that
 // holds a set, or a `.NAME.partial` beside it, is refused unless the run resumes or forces.
@@ -58,7 +59,7 @@ struct OutputSetOptions {
   bool force = false;      // an existing set is replaced, an existing .NAME.partial discarded
   std::string marker;      // the file every set of this command holds; empty: no reuse checks
   bool replace = false;    // a set of this command (its marker) is replaced without --resume/--force
-  std::vector<std::string> resume_keeps;  // files of an adopted .NAME.partial kept (the rest is removed)
+  std::vector<std::string> resume_keeps;  // files and directories of an adopted .NAME.partial kept (the rest is removed)
 };
 
 // The options of a command whose reruns replace its own set, marked by `marker`.
@@ -87,11 +88,15 @@ class OutputSet {
   bool adopted_partial() const { return adopted_partial_; }
   // Moves the set into place and releases the lock.  @throws std::runtime_error.
   void Commit();
+  // A resumable set's .NAME.partial outlives this object when it is not committed (a run
+  // failed: what it finished is resumed by the next run); DIR is untouched.
+  void KeepPartial() { keep_partial_ = true; }
 
  private:
   detail::OutputLock lock_;
   std::string staging_;
-  bool committed_ = false, target_holds_set_ = false, adopted_partial_ = false;
+  bool committed_ = false, target_holds_set_ = false, adopted_partial_ = false, resumable_ = false,
+       keep_partial_ = false;
 };
 
 // A single output file (an MP4, a JSON): checked and locked as above; the file itself is

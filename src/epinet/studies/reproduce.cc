@@ -23,7 +23,7 @@
 #include "epinet/learning/quadratic_features.h"
 #include "epinet/backends/factory.h"
 #include "epinet/studies/beyond_paper.h"
-#include "epinet/studies/run_pool.h"
+#include "epinet/studies/runner.h"
 #include "epinet/setup/settings.h"
 #include "epinet/core/io.h"
 #include "epinet/core/journal.h"
@@ -338,34 +338,6 @@ const std::vector<std::string>& ExperimentNames() {
   return names;
 }
 
-const std::map<std::string, std::string>& TableHeaders() {
-  static const std::map<std::string, std::string> h = {
-      {"convergence", "plant,backend,seed,k,W_rel_err,J_ratio_minus_1,H_eval_err,dH_rel,status"},
-      {"heatmap", "plant,backend,matrix,i,j,value"},
-      {"w_elements", "plant,backend,k,element,value,optimum"},
-      {"activity", "plant,backend,t,unit,x"},
-      {"trajectories", "plant,backend,controller,t,time,q1,q2"},
-      {"episode_length", "plant,backend,n,p,T,T_over_p,seed,status,W_rel_err,iterations"},
-      {"threshold", "plant,n,p,T,T_minus_p,status,W_rel_err"},
-      {"discount", "plant,backend,gamma,W_star_task_success,W_star_final_error,W_star_rho,learned_status,"
-                   "learned_W_rel_err,learned_task_success"},
-      {"discount_cost", "plant,backend,gamma,t,cost"},
-      {"exploration", "plant,backend,sigma2,seed,status,W_rel_err,iterations,task_success"},
-      {"exploration_w", "plant,backend,sigma2,seed,element,value,optimum"},
-      {"lesion_timing", "plant,backend,timing,k,lesioned,rel_to_intact_opt,rel_to_lesioned_opt"},
-      {"lesion_trajectories", "plant,backend,timing,condition,t,time,q1,q2"},
-      {"robustness", "plant,backend,timing,percent,seed,subset,units,status,task_success,dare_task_success,W_rel_err"},
-      {"recovery", "plant,backend,timing,percent,seed,subset,units,status,task_success,dare_task_success,W_rel_err"},
-      {"samples", "plant,backend,strategy,seed,k,samples,W_rel_err"},
-      {"anneal", "backend,seed,k,gamma,samples,W_rel_err,status,task_success"},
-      {"gap", "controller,plant,theta0_deg,success,max_abs_theta_deg,cost"},
-      {"gap_training", "controller,backend,theta0_max_deg,status,iterations,W_rel_err,W_rel_err_paper,task_success"},
-      {"gap_openloop", "theta0_deg,mujoco_deg,linearised_deg,euler_deg"},
-      {"gap_trajectories", "controller,plant,theta0_deg,time,theta_deg"},
-  };
-  return h;
-}
-
 std::vector<ExperimentRun> PlanRuns(const ReproduceOptions& opt) {
   for (const auto& name : opt.only)
     if (std::find(ExperimentNames().begin(), ExperimentNames().end(), name) == ExperimentNames().end())
@@ -435,94 +407,27 @@ std::vector<ExperimentRun> PlanRuns(const ReproduceOptions& opt) {
   return runs;
 }
 
-namespace {
-
-// The CSV text of every table with rows among the runs `which` (run i's rows under id i).
-std::map<std::string, std::string> TableTexts(const std::vector<TableRows>& results, const std::vector<size_t>& which) {
-  std::map<std::string, std::ostringstream> tables;
-  for (size_t i : which)
-    for (const auto& [table, rows] : results[i])
-      for (const auto& row : rows) tables[table] << i << ',' << row << '\n';
-  std::map<std::string, std::string> text;
-  for (auto& [table, body] : tables) text[table] = body.str();
-  return text;
-}
-
-void WriteTableFile(const std::string& dir, const std::string& table, const std::string& body) {
-  WriteFileAtomic(dir + "/" + table + ".csv", "run," + TableHeaders().at(table) + "\n" + body);
-}
-
-// The journal record of a run and back (docs/journal.md). A record that does not have this
-// form is treated as missing: its run is computed again.
-nlohmann::json RunRecord(const std::string& experiment, const TableRows& rows) {
-  nlohmann::json tables = nlohmann::json::object();
-  for (const auto& [table, r] : rows) tables[table] = r;
-  return {{"experiment", experiment}, {"tables", tables}};
-}
-bool FromRecord(const nlohmann::json& v, const std::string& experiment, TableRows& out) {
-  if (!v.is_object() || v.value("experiment", "") != experiment || !v.contains("tables") || !v["tables"].is_object())
-    return false;
-  TableRows t;
-  for (const auto& [table, rows] : v["tables"].items()) {
-    if (!TableHeaders().count(table) || !rows.is_array()) return false;
-    std::vector<std::string>& dst = t[table];
-    const size_t commas = static_cast<size_t>(std::count(TableHeaders().at(table).begin(), TableHeaders().at(table).end(), ','));
-    for (const auto& r : rows) {
-      if (!r.is_string()) return false;
-      const std::string& line = r.get_ref<const std::string&>();
-      if (line.find('\n') != std::string::npos || static_cast<size_t>(std::count(line.begin(), line.end(), ',')) != commas)
-        return false;
-      dst.push_back(line);
-    }
-  }
-  out = std::move(t);
-  return true;
-}
-
-}  // namespace
-
 std::string ReproduceJournalFingerprint() { return ContentHash("epinet reproduce journal 1|" + version() + "|" + git_commit()); }
 
 void WriteTables(const ReproduceOptions& opt, const std::vector<std::string>& experiments,
                  const std::vector<TableRows>& results, const std::vector<size_t>& mine, size_t runs_total,
                  double wall_s, long mujoco_warnings, long runs_resumed) {
-  EnsureDirectory(opt.out);
-  json manifest;
-  manifest["version"] = version();
-  manifest["git_commit"] = git_commit();
-  manifest["quick"] = opt.quick;
-  manifest["backends"] = opt.backends;
-  manifest["experiments"] = experiments;
-  manifest["shard_index"] = opt.shard_index;
-  manifest["shard_count"] = opt.shard_count;
-  manifest["runs_total"] = runs_total;
-  manifest["runs_in_shard"] = mine.size();
-  std::vector<std::string> written;
-  json row_counts = json::object();
-  json hashes = json::object();
-  for (const auto& [table, text] : TableTexts(results, mine)) {
-    WriteTableFile(opt.out, table, text);
-    written.push_back(table);
-    row_counts[table] = std::count(text.begin(), text.end(), '\n');
-    hashes[table + ".csv"] = ContentHash("run," + TableHeaders().at(table) + "\n" + text);
-  }
-  manifest["tables"] = written;
-  manifest["rows"] = row_counts;
-  manifest["files"] = hashes;
-  {
-    std::set<size_t> with_rows;
-    for (size_t i : mine)
-      for (const auto& [table, rows] : results[i])
-        if (!rows.empty()) with_rows.insert(i);
-    manifest["runs_with_rows"] = with_rows.size();
-  }
-  manifest["mujoco_warnings"] = mujoco_warnings;
-  manifest["wall_s"] = wall_s;
+  TableSetSpec spec;
+  spec.dir = opt.out;
+  spec.schemas = &ReproduceSchemas();
+  spec.runs_total = runs_total;
+  spec.shard_index = opt.shard_index;
+  spec.shard_count = opt.shard_count;
+  spec.fields["quick"] = opt.quick;
+  spec.fields["backends"] = opt.backends;
+  spec.fields["experiments"] = experiments;
+  spec.fields["mujoco_warnings"] = mujoco_warnings;
+  spec.fields["wall_s"] = wall_s;
   if (runs_resumed >= 0) {
-    manifest["runs_resumed"] = runs_resumed;
-    manifest["journal"] = "journal.jsonl";
+    spec.fields["runs_resumed"] = runs_resumed;
+    spec.fields["journal"] = kJournalFile;
   }
-  WriteFileAtomic(opt.out + "/manifest.json", manifest.dump(2) + "\n");
+  WriteTableSet(spec, results, mine);
 }
 
 ReproduceStats RunReproduce(const ReproduceOptions& opt) {
@@ -531,258 +436,30 @@ ReproduceStats RunReproduce(const ReproduceOptions& opt) {
   // the runs detect divergence from the state, so the warnings are counted, not printed.
   CountMujocoWarnings();
   const long warnings_before = MujocoWarningCount();
-  std::vector<size_t> mine;
-  for (size_t i = 0; i < runs.size(); ++i)
-    if (static_cast<int>(i % opt.shard_count) == opt.shard_index) mine.push_back(i);
-  std::vector<TableRows> results(runs.size());
-
+  std::vector<PlannedRun> plan;
+  std::set<std::string> experiments;
+  for (const ExperimentRun& r : runs) {
+    plan.push_back({r.experiment, r.key, r.experiment, r.run});
+    experiments.insert(r.experiment);
+  }
   // The journal: every finished run's rows, so that a killed run can be resumed (docs/journal.md).
   EnsureDirectory(opt.out);
+  RunnerOptions ro;
+  ro.dir = opt.out;
+  ro.fingerprint = ReproduceJournalFingerprint();
+  ro.imports = opt.journal_imports;
+  ro.schemas = &ReproduceSchemas();
+  ro.shard_index = opt.shard_index;
+  ro.shard_count = opt.shard_count;
+  ro.pool = {"reproduce", opt.jobs, opt.progress};
+  const RunnerOutcome out = RunJournaled(plan, ro);
+  WriteTables(opt, {experiments.begin(), experiments.end()}, out.results, out.mine, runs.size(), out.wall_s,
+              MujocoWarningCount() - warnings_before, static_cast<long>(out.resumed));
   ReproduceStats stats;
-  Journal journal(opt.out + "/journal.jsonl", ReproduceJournalFingerprint());
-  for (const std::string& other : opt.journal_imports) journal.Import(other);
-  std::vector<size_t> todo;
-  std::map<std::string, size_t> remaining;  // experiment → runs of this shard not yet finished
-  for (size_t i : mine) {
-    const nlohmann::json* rec = journal.Find(runs[i].key);
-    if (rec && FromRecord(*rec, runs[i].experiment, results[i])) {
-      ++stats.resumed;
-      continue;
-    }
-    todo.push_back(i);
-    ++remaining[runs[i].experiment];
-  }
-  stats.journal = journal.counts();
-  std::set<std::string> experiments;
-  for (const auto& r : runs) experiments.insert(r.experiment);
-  std::map<std::string, std::vector<size_t>> runs_of;  // this shard's runs of each experiment
-  for (size_t i : mine) runs_of[runs[i].experiment].push_back(i);
-  std::mutex write_mutex;
-  // An experiment's tables are written into the staging directory as soon as its last run ends.
-  auto write_experiment = [&](const std::string& e) {
-    for (const auto& [table, text] : TableTexts(results, runs_of[e])) WriteTableFile(opt.out, table, text);
-  };
-  for (const auto& [e, idx] : runs_of)
-    if (!remaining.count(e)) write_experiment(e);  // wholly resumed
-
-  const auto t0 = std::chrono::steady_clock::now();
-  const std::vector<std::string> run_errors = RunPool(todo.size(), {"reproduce", opt.jobs, opt.progress}, [&](size_t j) {
-    const size_t i = todo[j];
-    results[i] = runs[i].run();
-    journal.Append(runs[i].key, RunRecord(runs[i].experiment, results[i]));
-    std::lock_guard<std::mutex> lock(write_mutex);
-    if (--remaining[runs[i].experiment] == 0) write_experiment(runs[i].experiment);
-    return runs[i].experiment;
-  });
-  for (size_t j = 0; j < todo.size(); ++j)
-    if (!run_errors[j].empty())
-      throw std::runtime_error("run " + std::to_string(todo[j]) + " (" + runs[todo[j]].experiment + "): " + run_errors[j]);
-
-  std::vector<std::string> keys;
-  for (size_t i : mine) keys.push_back(runs[i].key);
-  journal.Compact(keys);  // the finished set's journal: its runs in run order
-  WriteTables(opt, {experiments.begin(), experiments.end()}, results, mine, runs.size(),
-              std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(),
-              MujocoWarningCount() - warnings_before, static_cast<long>(stats.resumed));
-  stats.runs = static_cast<int>(mine.size());
+  stats.runs = static_cast<int>(out.mine.size());
+  stats.resumed = static_cast<int>(out.resumed);
+  stats.journal = out.journal;
   return stats;
-}
-
-namespace {
-
-[[noreturn]] void MergeFail(const std::string& msg) { throw ConfigError(msg); }
-
-// A shard's kind: "reproduce" (no "kind" key, as reproduce writes it) or "sweep" (sweep.h).
-std::string ManifestKind(const json& m, const std::string& path) {
-  if (!m.is_object()) MergeFail(path + ": not a JSON object");
-  if (!m.contains("kind")) return "reproduce";
-  if (!m["kind"].is_string() || (m["kind"] != "sweep" && m["kind"] != "reproduce"))
-    MergeFail(path + ": key \"kind\" must be \"reproduce\" or \"sweep\", got " + m["kind"].dump());
-  return m["kind"].get<std::string>();
-}
-
-// The CSV header (without "run,") of a table of this shard: reproduce's fixed tables, or the
-// headers a sweep records in its manifest (its columns are the grid's axes).
-std::string ShardHeader(const json& m, const std::string& table) {
-  if (m.contains("kind") && m["kind"] == "sweep") return m["headers"][table].get<std::string>();
-  return TableHeaders().at(table);
-}
-
-// The fields of a manifest that merge relies on, with their types (a shard's manifest.json).
-void CheckManifestSchema(const json& m, const std::string& path) {
-  const bool sweep = ManifestKind(m, path) == "sweep";
-  auto need = [&](const char* key, bool ok, const char* type) {
-    if (!m.contains(key)) MergeFail(path + ": missing key \"" + key + "\"");
-    if (!ok) MergeFail(path + ": key \"" + key + "\" must be " + type + ", got " + m[key].dump());
-  };
-  if (sweep) {
-    need("grid_digest", m.contains("grid_digest") && m["grid_digest"].is_string(), "a string");
-    need("headers", m.contains("headers") && m["headers"].is_object(), "an object {table: header}");
-    need("columns", m.contains("columns") && m["columns"].is_array(), "an array");
-    for (const auto& [t, h] : m["headers"].items())
-      if (!h.is_string() || h.get<std::string>().empty()) MergeFail(path + ": header of table \"" + t + "\" must be a string");
-  } else {
-    need("quick", m.contains("quick") && m["quick"].is_boolean(), "true or false");
-    need("backends", m.contains("backends") && m["backends"].is_array(), "an array");
-    need("experiments", m.contains("experiments") && m["experiments"].is_array(), "an array");
-  }
-  need("shard_index", m.contains("shard_index") && m["shard_index"].is_number_integer(), "an integer");
-  need("shard_count", m.contains("shard_count") && m["shard_count"].is_number_integer(), "an integer");
-  need("runs_total", m.contains("runs_total") && m["runs_total"].is_number_integer(), "an integer");
-  need("runs_in_shard", m.contains("runs_in_shard") && m["runs_in_shard"].is_number_integer(), "an integer");
-  need("tables", m.contains("tables") && m["tables"].is_array(), "an array of table names");
-  need("rows", m.contains("rows") && m["rows"].is_object(), "an object {table: row count}");
-  need("runs_with_rows", m.contains("runs_with_rows") && m["runs_with_rows"].is_number_unsigned(), "a count");
-  const long long count = m["shard_count"].get<long long>(), index = m["shard_index"].get<long long>();
-  const long long total = m["runs_total"].get<long long>();
-  if (count < 1 || count > 1000000) MergeFail(path + ": shard_count must lie in [1, 1000000], got " + std::to_string(count));
-  if (index < 0 || index >= count)
-    MergeFail(path + ": shard_index " + std::to_string(index) + " is outside [0, " + std::to_string(count) + ")");
-  if (total < 0 || total > 100000000) MergeFail(path + ": runs_total out of range");
-  for (const auto& t : m["tables"]) {
-    if (!t.is_string() || !(sweep ? m["headers"].contains(t.get<std::string>()) : TableHeaders().count(t.get<std::string>())))
-      MergeFail(path + ": unknown table " + t.dump() + " in \"tables\"");
-    if (!m["rows"].contains(t.get<std::string>()) || !m["rows"][t.get<std::string>()].is_number_unsigned())
-      MergeFail(path + ": \"rows\" has no count for table " + t.dump());
-  }
-}
-
-}  // namespace
-
-json MergeShards(const std::vector<std::string>& dirs, const std::string& out, bool allow_partial) {
-  if (dirs.empty()) throw ConfigError("merge needs at least one shard directory");
-  json first;
-  std::string first_path;
-  std::set<long long> shards;
-  std::map<long long, std::string> run_owner;  // run id → the file:line that has it
-  std::map<std::string, std::vector<std::pair<long long, std::string>>> rows;
-  std::set<std::string> seen_dirs;
-  long long runs_merged = 0;
-  for (const auto& d : dirs) {
-    std::error_code ec;
-    const std::string canon = std::filesystem::weakly_canonical(d, ec).string();
-    if (!seen_dirs.insert(ec ? d : canon).second) MergeFail(d + " is given twice");
-    const std::string mpath = d + "/manifest.json";
-    if (!std::filesystem::is_regular_file(mpath, ec)) MergeFail(d + " is not a reproduce output (no manifest.json)");
-    const json m = ReadJsonFile(mpath);
-    CheckManifestSchema(m, mpath);
-    if (first.is_null()) {
-      first = m;
-      first_path = mpath;
-    }
-    if (ManifestKind(m, mpath) != ManifestKind(first, first_path))
-      MergeFail(mpath + ": a " + ManifestKind(m, mpath) + " shard, but " + first_path + " is a " +
-                ManifestKind(first, first_path) + " shard");
-    const bool sweep = ManifestKind(m, mpath) == "sweep";
-    // The settings every shard must share: reproduce's options, or the sweep's grid.
-    const std::vector<const char*> same = sweep ? std::vector<const char*>{"grid_digest", "headers", "columns", "shard_count", "runs_total"}
-                                                : std::vector<const char*>{"quick", "backends", "experiments", "shard_count", "runs_total"};
-    if (sweep)
-      for (const auto& [t, h] : m["headers"].items()) {
-        (void)h;
-        rows[t];  // a sweep's tables are written even when a shard has no rows
-      }
-    for (const char* k : same)
-      if (m[k] != first[k])
-        MergeFail(mpath + ": \"" + k + "\" is " + m[k].dump() + ", but " + first_path + " has " + first[k].dump());
-    const long long index = m["shard_index"].get<long long>(), count = m["shard_count"].get<long long>();
-    const long long total = m["runs_total"].get<long long>();
-    if (!shards.insert(index).second) MergeFail(mpath + ": shard " + std::to_string(index + 1) + " is given twice");
-    const long long expected_runs = total / count + (index < total % count ? 1 : 0);
-    if (m["runs_in_shard"].get<long long>() != expected_runs)
-      MergeFail(mpath + ": runs_in_shard is " + m["runs_in_shard"].dump() + ", shard " + std::to_string(index + 1) + "/" +
-                std::to_string(count) + " of " + std::to_string(total) + " runs has " + std::to_string(expected_runs));
-    runs_merged += m["runs_in_shard"].get<long long>();
-    std::set<long long> ids_here;
-    for (const auto& table_j : m["tables"]) {
-      const std::string table = table_j.get<std::string>();
-      const std::string cpath = d + "/" + table + ".csv";
-      std::ifstream csv(cpath, std::ios::binary);
-      if (!std::filesystem::is_regular_file(cpath, ec)) MergeFail("missing " + cpath + " (listed in " + mpath + ")");
-      if (!csv) MergeFail("cannot read " + cpath);
-      std::string text((std::istreambuf_iterator<char>(csv)), std::istreambuf_iterator<char>());
-      if (text.empty()) MergeFail(cpath + ": empty file (expected the header line)");
-      if (text.back() != '\n') MergeFail(cpath + ": the last line is cut off (no final newline)");
-      std::istringstream lines(text);
-      std::string line;
-      std::getline(lines, line);
-      const std::string header = "run," + ShardHeader(m, table);
-      if (line != header) MergeFail(cpath + ":1: header is \"" + line + "\", expected \"" + header + "\"");
-      const size_t columns = static_cast<size_t>(std::count(header.begin(), header.end(), ',')) + 1;
-      long long n = 0;
-      for (int lineno = 2; std::getline(lines, line); ++lineno) {
-        const std::string at = cpath + ":" + std::to_string(lineno);
-        if (line.empty()) MergeFail(at + ": empty line");
-        const size_t fields = static_cast<size_t>(std::count(line.begin(), line.end(), ',')) + 1;
-        if (fields != columns)
-          MergeFail(at + ": " + std::to_string(fields) + " fields, the header has " + std::to_string(columns));
-        const std::string id_text = line.substr(0, line.find(','));
-        long long id = -1;
-        try {
-          id = ParseInteger(id_text, "run id", 0, total - 1);
-        } catch (const ConfigError&) {
-          MergeFail(at + ": run id \"" + id_text + "\" is not an integer in [0, " + std::to_string(total) + ")");
-        }
-        if (id % count != index)
-          MergeFail(at + ": run " + std::to_string(id) + " does not belong to shard " + std::to_string(index + 1) + "/" +
-                    std::to_string(count));
-        if (ids_here.insert(id).second) {
-          const auto [it, fresh] = run_owner.emplace(id, at);
-          if (!fresh) MergeFail(at + ": run " + std::to_string(id) + " is also in " + it->second);
-        }
-        rows[table].push_back({id, line});
-        ++n;
-      }
-      const long long declared = m["rows"][table].get<long long>();
-      if (n != declared)
-        MergeFail(cpath + ": " + std::to_string(n) + " rows, " + mpath + " records " + std::to_string(declared));
-    }
-    if (static_cast<long long>(ids_here.size()) != m["runs_with_rows"].get<long long>())
-      MergeFail(d + ": rows of " + std::to_string(ids_here.size()) + " runs, " + mpath + " records " +
-                m["runs_with_rows"].dump() + " runs with rows");
-  }
-  const long long count = first["shard_count"].get<long long>();
-  std::vector<long long> missing;
-  for (long long k = 0; k < count; ++k)
-    if (!shards.count(k)) missing.push_back(k + 1);
-  if (!missing.empty() && !allow_partial) {
-    std::string list;
-    for (size_t i = 0; i < missing.size() && i < 10; ++i) list += (i ? ", " : "") + std::to_string(missing[i]);
-    MergeFail(std::to_string(missing.size()) + " of " + std::to_string(count) + " shards missing (shard " + list +
-              (missing.size() > 10 ? ", ..." : "") + "); pass --allow-partial to merge fewer");
-  }
-  EnsureDirectory(out);
-  std::vector<std::string> written;
-  json row_counts = json::object(), hashes = json::object();
-  for (auto& [table, r] : rows) {
-    std::stable_sort(r.begin(), r.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
-    std::ostringstream body;
-    body << "run," << ShardHeader(first, table) << '\n';
-    for (const auto& x : r) body << x.second << '\n';
-    WriteFileAtomic(out + "/" + table + ".csv", body.str());
-    written.push_back(table);
-    row_counts[table] = r.size();
-    hashes[table + ".csv"] = ContentHash(body.str());
-  }
-  json m = first;
-  // A merged set has no journal of its own (its shards have theirs) and its own file hashes.
-  m.erase("journal");
-  m.erase("runs_resumed");
-  m["files"] = hashes;
-  m["shard_index"] = 0;
-  m["merged_from"] = dirs;
-  m["shard_count"] = 1;
-  m["tables"] = written;
-  m["rows"] = row_counts;
-  m["runs_with_rows"] = run_owner.size();
-  m["runs_in_shard"] = runs_merged;
-  m["partial"] = !missing.empty();
-  if (!missing.empty()) {
-    m["missing_shards"] = missing;
-    m["merged_shard_count"] = count;
-  }
-  WriteFileAtomic(out + "/manifest.json", m.dump(2) + "\n");
-  return m;
 }
 
 std::string MakeReport(const std::string& dir) { return RunScript("report.py", dir); }

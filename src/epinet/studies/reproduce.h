@@ -2,7 +2,7 @@
 // linear model and, where built, on MuJoCo, as tidy CSV tables. Runs are independent, seeded
 // from their own settings, executed on a pool of threads and written in run order, so the
 // tables are identical whatever the number of jobs; --shard K/N runs every N-th run and
-// `epinet merge` joins shards. Plots and report.md are made from the CSVs alone
+// `epinet merge` joins shards (output_tables.h). Plots and report.md are made from the CSVs alone
 // (scripts/report.py).
 #pragma once
 
@@ -15,6 +15,7 @@
 
 #include "epinet/core/journal.h"
 #include "epinet/core/kinds.h"
+#include "epinet/studies/output_tables.h"
 
 namespace epinet {
 
@@ -40,28 +41,24 @@ struct ReproduceStats {
   Journal::Counts journal;  // records read: accepted, corrupt, of another build
 };
 
-// A table's rows, each a CSV line without the leading run id and newline.
-using TableRows = std::map<std::string, std::vector<std::string>>;
-
 struct ExperimentRun {
   std::string experiment;
   std::string key;  // the run's journal key: its experiment and parameters, unique in a plan
   std::function<TableRows()> run;
 };
 
-// Names of all experiments, in report order.
+// Names of all experiments, in report order. The schemas of their tables: ReproduceSchemas()
+// (table_schema.h).
 const std::vector<std::string>& ExperimentNames();
-// CSV header (without the leading "run" column) of every table.
-const std::map<std::string, std::string>& TableHeaders();
 
 // The run list of the selected experiments.  @throws ConfigError for an unknown name.
 std::vector<ExperimentRun> PlanRuns(const ReproduceOptions& opt);
 
-// Executes this shard's runs and writes one CSV per table into opt.out (atomically), plus
-// manifest.json and journal.jsonl. Each finished run is appended to opt.out/journal.jsonl at
-// once and each experiment's tables are written as soon as its last run ends; runs whose
-// record is found in that journal (or in opt.journal_imports) and verifies are not computed
-// again, so the tables are the same bytes whether or not the run was interrupted.
+// Executes this shard's runs on the studies' runner (runner.h) and writes one CSV per table into
+// opt.out (atomically), plus manifest.json and journal.jsonl. Each finished run is appended to
+// opt.out/journal.jsonl at once and each experiment's tables are written as soon as its last run
+// ends; runs whose record is found in that journal (or in opt.journal_imports) and verifies are
+// not computed again, so the tables are the same bytes whether or not the run was interrupted.
 ReproduceStats RunReproduce(const ReproduceOptions& opt);
 
 // The fingerprint of this build's reproduce journal records (version and git commit).
@@ -74,21 +71,12 @@ std::string ReproduceJournalFingerprint();
 TableRows ConvergenceTables(const LearnReport& rep, const PlantBackend& backend, bool detail);
 
 // Writes one CSV per table (run i's rows under run id i, for i in `mine`) and manifest.json into
-// opt.out, each atomically: what RunReproduce writes at its end.
+// opt.out, each atomically (WriteTableSet with reproduce's keys: quick, backends, experiments,
+// mujoco_warnings, wall_s and, with runs_resumed ≥ 0, runs_resumed and journal): what
+// RunReproduce writes at its end.
 void WriteTables(const ReproduceOptions& opt, const std::vector<std::string>& experiments,
                  const std::vector<TableRows>& results, const std::vector<size_t>& mine, size_t runs_total,
                  double wall_s, long mujoco_warnings, long runs_resumed = -1);
-
-// Joins shard directories into `out`: rows of each table sorted by run id. Every shard is
-// checked first: its manifest's schema, the CSV headers, every row's field count and run id
-// (an integer of this shard, in no other shard), the row counts against the manifest, the
-// runs against runs_in_shard, and the shard set complete — unless `allow_partial`, which
-// merges fewer and marks the manifest "partial": true with "missing_shards".
-// Shards of `epinet sweep` (manifest "kind": "sweep") are merged the same way, with the table
-// headers their manifests record and the grid digest in place of reproduce's options. Returns
-// the merged manifest.
-// @throws ConfigError naming the file (and line) of the first fault.
-nlohmann::json MergeShards(const std::vector<std::string>& dirs, const std::string& out, bool allow_partial = false);
 
 // Runs scripts/report.py on `dir` (figures, report.md, report.html). Returns "" on success
 // (the script's warnings, such as figures left out for want of matplotlib, go to stderr), else

@@ -17,6 +17,7 @@
 #include <sstream>
 
 #include "epinet/backends/mujoco_backend.h"
+#include "epinet/core/hash.h"
 #include "epinet/core/io.h"
 #include "epinet/core/paths.h"
 #include "epinet/core/strict.h"
@@ -24,7 +25,7 @@
 #include "epinet/core/version.h"
 #include "epinet/jobs/learn_job.h"
 #include "epinet/mujoco/model.h"
-#include "epinet/studies/run_pool.h"
+#include "epinet/studies/runner.h"
 
 namespace epinet {
 namespace {
@@ -37,20 +38,10 @@ constexpr size_t kMaxRuns = 1000000;
 // (p = 3570) takes about 1.05 s an iteration on the 2-core reference machine (docs/benchmarks.md).
 constexpr double kSecondsPerTp2 = 1.15e-11;
 
-std::string Hex(std::uint64_t h) {
-  char b[17];
-  std::snprintf(b, sizeof b, "%016llx", static_cast<unsigned long long>(h));
-  return b;
-}
-
-std::uint64_t Fnv1a(const std::string& s) {
-  std::uint64_t h = 1469598103934665603ULL;
-  for (unsigned char c : s) {
-    h ^= c;
-    h *= 1099511628211ULL;
-  }
-  return h;
-}
+// The FNV-1a basis the grid digest and the seeds of a sweep are defined with (core/hash.h): one
+// digit short of the standard 14695981039346656037. Every published sweep's seeds and digests
+// depend on it, so it stays.
+constexpr std::uint64_t kSweepHashBasis = 1469598103934665603ULL;
 
 std::vector<std::string> Split(const std::string& s, char sep) {
   std::vector<std::string> out;
@@ -142,12 +133,6 @@ Settings ResolvePoint(const json& j, bool allow_underdetermined) {
 
 std::string Num(double v) { return CsvNumber(v); }
 
-// A finished run: its runs.csv and timing.csv rows (with the leading run id).
-struct RunRows {
-  std::string runs, timing;
-  bool ok = false;
-};
-
 double RegressionBytes(const Settings& s) {
   // The estimate Resolve checks against the memory limit (settings.cc): the rows × p regression
   // twice (Φ and the QR's copy) and four p × p terms.
@@ -230,111 +215,46 @@ Measured RunInProcess(const SweepRun& r, const std::string& keep_dir) {
   return m;
 }
 
-RunRows Rows(const SweepRun& r, const SweepPlan& plan, const Measured& m) {
-  std::ostringstream row;
-  row << r.id;
-  for (const auto& c : plan.columns) row << ',' << SweepCell(r.values[c]);
+// A finished run's rows: one in runs.csv, one in timing.csv (without the run id).
+TableRows Rows(const SweepRun& r, const Schemas& schemas, const Measured& m) {
   const Settings& s = r.settings;
-  // "seed" and "T" on an axis are their own columns already (the values the run used).
-  const bool seed_axis = r.values.contains("seed"), T_axis = r.values.contains("T");
-  row << ',' << r.replicate;
-  if (!seed_axis) row << ',' << s.seed;
-  row << ',' << m.status << ',' << m.iterations << ',' << Num(m.W_rel_err) << ',' << Num(m.J_ratio) << ','
-      << (m.task_success ? 1 : 0) << ',' << m.samples << ',' << s.feature_count();
-  if (!T_axis) row << ',' << s.T;
-  row << ',' << Num(RegressionBytes(s));
-  std::ostringstream t;
-  t << r.id << ',' << Num(m.wall_s) << ',' << Num(m.learn_s) << ','
-    << Num(m.iterations > 0 ? m.learn_s / static_cast<double>(m.iterations) : std::nan("")) << ','
-    << (m.peak_rss_kb >= 0 ? std::to_string(m.peak_rss_kb) : std::string("nan"));
-  return {row.str(), t.str(), m.status == "converged"};
+  std::map<std::string, std::string> cells = {
+      {"replicate", std::to_string(r.replicate)},
+      {"seed", std::to_string(s.seed)},
+      {"status", m.status},
+      {"iterations", std::to_string(m.iterations)},
+      {"W_rel_err", Num(m.W_rel_err)},
+      {"J_ratio", Num(m.J_ratio)},
+      {"task_success", m.task_success ? "1" : "0"},
+      {"samples", std::to_string(m.samples)},
+      {"p", std::to_string(s.feature_count())},
+      {"T", std::to_string(s.T)},
+      {"regression_bytes", Num(RegressionBytes(s))}};
+  // An axis column holds the value as the grid gives it ("seed" and "T" on an axis included).
+  for (const auto& [column, value] : r.values.items()) cells[column] = SweepCell(value);
+  const std::map<std::string, std::string> timing = {
+      {"wall_s", Num(m.wall_s)},
+      {"learn_s", Num(m.learn_s)},
+      {"s_per_iteration", Num(m.iterations > 0 ? m.learn_s / static_cast<double>(m.iterations) : std::nan(""))},
+      {"peak_rss_kb", m.peak_rss_kb >= 0 ? std::to_string(m.peak_rss_kb) : std::string("nan")}};
+  return {{"runs", {schemas.at("runs").Row(cells)}}, {"timing", {schemas.at("timing").Row(timing)}}};
 }
 
 std::string BuildTag() { return version() + " " + git_commit(); }
 
-// The points area: one file per finished run, written atomically, so a kill loses at most the
-// runs in progress.
-std::string PointFile(const std::string& points, size_t id) { return points + "/" + std::to_string(id) + ".point"; }
-
-std::string PointText(const SweepPlan& plan, const RunRows& rows) {
-  return "epinet-sweep-point 1\ngrid " + plan.digest + "\nbuild " + BuildTag() + "\nruns " + rows.runs +
-         "\ntiming " + rows.timing + "\n";
-}
-
-size_t Fields(const std::string& header) { return static_cast<size_t>(std::count(header.begin(), header.end(), ',')) + 2; }
-
-// Whether `rows` (a runs.csv and a timing.csv line) are complete rows of run `id` of this plan;
-// sets rows.ok from the status column.
-bool CheckRows(const SweepPlan& plan, size_t id, RunRows& rows) {
-  const std::string prefix = std::to_string(id) + ",";
-  if (rows.runs.rfind(prefix, 0) != 0 || rows.timing.rfind(prefix, 0) != 0) return false;
-  if (Split(rows.runs, ',').size() != Fields(SweepRunsHeader(plan)) ||
-      Split(rows.timing, ',').size() != Fields(SweepTimingHeader()))
-    return false;
-  const auto f = Split(rows.runs, ',');
-  const auto h = Split("run," + SweepRunsHeader(plan), ',');
-  rows.ok = f[static_cast<size_t>(std::find(h.begin(), h.end(), "status") - h.begin())] == "converged";
-  return true;
-}
-
-// The rows of the finished sweep in `out`, by run id, where its manifest names this grid, this
-// build and this shard and its tables have this plan's headers; else none. (--resume of a
-// finished set then recomputes nothing.)
-std::map<size_t, RunRows> FinishedSetRows(const std::string& out, const SweepPlan& plan, int shard_index,
-                                          int shard_count) {
-  std::map<size_t, RunRows> rows;
+// Whether the finished sweep in `out` is of this grid, this build and this shard: then --resume
+// takes its runs (its journal's records); a set of another grid, build or shard is redone.
+bool FinishedSetMatches(const std::string& out, const SweepPlan& plan, int shard_index, int shard_count) {
   std::error_code ec;
-  if (!fs::is_regular_file(out + "/manifest.json", ec)) return rows;
+  if (!fs::is_regular_file(out + "/manifest.json", ec)) return false;
   try {
     const json m = ReadJsonFile(out + "/manifest.json");
-    if (m.value("kind", "") != "sweep" || m.value("grid_digest", "") != plan.digest ||
-        m.value("version", "") + " " + m.value("git_commit", "") != BuildTag() ||
-        m.value("shard_index", -1) != shard_index || m.value("shard_count", -1) != shard_count)
-      return rows;
+    return m.value("kind", "") == "sweep" && m.value("grid_digest", "") == plan.digest &&
+           m.value("version", "") + " " + m.value("git_commit", "") == BuildTag() &&
+           m.value("shard_index", -1) == shard_index && m.value("shard_count", -1) == shard_count;
   } catch (const std::exception&) {
-    return rows;  // not a manifest this build can read: redo the runs
+    return false;  // not a manifest this build can read: redo the runs
   }
-  const auto lines = [&](const std::string& name, const std::string& header) {
-    std::vector<std::string> out_lines;
-    std::ifstream in(out + "/" + name, std::ios::binary);
-    std::string line;
-    if (!in || !std::getline(in, line) || line != "run," + header) return out_lines;
-    while (std::getline(in, line)) out_lines.push_back(line);
-    return out_lines;
-  };
-  const std::vector<std::string> runs = lines("runs.csv", SweepRunsHeader(plan));
-  const std::vector<std::string> timing = lines("timing.csv", SweepTimingHeader());
-  if (runs.size() != timing.size()) return rows;
-  for (size_t k = 0; k < runs.size(); ++k) {
-    RunRows r{runs[k], timing[k], false};
-    size_t id = 0;
-    try {
-      id = static_cast<size_t>(ParseInteger(r.runs.substr(0, r.runs.find(',')), "run id", 0,
-                                            static_cast<long long>(plan.runs.size()) - 1));
-    } catch (const ConfigError&) {
-      continue;  // not a run of this plan
-    }
-    if (static_cast<int>(id % shard_count) == shard_index && CheckRows(plan, id, r)) rows[id] = r;
-  }
-  return rows;
-}
-
-// A point file that belongs to this grid, this build and run `id`, with complete rows; else
-// false (the run is redone).
-bool ReadPoint(const std::string& path, const SweepPlan& plan, size_t id, RunRows& rows) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) return false;
-  std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  std::istringstream lines(text);
-  std::string l1, l2, l3, l4, l5, extra;
-  if (!std::getline(lines, l1) || !std::getline(lines, l2) || !std::getline(lines, l3) || !std::getline(lines, l4) ||
-      !std::getline(lines, l5) || std::getline(lines, extra) || text.back() != '\n')
-    return false;
-  if (l1 != "epinet-sweep-point 1" || l2 != "grid " + plan.digest || l3 != "build " + BuildTag()) return false;
-  if (l4.rfind("runs ", 0) != 0 || l5.rfind("timing ", 0) != 0) return false;
-  rows.runs = l4.substr(5);
-  rows.timing = l5.substr(7);
-  return CheckRows(plan, id, rows);
 }
 
 }  // namespace
@@ -356,19 +276,14 @@ std::string SweepCell(const json& v) {
 std::uint64_t SweepSeed(std::uint64_t grid_seed, const json& values, int replicate) {
   // FNV-1a of the grid seed, the replicate and the point's canonical text (keys sorted), folded
   // to 31 bits so the seed is an ordinary, printable config value.
-  const std::uint64_t h = Fnv1a(std::to_string(grid_seed) + "|" + std::to_string(replicate) + "|" + values.dump());
+  const std::uint64_t h =
+      Fnv1a64(std::to_string(grid_seed) + "|" + std::to_string(replicate) + "|" + values.dump(), kSweepHashBasis);
   return (h ^ (h >> 31)) & 0x7fffffffULL;
 }
 
-std::string SweepRunsHeader(const SweepPlan& plan) {
-  std::string h;
-  for (const auto& c : plan.columns) h += c + ",";
-  const auto has = [&](const char* c) { return std::find(plan.columns.begin(), plan.columns.end(), c) != plan.columns.end(); };
-  return h + "replicate," + (has("seed") ? "" : "seed,") + "status,iterations,W_rel_err,J_ratio,task_success,samples,p," +
-         (has("T") ? "" : "T,") + "regression_bytes";
+std::string SweepJournalFingerprint(const SweepPlan& plan) {
+  return ContentHash("epinet sweep journal 1|" + version() + "|" + git_commit() + "|" + plan.digest);
 }
-
-std::string SweepTimingHeader() { return "wall_s,learn_s,s_per_iteration,peak_rss_kb"; }
 
 SweepPlan PlanSweep(const json& grid, const std::string& where) {
   auto fail = [&](const std::string& m) -> void { throw ConfigError(where + ": " + m); };
@@ -380,7 +295,7 @@ SweepPlan PlanSweep(const json& grid, const std::string& where) {
   }
   SweepPlan plan;
   plan.grid = grid;
-  plan.digest = Hex(Fnv1a(grid.dump()));
+  plan.digest = Hex16(Fnv1a64(grid.dump(), kSweepHashBasis));
   const json base = grid.contains("base") ? grid["base"] : json::object();
   if (!base.is_object()) fail("\"base\" must be a JSON object (a learn config)");
   if (grid.contains("seeds")) {
@@ -514,113 +429,96 @@ SweepPlan PlanSweepFile(const std::string& path) {
   return PlanSweep(ReadJsonFile(path), path);
 }
 
-std::string SweepPointsDir(const std::string& out) {
-  const fs::path abs = fs::absolute(out).lexically_normal();
-  fs::path p = abs;
-  if (!p.has_filename()) p = p.parent_path();
-  return (p.parent_path() / ("." + p.filename().string() + ".sweep-points")).string();
-}
-
 SweepOutcome RunSweep(const SweepPlan& plan, const SweepOptions& o) {
   const auto t0 = std::chrono::steady_clock::now();
-  std::vector<size_t> mine;
-  for (size_t i = 0; i < plan.runs.size(); ++i)
-    if (static_cast<int>(i % o.shard_count) == o.shard_index) mine.push_back(i);
-  const std::string points = SweepPointsDir(o.out);
-  std::error_code ec;
-  if (!o.resume) fs::remove_all(points, ec);
-  EnsureDirectory(points);
-  if (o.keep_runs) EnsureDirectory(points + "/runs");
-  if (o.isolate) EnsureDirectory(points + "/scratch");
-
-  SweepOutcome outcome;
-  outcome.runs = mine.size();
-  std::vector<RunRows> rows(plan.runs.size());
-  std::vector<size_t> todo;
-  // --resume takes a run from its point file (an interrupted sweep) or from the finished set in
-  // --out (a sweep resumed after it had finished, or killed while replacing the set).
-  const std::map<size_t, RunRows> finished =
-      o.resume ? FinishedSetRows(o.out, plan, o.shard_index, o.shard_count) : std::map<size_t, RunRows>{};
-  for (size_t i : mine) {
-    const std::string kept = "/runs/" + std::to_string(i);
-    bool have = false;
-    if (o.resume) {
-      const bool point = fs::exists(PointFile(points, i), ec);
-      have = point && ReadPoint(PointFile(points, i), plan, i, rows[i]) &&
-             (!o.keep_runs || fs::is_regular_file(points + kept + "/result.json", ec));
-      if (point && !have) ++outcome.rejected;
-      const auto f = finished.find(i);
-      if (!have && f != finished.end() &&
-          (!o.keep_runs || fs::is_regular_file(o.out + kept + "/result.json", ec))) {
-        rows[i] = f->second;
-        if (o.keep_runs) {
-          fs::remove_all(points + kept, ec);
-          fs::copy(o.out + kept, points + kept, fs::copy_options::recursive);
-        }
-        have = true;
-      }
-    }
-    if (have) ++outcome.resumed;
-    else todo.push_back(i);
-  }
-  if (o.resume && o.progress)
-    std::fprintf(stderr, "sweep: --resume: %zu of %zu runs already finished%s\n", outcome.resumed, mine.size(),
-                 outcome.rejected ? (", " + std::to_string(outcome.rejected) +
-                                     " finished by another grid or build are redone").c_str()
-                                  : "");
+  const Schemas schemas = SweepSchemas(plan.columns);
+  EnsureDirectory(o.staging);
+  if (o.keep_runs) EnsureDirectory(o.staging + "/runs");
+  const std::string scratch = o.staging + "/scratch";  // --isolate's configs and learn outputs
+  if (o.isolate) EnsureDirectory(scratch);
   CountMujocoWarnings();  // diverging runs on MuJoCo warn; the runs detect divergence themselves
   // This program, for --isolate: its children run the same build as the sweep does.
   const std::string self = o.isolate ? fs::read_symlink("/proc/self/exe").string() : "";
-  const std::vector<std::string> errors = RunPool(todo.size(), {"sweep", o.jobs, o.progress}, [&](size_t k) {
-    const SweepRun& r = plan.runs[todo[k]];
-    const std::string keep = o.keep_runs ? points + "/runs/" + std::to_string(r.id) : "";
-    const Measured m = o.isolate ? RunIsolated(r, points + "/scratch", self, keep) : RunInProcess(r, keep);
-    rows[r.id] = Rows(r, plan, m);
-    WriteFileAtomic(PointFile(points, r.id), PointText(plan, rows[r.id]));
-    return "run " + std::to_string(r.id);
-  });
-  for (size_t k = 0; k < todo.size(); ++k)
-    if (!errors[k].empty())
-      throw std::runtime_error("run " + std::to_string(todo[k]) + " (" +
-                               PointLabel(plan.runs[todo[k]].values, plan.columns) + "): " + errors[k] +
-                               " (finished runs are kept: rerun with --resume)");
-
-  std::ostringstream runs_csv, timing_csv;
-  runs_csv << "run," << SweepRunsHeader(plan) << '\n';
-  timing_csv << "run," << SweepTimingHeader() << '\n';
-  for (size_t i : mine) {
-    runs_csv << rows[i].runs << '\n';
-    timing_csv << rows[i].timing << '\n';
-    if (!rows[i].ok) ++outcome.failed;
+  std::vector<PlannedRun> runs;
+  for (const SweepRun& r : plan.runs)
+    runs.push_back({"sweep", "run " + std::to_string(r.id), PointLabel(r.values, plan.columns), [&, &r = r] {
+                      const std::string keep = o.keep_runs ? o.staging + "/runs/" + std::to_string(r.id) : "";
+                      return Rows(r, schemas, o.isolate ? RunIsolated(r, scratch, self, keep) : RunInProcess(r, keep));
+                    }});
+  RunnerOptions ro;
+  ro.dir = o.staging;
+  ro.fingerprint = SweepJournalFingerprint(plan);
+  // --resume also takes the runs of the finished set in --out (a sweep resumed after it had
+  // finished, or killed while replacing the set).
+  if (o.resume && FinishedSetMatches(o.out, plan, o.shard_index, o.shard_count))
+    ro.imports.push_back(o.out + "/" + kJournalFile);
+  ro.schemas = &schemas;
+  ro.shard_index = o.shard_index;
+  ro.shard_count = o.shard_count;
+  ro.pool = {"sweep", o.jobs, o.progress};
+  // A record is a run's two rows; with --keep-runs its learn output must be there too, in the
+  // unfinished set or in the finished one (then it is copied over).
+  ro.adopt = [&](size_t i, const TableRows& rows) {
+    if (rows.size() != 2 || rows.at("runs").size() != 1 || rows.at("timing").size() != 1) return false;
+    if (!o.keep_runs) return true;
+    const std::string kept = "/runs/" + std::to_string(i);
+    std::error_code ec;
+    if (fs::is_regular_file(o.staging + kept + "/result.json", ec)) return true;
+    if (!fs::is_regular_file(o.out + kept + "/result.json", ec)) return false;
+    fs::remove_all(o.staging + kept, ec);
+    fs::copy(o.out + kept, o.staging + kept, fs::copy_options::recursive);
+    return true;
+  };
+  size_t rejected = 0;  // records found but not taken: damaged, of another grid or build, incomplete
+  ro.on_resume = [&](const RunnerOutcome& so_far) {
+    rejected = so_far.refused + so_far.journal.corrupt + so_far.journal.mismatch;
+    if (o.resume && o.progress)
+      std::fprintf(stderr, "sweep: --resume: %zu of %zu runs already finished%s\n", so_far.resumed, so_far.mine.size(),
+                   rejected ? (", " + std::to_string(rejected) + " finished by another grid or build are redone").c_str()
+                            : "");
+  };
+  const RunnerOutcome out = RunJournaled(runs, ro);
+  std::error_code ec;
+  fs::remove_all(scratch, ec);
+  if (o.keep_runs) {  // the kept runs of this set alone (an adopted partial may hold others')
+    std::set<std::string> ids;
+    for (size_t i : out.mine) ids.insert(std::to_string(i));
+    std::vector<fs::path> stale;
+    for (const auto& e : fs::directory_iterator(o.staging + "/runs", ec))
+      if (!ids.count(e.path().filename().string())) stale.push_back(e.path());
+    for (const fs::path& p : stale) fs::remove_all(p, ec);
   }
-  EnsureDirectory(o.staging);
-  WriteFileAtomic(o.staging + "/runs.csv", runs_csv.str());
-  WriteFileAtomic(o.staging + "/timing.csv", timing_csv.str());
+
+  SweepOutcome outcome;
+  outcome.runs = out.mine.size();
+  outcome.resumed = out.resumed;
+  outcome.rejected = rejected;
+  const size_t status = schemas.at("runs").Index("status");
+  for (size_t i : out.mine)
+    if (Split(out.results[i].at("runs").front(), ',')[status] != "converged") ++outcome.failed;
   WriteFileAtomic(o.staging + "/grid.json", plan.grid.dump(2) + "\n");
-  if (o.keep_runs) fs::rename(points + "/runs", o.staging + "/runs");
   outcome.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  json m;
+  TableSetSpec spec;
+  spec.dir = o.staging;
+  spec.schemas = &schemas;
+  spec.fixed_tables = {"runs", "timing"};
+  spec.runs_total = plan.runs.size();
+  spec.shard_index = o.shard_index;
+  spec.shard_count = o.shard_count;
+  json& m = spec.fields;
   m["kind"] = "sweep";
-  m["version"] = version();
-  m["git_commit"] = git_commit();
   m["grid"] = plan.grid;
   m["grid_digest"] = plan.digest;
   m["columns"] = plan.columns;
   m["seeds"] = plan.seeds;
-  m["shard_index"] = o.shard_index;
-  m["shard_count"] = o.shard_count;
-  m["runs_total"] = plan.runs.size();
-  m["runs_in_shard"] = mine.size();
-  m["tables"] = {"runs", "timing"};
-  m["headers"] = {{"runs", SweepRunsHeader(plan)}, {"timing", SweepTimingHeader()}};
-  m["rows"] = {{"runs", mine.size()}, {"timing", mine.size()}};
-  m["runs_with_rows"] = mine.size();
+  m["headers"] = {{"runs", schemas.at("runs").Header()}, {"timing", schemas.at("timing").Header()}};
   m["runs_failed"] = outcome.failed;
   m["resumed"] = outcome.resumed;
   m["resume_rejected"] = outcome.rejected;
   m["isolate"] = o.isolate;
   m["wall_s"] = outcome.wall_s;
-  WriteFileAtomic(o.staging + "/manifest.json", m.dump(2) + "\n");
+  m["journal"] = kJournalFile;
+  WriteTableSet(spec, out.results, out.mine);
   return outcome;
 }
 
@@ -703,7 +601,7 @@ std::string SweepDryRun(const SweepPlan& plan, int shard_index, int shard_count,
   double per_iter_total = 0, bound = 0, largest = 0;
   const SweepRun* big = nullptr;
   for (const SweepRun& r : plan.runs) {
-    if (static_cast<int>(r.id % shard_count) != shard_index) continue;
+    if (!InShard(r.id, shard_index, shard_count)) continue;
     ++mine;
     const double p = r.settings.feature_count();
     const double s = kSecondsPerTp2 * r.settings.T * p * p;

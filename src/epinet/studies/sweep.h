@@ -1,12 +1,12 @@
 // `epinet sweep`: a grid over any keys of a learn config (docs/sweeps.md). A grid file holds a
 // base config (the keys of `epinet learn --config`, as strict) and a list of axes; every point
 // of the product of the axes is a learn config, run `seeds` times with seeds derived from the
-// grid's seed and the point alone, by the learn job (RunLearn), on the pool reproduce uses.
-// Each finished run's row is written at once to a points area beside the output, so a killed
-// sweep restarted with `resume` redoes only what was missing; the tables (runs.csv, timing.csv,
-// summary.csv) and manifest.json are assembled at the end and committed as one output set.
-// Shards (run i belongs to shard i mod N) are joined by MergeShards (reproduce.h), which reads
-// the sweep manifest's own table headers.
+// grid's seed and the point alone, by the learn job (RunLearn), on the runner reproduce uses
+// (runner.h): each finished run's rows are journaled at once, so a killed sweep restarted over
+// the same staging directory redoes only what was missing; the tables (runs.csv, timing.csv,
+// their schemas in table_schema.h), journal.jsonl and manifest.json are written at the end, and
+// the caller adds summary.csv and commits the whole as one output set. Shards (run i belongs to
+// shard i mod N, output_tables.h) are joined by MergeShards.
 #pragma once
 
 #include <cstdint>
@@ -31,7 +31,7 @@ struct SweepRun {
 
 struct SweepPlan {
   nlohmann::json grid;               // the grid as read (written to grid.json and the manifest)
-  std::string digest;                // of the canonical grid text: shards and points must agree
+  std::string digest;                // of the canonical grid text: shards and journal records must agree
   std::vector<std::string> columns;  // axis keys in column order (zipped keys in key order)
   int seeds = 1;
   std::uint64_t seed = 1;            // the grid's seed
@@ -51,16 +51,16 @@ std::uint64_t SweepSeed(std::uint64_t grid_seed, const nlohmann::json& values, i
 // A value as a CSV cell: numbers and strings as they are, true/false, arrays joined by ';'.
 std::string SweepCell(const nlohmann::json& v);
 
-// CSV headers (without the leading "run" column).
-std::string SweepRunsHeader(const SweepPlan& plan);
-std::string SweepTimingHeader();
+// The fingerprint of a sweep's journal records: this build (version, git commit) and the grid's
+// digest, so that a record of another grid or build is not taken.
+std::string SweepJournalFingerprint(const SweepPlan& plan);
 
 struct SweepOptions {
-  std::string out;          // the committed output directory (for the points area beside it)
-  std::string staging;      // where to write the set (OutputSet::staging())
+  std::string out;          // the committed output directory (a finished set there, with resume)
+  std::string staging;      // where to write the set (OutputSet::staging()); its journal is reused
   int jobs = 0;
   int shard_index = 0, shard_count = 1;
-  bool resume = false;      // reuse verified finished runs from the points area
+  bool resume = false;      // also take the runs of the finished set in `out` (same grid, build, shard)
   bool keep_runs = false;   // each run's learn output under runs/ID/
   bool isolate = false;     // each run in its own `epinet learn` process (its peak RSS measured)
   bool progress = true;
@@ -68,18 +68,16 @@ struct SweepOptions {
 
 struct SweepOutcome {
   size_t runs = 0;          // runs of this shard
-  size_t resumed = 0;       // of them taken from the points area
-  size_t rejected = 0;      // point files found but not taken (another grid or build, incomplete)
+  size_t resumed = 0;       // of them taken from the journal
+  size_t rejected = 0;      // journal lines not taken (damaged, another grid or build, incomplete)
   size_t failed = 0;        // status other than converged
   double wall_s = 0.0;
 };
 
-// The points area of an output directory: `.NAME.sweep-points` beside it.
-std::string SweepPointsDir(const std::string& out);
-
-// Runs this shard's runs (those not already finished, with `resume`) and writes runs.csv,
-// timing.csv, grid.json and manifest.json (and runs/ with keep_runs) into options.staging.
-// The caller removes the points area once the set is committed.
+// Runs this shard's runs that staging/journal.jsonl (and, with `resume`, the finished set in
+// `out`) does not hold, and writes runs.csv, timing.csv, grid.json, journal.jsonl and
+// manifest.json (and runs/ with keep_runs) into options.staging.
+// @throws std::runtime_error naming the first run that failed (the others stay journaled).
 SweepOutcome RunSweep(const SweepPlan& plan, const SweepOptions& options);
 
 // summary.csv of a complete sweep directory (runs.csv + manifest.json): one row per point,
