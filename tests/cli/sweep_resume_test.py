@@ -4,7 +4,7 @@
 byte-identical to an uninterrupted sweep, having redone only the runs that were not finished (the
 manifest's "resumed" count). The killed run leaves the output directory as it was (here: absent),
 and a rerun without --resume over it is refused. Resuming a finished sweep recomputes nothing
-(its rows come from the set in --out). Finished runs of another grid are not taken, from an
+(its rows come from the set in --out); another command's set is neither resumed nor replaced. Finished runs of another grid are not taken, from an
 unfinished run or from a finished set: changing the grid and resuming redoes everything.
 
 Usage: sweep_resume_test.py EPINET [SEED]
@@ -149,6 +149,20 @@ def main():
         m = json.load(open(os.path.join(out, "manifest.json")))
         if m["resumed"] != 0 or open(os.path.join(out, "runs.csv"), "rb").read() != ref_csv:
             failures.append(f"resuming over a finished set of another grid: {m['resumed']} runs taken (want 0)")
+        # A directory holding another command's set (a reproduce set) is neither resumed nor
+        # replaced: exit 2, one line, the set untouched.
+        foreign = os.path.join(work, "foreign")
+        os.makedirs(foreign)
+        manifest = json.dumps({"runs_total": 14, "experiments": ["threshold"], "tables": []})
+        with open(os.path.join(foreign, "manifest.json"), "w") as f:
+            f.write(manifest)
+        for flag in ("--resume", "--force"):
+            r = subprocess.run(common + ["--out", foreign, flag], capture_output=True, text=True)
+            if (r.returncode != 2 or "holds no epinet sweep set" not in r.stderr or len(r.stderr.strip().splitlines()) != 1
+                    or sorted(os.listdir(foreign)) != ["manifest.json"]
+                    or any(n.startswith(".foreign.") for n in os.listdir(work))
+                    or open(os.path.join(foreign, "manifest.json")).read() != manifest):
+                failures.append(f"sweep {flag} over a reproduce set: exit {r.returncode}, {r.stderr.strip()!r}")
     finally:
         shutil.rmtree(work, ignore_errors=True)
     for f in failures:

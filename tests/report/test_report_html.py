@@ -7,6 +7,7 @@ The Chromium test skips (with the reason) only when no chromium binary is instal
 import csv
 import html.parser
 import importlib
+import json
 import os
 import re
 import shutil
@@ -184,6 +185,26 @@ def test_missing_or_malformed_manifest_is_an_error(tmp_path):
     _one_line_error(run_report(tmp_path), "manifest.json")
     (tmp_path / "manifest.json").write_text("{not json")
     _one_line_error(run_report(tmp_path), "manifest.json", "malformed")
+
+
+def test_table_without_schema_is_an_error_naming_the_manifest(tmp_path):
+    # The columns and their types come from the manifest alone ("schema"), never from the script.
+    d = _copy_fixture(tmp_path)
+    m = json.loads((d / "manifest.json").read_text())
+    del m["schema"]["threshold"]
+    (d / "manifest.json").write_text(json.dumps(m))
+    _one_line_error(run_report(d), "manifest.json", "no schema for table 'threshold'")
+
+
+def test_schema_types_decide_how_cells_are_read(tmp_path):
+    # A column the manifest calls text is kept as text, whatever it looks like.
+    d = _copy_fixture(tmp_path)
+    m = json.loads((d / "manifest.json").read_text())
+    m["schema"]["threshold"] = m["schema"]["threshold"].replace("n:int", "n:text")
+    (d / "manifest.json").write_text(json.dumps(m))
+    _, t = report.load(str(d))
+    assert all(isinstance(r["n"], str) for r in t["threshold"])
+    assert all(isinstance(r["p"], int) for r in t["threshold"])
 
 
 # ---- outputs -----------------------------------------------------------------------------------
