@@ -4,20 +4,10 @@
 #include "epinet/plants/resolve.h"
 #include "epinet/setup/config_keys.h"
 
-#include <unistd.h>
-
 #include <algorithm>
-#include <chrono>
 #include <cmath>
-#include <cstdio>
-#include <filesystem>
-#include <fstream>
 #include <functional>
-#include <iostream>
-#include <mutex>
-#include <numeric>
 #include <set>
-#include <sstream>
 
 #include "epinet/learning/least_squares.h"
 #include "epinet/learning/quadratic_features.h"
