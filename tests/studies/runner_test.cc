@@ -135,6 +135,13 @@ TEST_F(Runner, RecordOfAnotherGroupIsComputedAgain) {
   EXPECT_EQ(RunJournaled(Plan(), Options()).refused, 1u);
 }
 
+TEST_F(Runner, RecordWithAGroupThatIsNoNameIsComputedAgain) {
+  nlohmann::json record = RunRecord("a", {{"squares", {"2,4"}}});
+  record["experiment"] = 7;
+  WriteFileAtomic(JournalPath(), Journal::RecordLine("square 2", "build 1", record));
+  EXPECT_EQ(RunJournaled(Plan(), Options()).refused, 1u);
+}
+
 TEST_F(Runner, RecordTheCommandDoesNotAdoptIsComputedAgain) {
   RunJournaled(Plan(), Options());
   calls_ = 0;

@@ -28,7 +28,8 @@ nlohmann::json RunRecord(const std::string& group, const TableRows& rows) {
 }
 
 bool FromRecord(const nlohmann::json& v, const std::string& group, const Schemas& schemas, TableRows& out) {
-  if (!v.is_object() || v.value("experiment", "") != group || !v.contains("tables") || !v["tables"].is_object())
+  if (!v.is_object() || !v.contains("experiment") || v["experiment"] != group || !v.contains("tables") ||
+      !v["tables"].is_object())
     return false;
   TableRows t;
   for (const auto& [table, rows] : v["tables"].items()) {
