@@ -10,6 +10,7 @@
 #include <filesystem>
 #include <fstream>
 #include <limits>
+#include <ostream>
 #include <random>
 #include <string>
 
@@ -18,6 +19,7 @@
 #include "epinet/jobs/learn_job.h"
 #include "epinet/known_model/lqr.h"
 #include "epinet/learning/least_squares.h"
+#include "learning/least_squares_oracle.h"
 #include "epinet/learning/policy_iteration.h"
 #include "epinet/learning/quadratic_features.h"
 #include "epinet/plants/problem.h"
@@ -51,6 +53,10 @@ extern "C" void* malloc(size_t size) {
 #endif
 
 namespace epinet {
+
+// Parameterised tests print a solver table row by its name.
+void PrintTo(const LstsqSolverInfo& info, std::ostream* os) { *os << info.name; }
+
 namespace {
 
 using Eigen::MatrixXd;
@@ -199,18 +205,8 @@ Synthetic MakeSynthetic(int T, int p, double kappa, double scale_decades, unsign
   return s;
 }
 
-// The least-squares solution in 64-bit-mantissa arithmetic (long double), column-equilibrated
-// Householder QR: ~2048× more precise than any double solver.
-VectorXd Oracle(const MatrixXd& Phi, const VectorXd& y) {
-  using MatL = Eigen::Matrix<long double, Eigen::Dynamic, Eigen::Dynamic>;
-  using VecL = Eigen::Matrix<long double, Eigen::Dynamic, 1>;
-  MatL A = Phi.cast<long double>();
-  VecL d = A.colwise().norm().transpose();
-  for (Eigen::Index j = 0; j < A.cols(); ++j) A.col(j) /= d(j);
-  VecL x = A.householderQr().solve(VecL(y.cast<long double>()));
-  return (x.array() / d.array()).matrix().cast<double>();
-}
-
+// The extended-precision oracle (least_squares_oracle.h).
+VectorXd Oracle(const MatrixXd& Phi, const VectorXd& y) { return testing::LongDoubleLeastSquares(Phi, y); }
 const LstsqSolver kAll[] = {LstsqSolver::kAuto,    LstsqSolver::kQR,     LstsqSolver::kColPivQR,
                             LstsqSolver::kCSNE,    LstsqSolver::kCholQR2, LstsqSolver::kNormal,
                             LstsqSolver::kMixed};
@@ -243,8 +239,35 @@ TEST(LstsqData, EpisodeMatrixEqualsItsRowFeatures) {
   }
 }
 
-TEST(LstsqNames, RoundTripAndOneLineError) {
-  for (LstsqSolver s : kAll) EXPECT_EQ(ParseLstsqSolver(ToString(s)), s);
+// The solver table: every row's name parses back to its solver and prints as itself.
+class LstsqNames : public ::testing::TestWithParam<LstsqSolverInfo> {};
+
+TEST_P(LstsqNames, NameRoundTrips) {
+  EXPECT_EQ(ParseLstsqSolver(GetParam().name), GetParam().solver);
+  EXPECT_STREQ(ToString(GetParam().solver), GetParam().name);
+}
+
+TEST_P(LstsqNames, HasADescription) { EXPECT_GT(std::strlen(GetParam().description), 10u); }
+
+TEST_P(LstsqNames, IsListedInTheNames) {
+  const std::string names = ", " + LstsqSolverNames() + ",";
+  EXPECT_NE(names.find(std::string(", ") + GetParam().name + ","), std::string::npos) << names;
+}
+
+INSTANTIATE_TEST_SUITE_P(EverySolver, LstsqNames, ::testing::ValuesIn(LstsqSolverTable()),
+                         [](const ::testing::TestParamInfo<LstsqSolverInfo>& i) { return std::string(i.param.name); });
+
+TEST(LstsqNamesTable, OneRowPerSolverInEnumOrder) {
+  ASSERT_EQ(LstsqSolverTable().size(), std::size(kAll));
+  for (size_t i = 0; i < std::size(kAll); ++i) EXPECT_EQ(LstsqSolverTable()[i].solver, kAll[i]) << i;
+}
+
+TEST(LstsqNamesTable, NamesJoinWithTheSeparator) {
+  EXPECT_EQ(LstsqSolverNames(), "auto, qr, colpiv_qr, csne, cholqr2, normal, mixed");
+  EXPECT_EQ(LstsqSolverNames(" | "), "auto | qr | colpiv_qr | csne | cholqr2 | normal | mixed");
+}
+
+TEST(LstsqNamesTable, UnknownNameIsAOneLineErrorListingEveryName) {
   try {
     ParseLstsqSolver("svd");
     FAIL() << "no exception";
@@ -252,10 +275,11 @@ TEST(LstsqNames, RoundTripAndOneLineError) {
     const std::string what = e.what();
     EXPECT_NE(what.find("\"svd\""), std::string::npos) << what;
     EXPECT_EQ(what.find('\n'), std::string::npos);
-    for (LstsqSolver s : kAll) EXPECT_NE(what.find(ToString(s)), std::string::npos) << what;
+    EXPECT_NE(what.find(LstsqSolverNames()), std::string::npos) << what;
   }
-  EXPECT_EQ(PolicyIterationSettings{}.solver, LstsqSolver::kAuto);
 }
+
+TEST(LstsqNamesTable, AutoIsTheLearnersDefault) { EXPECT_EQ(PolicyIterationSettings{}.solver, LstsqSolver::kAuto); }
 
 // `qr`, `colpiv_qr` and `normal` reproduce the original solver bit for bit (fresh object, reused
 // object, convenience function), on the learner's regressions, rank-deficient and wide ones.
