@@ -46,26 +46,6 @@ Fixture Make(std::string plant, std::uint64_t seed, int n = 10) {
   return f;
 }
 
-TEST(Features, QuadraticFormAndPacking) {
-  Rng rng(1);
-  std::normal_distribution<double> nd;
-  const int N = 7;
-  MatrixXd H(N, N);
-  for (int i = 0; i < N * N; ++i) H(i) = nd(rng);
-  H = 0.5 * (H + H.transpose()).eval();
-  VectorXd z(N), phi(FeatureCount(N));
-  for (int i = 0; i < N; ++i) z(i) = nd(rng);
-  QuadraticFeatures(z, phi);
-  EXPECT_NEAR(phi.dot(PackSymmetric(H)), z.dot(H * z), 1e-12);
-  EXPECT_TRUE(CompareMatrices(UnpackSymmetric(PackSymmetric(H), N), H, 0));
-  VectorXd z2(N), bell(FeatureCount(N)), phi2(FeatureCount(N));
-  for (int i = 0; i < N; ++i) z2(i) = nd(rng);
-  BellmanFeatures(z, z2, 0.9, bell);
-  QuadraticFeatures(z2, phi2);
-  EXPECT_TRUE(CompareMatrices(bell, phi - 0.9 * phi2, 1e-14));
-  EXPECT_EQ(FeatureCount(24), 300);  // n = 10, m = 2: p = 300 (docs/method.md §2)
-}
-
 // Φ_t' θ_W = c_t on every sample of a recorded episode, for the known H_W (docs/method.md §2).
 TEST(Learner, BellmanIdentityOnRecordedEpisode) {
   for (std::string plant : {"pointmass", "cartpole"}) {

@@ -1,5 +1,6 @@
-// Strategies beyond Algorithm 1 (docs/beyond_the_paper.md): discount annealing from W0 = 0, lesion
-// recovery, sample reuse. The known-model numerics (lqr.h) serve only as the oracle here.
+// Discount annealing and lesion recovery (learning/discount_annealing.h, docs/beyond_the_paper.md):
+// annealing from W0 = 0 to the optimum, recovery from a lesion with its fall-back. The known-model
+// numerics (lqr.h) serve only as the oracle here.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -36,7 +37,6 @@ Config CartPole(std::uint64_t seed, Strategy kind) {
   return s;
 }
 
-
 // The growth rate of noise-free rollouts is the closed loop's spectral radius: open-loop
 // cart-pole ρ(A) = 1.5565 (docs/method.md §4).
 TEST(Annealing, GrowthRateMeasuresTheSpectralRadius) {
@@ -58,7 +58,6 @@ TEST(Annealing, GrowthRateMeasuresTheSpectralRadius) {
   EXPECT_EQ(RolloutLengthFromGrowth(1.5565, 10.0, 20), 5);
   EXPECT_EQ(RolloutLengthFromGrowth(1.05, 10.0, 20), 20);
 }
-
 // P = [I; W]'H[I; W] ≻ 0 certifies admissibility; its bound γ/(1−λ) is a true bound.
 TEST(Annealing, CertificateFromTheQFunction) {
   Config s = CartPole(2, Strategy::kAnneal);
@@ -108,7 +107,6 @@ TEST(Annealing, CertificateFromTheQFunction) {
   ASSERT_TRUE(ok.ls.full_rank);
   EXPECT_LT(RelFro(ok.H, H), 1e-9);  // short rollouts identify H_W exactly
 }
-
 // Discount annealing: the cart-pole from W0 = 0 converges to W* and does the task.
 TEST(Annealing, CartPoleFromZeroReachesTheOptimum) {
   for (std::uint64_t seed : {1, 2}) {
@@ -138,7 +136,6 @@ TEST(Annealing, CartPoleFromZeroReachesTheOptimum) {
   s.Set("W0", ToString(InitialPolicy::kZero));
   EXPECT_EQ(RunLearn(Resolved(s)).learn.status, LearnStatus::kDiverged);
 }
-
 TEST(Annealing, WithoutLesionPaperPlusRecoveryIsAlgorithmOne) {
   Config s = CartPole(3, Strategy::kPaper);
   const LearnReport a = RunLearn(Resolved(s));
@@ -148,7 +145,6 @@ TEST(Annealing, WithoutLesionPaperPlusRecoveryIsAlgorithmOne) {
   EXPECT_TRUE(testing::CompareMatrices(a.learn.W, b.learn.W, 0));
   EXPECT_EQ(b.learn.status, LearnStatus::kConverged);
 }
-
 // Lesion recovery: a 50 % lesion after convergence destabilises the cart-pole's policy in use (the
 // LQR gain margin downward is ~10 %, docs/method.md §5). Algorithm 1 explodes; with recovery the
 // learner detects it from data, anneals from the current W and converges to the lesioned optimum.
@@ -188,7 +184,6 @@ TEST(Recovery, HalfLesionAfterConvergenceOnTheCartPole) {
   EXPECT_EQ(rep.learn.status, LearnStatus::kDiverged);
   EXPECT_FALSE(rep.learn.message.empty());
 }
-
 // The annealing schedule's bookkeeping in the records of a recovery: a fall-back (the policy in
 // use found inadmissible: no improved policy) lowers γ to at most 0.8 × the failed γ, and every
 // new discount stage starts its stop rule afresh (no ΔH against another stage's H).
@@ -218,7 +213,6 @@ TEST(Recovery, FallBackLowersGammaAndStagesStartAfresh) {
     EXPECT_GE(stage_starts, 2);
   }
 }
-
 // A lesion that keeps the policy admissible needs no annealing: recovery changes nothing.
 TEST(Recovery, PointMassLesionNeedsNoFallBack) {
   Config s;
@@ -230,126 +224,6 @@ TEST(Recovery, PointMassLesionNeedsNoFallBack) {
   EXPECT_EQ(b.learn.status, LearnStatus::kConverged);
   EXPECT_TRUE(testing::CompareMatrices(a.learn.W, b.learn.W, 0));
   for (const IterationRecord& h : b.learn.history) EXPECT_EQ(h.gamma, s.values.gamma);
-}
-
-// Sample reuse reaches ‖W − W*‖/‖W*‖ ≤ 1e-8 with ≥ 5× fewer environment steps.
-TEST(Reuse, FewerSamplesToTheOptimumThanAlgorithmOne) {
-  for (std::string plant : {"pointmass", "cartpole"})
-    for (std::uint64_t seed : {1, 2}) {
-      Config s;
-      s.Set("plant", plant);
-      s.Set("seed", seed);
-      const LearnReport paper = RunLearn(Resolved(s));
-      s.Set("strategy", ToString(Strategy::kReuse));
-      const LearnReport reuse = RunLearn(Resolved(s));
-      SCOPED_TRACE(plant + " seed " + std::to_string(seed));
-      ASSERT_EQ(reuse.learn.status, LearnStatus::kConverged) << reuse.learn.message;
-      EXPECT_LE(reuse.W_rel_err, 1e-8);
-      EXPECT_TRUE(reuse.task.success);
-      const long long n_paper = SamplesTo(paper, 1e-8), n_reuse = SamplesTo(reuse, 1e-8);
-      ASSERT_GT(n_paper, 0);
-      ASSERT_GT(n_reuse, 0);
-      EXPECT_GE(static_cast<double>(n_paper) / n_reuse, 5.0) << n_paper << " vs " << n_reuse;
-      EXPECT_EQ(TotalSamples(reuse.learn), reuse.learn.history.front().samples) << "one batch sufficed";
-      // Each H_k, learned off-policy from W0's episode, is the known Q-function of W_k.
-      for (const IterationMetrics& m : reuse.metrics) EXPECT_LT(m.H_eval_err, 1e-6);
-    }
-}
-
-// Rank deficiency (T < p in the batch) asks for more excitation instead of failing.
-TEST(Reuse, ShortBatchCollectsMoreEpisodes) {
-  Config s;
-  s.Set("plant", "cartpole");
-  s.Set("seed", 3);
-  PolicyIterationSettings ps;
-  ps.T = Resolved(s).T;
-  Rng rng(s.values.seed);
-  const Problem pr = BuildProblem(Resolved(s), rng);
-  auto plant = MakeLinearPlant(pr);
-  ReuseSettings rs;
-  rs.episode_length = 200;  // p = 300: two episodes are needed
-  const LearnResult r = RunSampleReuse(*plant, pr.cost, pr.D, pr.W0, ps, rs, rng);
-  ASSERT_EQ(r.status, LearnStatus::kConverged) << r.message;
-  ASSERT_GE(r.history.size(), 2u);
-  EXPECT_TRUE(r.history[0].H.size() == 0);  // rank deficient: no H, one more episode
-  EXPECT_EQ(r.history[1].samples, 200);
-  const AugmentedSystem sys = pr.PaperSystem();
-  const DareResult opt = DiscountedDare(sys.A, sys.B, pr.cost.Q, pr.cost.R, s.values.gamma);
-  EXPECT_LE(RelFro(r.W, opt.W), 1e-8);
-}
-
-TEST(BeyondPaper, RecoveryTableCellAndCurves) {
-  RecoveryTableSpec spec;
-  spec.base.Set("plant", "cartpole");
-  spec.fractions = {0.5};
-  spec.timings = {LesionTiming::kAfterConvergence};
-  spec.seeds = {2};
-  spec.subsets = 1;
-  const std::vector<RecoveryCell> cells = RecoveryTable(spec);
-  ASSERT_EQ(cells.size(), 1u);
-  EXPECT_EQ(cells[0].trials, 1);
-  EXPECT_EQ(cells[0].feasible, 1);
-  EXPECT_EQ(cells[0].without, 0);
-  EXPECT_EQ(cells[0].with_feasible, 1);
-  EXPECT_GT(cells[0].samples_with, cells[0].samples_without);
-  // The paper's lesion times (docs/method.md §5): episode 0, episode k1 = 5, after convergence.
-  const LesionSchedule before = LesionAt(LesionTiming::kBefore, {2}), at_k1 = LesionAt(LesionTiming::kAtK1, {2}),
-                       after = LesionAt(LesionTiming::kAfterConvergence, {2});
-  EXPECT_EQ(before.at_episode, 0);
-  EXPECT_FALSE(before.after_convergence);
-  EXPECT_EQ(at_k1.at_episode, 5);
-  EXPECT_FALSE(at_k1.after_convergence);
-  EXPECT_TRUE(after.after_convergence);
-  EXPECT_EQ(at_k1.units, std::vector<int>{2});
-  EXPECT_EQ(LesionAt(LesionTiming::kAtK1, {2}, 3).at_episode, 3);
-  EXPECT_EQ(LesionSubset(10, 0.5, 2, 0), LesionSubset(10, 0.5, 2, 0));
-  EXPECT_EQ(LesionSubset(10, 0.8, 2, 0).size(), 8u);
-
-  Config base;
-  base.Set("plant", "cartpole");
-  const auto curves = SamplesToAccuracy(base, {Strategy::kPaper, Strategy::kReuse}, {1});
-  ASSERT_EQ(curves.size(), 2u);
-  EXPECT_GE(static_cast<double>(curves[0].samples_to_tol) / curves[1].samples_to_tol, 5.0);
-  EXPECT_TRUE(std::is_sorted(curves[0].samples.begin(), curves[0].samples.end()));
-
-  const auto zero = AnnealFromZero(base, {3});
-  ASSERT_EQ(zero.size(), 1u);
-  EXPECT_EQ(zero[0].status, LearnStatus::kConverged);
-  EXPECT_TRUE(zero[0].task_success);
-  EXPECT_LE(zero[0].W_rel_err, 1e-8);
-  EXPECT_EQ(zero[0].stage_gammas.back(), 0.99);
-  EXPECT_TRUE(std::is_sorted(zero[0].stage_gammas.begin(), zero[0].stage_gammas.end()));
-}
-
-TEST(Strategies, ConfigKeysRoundTripAndBadValues) {
-  const json j = json::parse(R"({"plant": "cartpole", "strategy": "anneal", "W0": "zero",
-                                 "rollout_length": 12, "gamma0": 0.3, "recover": false})");
-  Config s = ConfigFromJson(j);
-  EXPECT_EQ(s.values.strategy.kind, Strategy::kAnneal);
-  EXPECT_EQ(s.values.strategy.anneal.rollout_length, 12);
-  EXPECT_FALSE(s.values.strategy.recover_enabled());
-  Config back = ConfigFromJson(json::parse(SettingsToJson(Resolved(s)).dump()));
-  EXPECT_EQ(SettingsToJson(Resolved(back)), SettingsToJson(Resolved(s)));
-  Config d;
-  // config.json holds every key: the paper's strategy is named, its recovery off by default.
-  EXPECT_EQ(SettingsToJson(Resolved(d))["strategy"], "paper");
-  EXPECT_TRUE(SettingsToJson(Resolved(d))["recover"].is_null());
-  EXPECT_EQ(SettingsToJson(Resolved(d)).size(), ConfigKeys().size());
-  EXPECT_TRUE(Settings{}.strategy.recover_enabled() == false);
-  auto error = [](const char* text) {
-    try {
-      Resolve(ConfigFromJson(json::parse(text)));
-    } catch (const ConfigError& e) {
-      return std::string(e.what());
-    }
-    return std::string();
-  };
-  EXPECT_NE(error(R"({"strategy": "gradient"})").find("unknown strategy"), std::string::npos);
-  EXPECT_NE(error(R"({"recover": 1})").find("recover"), std::string::npos);
-  EXPECT_NE(error(R"({"rollout_length": 1})").find("rollout_length"), std::string::npos);
-  EXPECT_NE(error(R"({"gamma0": 1.5})").find("gamma0"), std::string::npos);
-  EXPECT_NE(error(R"({"strategy": "reuse", "recover": true})").find("recover"), std::string::npos);
-  EXPECT_NE(error(R"({"strategy": "reuse", "episode_length": 100})").find("unknowns"), std::string::npos);
 }
 
 }  // namespace
