@@ -109,6 +109,18 @@ TEST_F(render_cli, DefaultOutputGoesToRenders) {
   EXPECT_TRUE(fs::exists(dir_ / "work" / "renders" / "cartpole-lesion.mp4"));
 }
 
+// ffmpeg reads a leading "-" as an option and "NAME:" as a protocol: such names are written as
+// plain files of that name.
+TEST_F(render_cli, VideoNamesThatLookLikeOptionsOrProtocolsArePlainFiles) {
+  if (epinet::render::FindExecutable("ffmpeg").empty()) GTEST_SKIP() << "no ffmpeg";
+  for (const char* name : {"-dash.mp4", "pipe:1.mp4"}) {
+    const CliRun r = Render(std::string("--plant pointmass --out=") + name + kSmall);
+    ASSERT_EQ(r.status, 0) << name << ": " << r.err;
+    EXPECT_GT(fs::file_size(dir_ / "work" / name), 0u) << name;
+    EXPECT_EQ(r.out, "") << name;
+  }
+}
+
 TEST_F(render_cli, BadArgumentsExit2WithOneLineAndWriteNothing) {
   const fs::path blocker = logs_ / "a_file";
   std::ofstream(blocker) << "x";

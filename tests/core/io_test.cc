@@ -82,6 +82,26 @@ TEST_F(IoTest, ReadJsonFileNamesTheKeyOfAnOverflowAndTheLineOfASyntaxError) {
   }
 }
 
+// Nesting is refused while parsing, at kMaxJsonDepth: 64 levels parse, 65 do not, and 100 000
+// (which would overflow the stack of any recursive walk) give the same one-line error.
+TEST_F(IoTest, JsonNestingIsLimited) {
+  auto nested = [](int depth) { return std::string(depth, '[') + std::string(depth, ']'); };
+  EXPECT_NO_THROW(ParseJsonText(nested(kMaxJsonDepth), "x"));
+  EXPECT_THROW(ParseJsonText(nested(kMaxJsonDepth + 1), "x"), ConfigError);
+  try {
+    ParseJsonText("{\"a\": " + nested(100000) + "}", "grid.json");
+    FAIL() << "accepted";
+  } catch (const ConfigError& e) {
+    EXPECT_EQ(std::string(e.what()), "grid.json: JSON nested deeper than 64 levels");
+  }
+}
+
+TEST_F(IoTest, ReadJsonFileAppliesTheLimits) {
+  const std::string p = (dir_ / "deep.json").string();
+  std::ofstream(p) << std::string(1000, '[') << std::string(1000, ']');
+  EXPECT_THROW(ReadJsonFile(p), ConfigError);
+}
+
 TEST(StrictTest, IntegersRealsListsAndShards) {
   EXPECT_EQ(ParseInteger("42", "--n", 0, 100), 42);
   EXPECT_THROW(ParseInteger("99999999999999999999", "--seed", 0, 1LL << 62), ConfigError);

@@ -62,10 +62,18 @@ nlohmann::json ReadJsonFile(const std::string& path) {
   if (!in) throw ConfigError("cannot read " + path);
   std::stringstream buf;
   buf << in.rdbuf();
-  const std::string text = buf.str();
+  return ParseJsonText(buf.str(), path);
+}
+
+nlohmann::json ParseJsonText(const std::string& text, const std::string& name) {
   std::string last_key;
-  const nlohmann::json::parser_callback_t track = [&](int, nlohmann::json::parse_event_t ev, nlohmann::json& v) {
+  long long values = 0;
+  const nlohmann::json::parser_callback_t track = [&](int depth, nlohmann::json::parse_event_t ev, nlohmann::json& v) {
     if (ev == nlohmann::json::parse_event_t::key && v.is_string()) last_key = v.get<std::string>();
+    if (depth >= kMaxJsonDepth)  // depth counts the containers around this one
+      throw ConfigError(name + ": JSON nested deeper than " + std::to_string(kMaxJsonDepth) + " levels");
+    if (ev == nlohmann::json::parse_event_t::value && ++values > kMaxJsonValues)
+      throw ConfigError(name + ": more than " + std::to_string(kMaxJsonValues) + " JSON values");
     return true;
   };
   auto where = [&](size_t byte) {
@@ -78,7 +86,7 @@ nlohmann::json ReadJsonFile(const std::string& path) {
         ++col;
       }
     }
-    return path + ":" + std::to_string(line) + ":" + std::to_string(col);
+    return name + ":" + std::to_string(line) + ":" + std::to_string(col);
   };
   try {
     return nlohmann::json::parse(text, track);
@@ -95,7 +103,7 @@ nlohmann::json ReadJsonFile(const std::string& path) {
     // A number too large for a double (1e400) and similar: name the key it belongs to.
     std::string what = e.what();
     const size_t bracket = what.find("] ");
-    throw ConfigError(path + ": " + (last_key.empty() ? std::string("value") : "key \"" + last_key + "\"") + ": " +
+    throw ConfigError(name + ": " + (last_key.empty() ? std::string("value") : "key \"" + last_key + "\"") + ": " +
                       (bracket == std::string::npos ? what : what.substr(bracket + 2)));
   }
 }

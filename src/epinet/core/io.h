@@ -16,8 +16,18 @@ void WriteFileAtomic(const std::string& path, const std::string& contents);
 // Reads and parses a JSON file.  @throws ConfigError naming the file and line:column of a
 // syntax error, or the key of a value it cannot hold (a number beyond a double's range).
 // Only regular files of at most kMaxJsonBytes are read (a FIFO or /dev/zero is refused).
-constexpr long long kMaxJsonBytes = 256LL << 20;
+constexpr long long kMaxJsonBytes = 64LL << 20;
 nlohmann::json ReadJsonFile(const std::string& path);
+
+// Every JSON input (files, --set values, journal records) is parsed with these limits, checked
+// while parsing: nesting deeper than kMaxJsonDepth (a grid nested 100 000 deep would overflow
+// the stack of every recursive walk after it) and more than kMaxJsonValues values (memory) are
+// refused. No input of the program nests deeper than about 8.
+constexpr int kMaxJsonDepth = 64;
+constexpr long long kMaxJsonValues = 10000000;
+// Parses `text`; `name` (a file name, a flag) begins every message.  @throws ConfigError as
+// ReadJsonFile does.
+nlohmann::json ParseJsonText(const std::string& text, const std::string& name);
 
 // Creates `dir` (and parents).  @throws std::runtime_error naming the directory on failure.
 void EnsureDirectory(const std::string& dir);

@@ -2,7 +2,9 @@
 
 #include <fcntl.h>
 #include <stdio.h>
+#include <linux/fs.h>
 #include <sys/file.h>
+#include <sys/ioctl.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
@@ -26,6 +28,32 @@ constexpr size_t kNameReserve = 24;
 void RemoveTree(const std::string& path) {
   std::error_code ec;
   fs::remove_all(path, ec);
+}
+
+// "" when an existing `path` can be replaced by a rename over it, else why not. Immutable and
+// append-only inodes (chattr +i / +a) refuse the rename (EPERM) whatever the permissions say;
+// the flags are read, since trying the rename itself would replace the user's file.
+std::string ReplaceBlocker(const std::string& path) {
+  const int fd = ::open(path.c_str(), O_RDONLY | O_NONBLOCK | O_NOFOLLOW | O_CLOEXEC);
+  if (fd < 0) return "";  // not openable (e.g. no read permission): the rename is tried at the end
+  int flags = 0;
+  const bool got = ::ioctl(fd, FS_IOC_GETFLAGS, &flags) == 0;
+  ::close(fd);
+  if (got && (flags & FS_IMMUTABLE_FL)) return "it is immutable (chattr +i)";
+  if (got && (flags & FS_APPEND_FL)) return "it is append-only (chattr +a)";
+  return "";
+}
+
+// Proves by trying that the existing directory `dir` accepts and gives up a file, as replacing
+// it (and removing the old set afterwards) will need: "" or the reason.
+std::string DirectoryBlocker(const std::string& dir) {
+  if (std::string why = ReplaceBlocker(dir); !why.empty()) return why;
+  const std::string probe = dir + "/.epinet-probe." + std::to_string(::getpid());
+  const int fd = ::open(probe.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_NOFOLLOW | O_CLOEXEC, 0600);
+  if (fd < 0) return std::string("it does not accept new files (") + std::strerror(errno) + ")";
+  ::close(fd);
+  if (::unlink(probe.c_str()) != 0) return std::string("its files cannot be removed (") + std::strerror(errno) + ")";
+  return "";
 }
 
 }  // namespace
@@ -151,6 +179,12 @@ OutputSet::OutputSet(const std::string& dir, const std::string& what, const Outp
       throw ConfigError(what + " " + dir + " has an unfinished run (" + partial +
                         "); pass --resume to continue it or --force to discard it");
   }
+  {
+    std::error_code ec;
+    if (fs::is_directory(lock_.target(), ec))
+      if (const std::string why = DirectoryBlocker(lock_.target()); !why.empty())
+        throw ConfigError(what + " " + dir + " cannot be replaced: " + why);
+  }
   std::error_code ec;
   for (const auto& e : fs::directory_iterator(lock_.parent(), ec)) {
     const std::string n = e.path().filename().string();
@@ -207,6 +241,11 @@ void OutputSet::Commit() {
   lock_.Release(true);
 }
 
-OutputFile::OutputFile(const std::string& path, const std::string& what) : lock_(path, what, /*want_directory=*/false) {}
+OutputFile::OutputFile(const std::string& path, const std::string& what) : lock_(path, what, /*want_directory=*/false) {
+  struct stat st {};
+  if (::lstat(lock_.target().c_str(), &st) == 0)
+    if (const std::string why = ReplaceBlocker(lock_.target()); !why.empty())
+      throw ConfigError(what + " " + path + " cannot be replaced: " + why);
+}
 
 }  // namespace epinet

@@ -2,6 +2,8 @@
 
 #include <atomic>
 #include <cmath>
+#include <cstring>
+#include <type_traits>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -12,6 +14,8 @@
 
 #include "epinet/core/error.h"
 #include "epinet/core/paths.h"
+
+#include <mujoco/mjxmacro.h>
 
 
 namespace epinet {
@@ -24,6 +28,40 @@ std::string Num(double v) {
   std::snprintf(buf, sizeof buf, "%.10g", v);
   return buf;
 }
+// The object an mjModel array's row belongs to, for the message: `array` begins with its kind.
+std::string RowName(const mjModel* m, const std::string& array, int row) {
+  static const std::pair<const char*, int> kinds[] = {
+      {"body_", mjOBJ_BODY},   {"jnt_", mjOBJ_JOINT},       {"geom_", mjOBJ_GEOM},       {"site_", mjOBJ_SITE},
+      {"cam_", mjOBJ_CAMERA},  {"light_", mjOBJ_LIGHT},     {"tendon_", mjOBJ_TENDON},   {"actuator_", mjOBJ_ACTUATOR},
+      {"sensor_", mjOBJ_SENSOR}, {"key_", mjOBJ_KEY},       {"eq_", mjOBJ_EQUALITY},     {"mesh_", mjOBJ_MESH}};
+  for (const auto& [prefix, type] : kinds)
+    if (array.rfind(prefix, 0) == 0) {
+      const char* name = mj_id2name(m, type, row);
+      return std::string(prefix, std::strlen(prefix) - 1) + " " + (name && *name ? "\"" + std::string(name) + "\"" : "#" + std::to_string(row));
+    }
+  if (array.rfind("dof_", 0) == 0 && row < m->nv) return RowName(m, "jnt_", m->dof_jntid[row]);
+  return "row " + std::to_string(row);
+}
+
+// Every real-valued array of the model (MuJoCo's own list, mjxmacro.h): NaN or ±inf in an
+// attribute (ctrlrange="nan 1", frictionloss="nan", gear="inf") is refused here, not found as a
+// diverging simulation or an unstabilisable linearisation later.
+void CheckFiniteArrays(const mjModel* m, const std::string& path) {
+  MJMODEL_POINTERS_PREAMBLE(m)
+  (void)nuser_body, (void)nuser_jnt, (void)nuser_geom, (void)nuser_site, (void)nuser_cam, (void)nuser_tendon;
+  (void)nuser_actuator, (void)nuser_sensor, (void)nq, (void)nv, (void)na, (void)nu, (void)nmocap;
+#define X(type, name, rows, cols)                                                                         \
+  if (std::is_same<type, mjtNum>::value) {                                                                \
+    const long long count = static_cast<long long>(m->rows) * (cols);                                     \
+    for (long long i = 0; i < count; ++i)                                                                 \
+      if (!std::isfinite(static_cast<double>(m->name[i])))                                                \
+        throw ConfigError("model " + path + ": " + #name + " of " + RowName(m, #name, static_cast<int>(i / (cols))) + \
+                          " is not finite (" + Num(static_cast<double>(m->name[i])) + ")");               \
+  }
+  MJMODEL_POINTERS
+#undef X
+}
+
 }  // namespace
 
 MjModelPtr LoadMujocoModel(const std::string& path) {
@@ -61,6 +99,7 @@ MjModelPtr LoadMujocoModel(const std::string& path) {
     throw ConfigError("model " + path + ": density and viscosity must be finite");
   for (int i = 0; i < m->nbody; ++i)
     if (!std::isfinite(m->body_mass[i])) throw ConfigError("model " + path + ": body " + std::to_string(i) + " has a non-finite mass");
+  CheckFiniteArrays(m, path);
   for (const std::string& w : held)
     if (mju_user_warning) mju_user_warning(w.c_str());
   return model;
@@ -76,6 +115,7 @@ MjDataPtr MakeMujocoData(const mjModel* m) {
 namespace {
 
 std::atomic<long> g_warning_count{0};
+std::atomic<bool> g_warnings_quiet{false};
 std::mutex g_print_mutex;
 
 void PrintLine(const char* prefix, const char* msg) {
@@ -103,7 +143,7 @@ std::map<std::string, long>* g_repeats = nullptr;
 
 void PrintWarningSummary() {
   std::lock_guard<std::mutex> lock(g_summary_mutex);
-  if (!g_repeats) return;
+  if (!g_repeats || g_warnings_quiet) return;
   for (const auto& [kind, n] : *g_repeats)
     if (n > 1) std::fprintf(stderr, "epinet: MuJoCo warning repeated %ld more times: %s\n", n - 1, kind.c_str());
   std::fflush(stderr);
@@ -124,6 +164,7 @@ void RouteMujocoWarningsToStderr() {
       return;
     }
     g_warning_count.fetch_add(1, std::memory_order_relaxed);
+    if (g_warnings_quiet) return;
     std::string kind = msg;
     const size_t t = kind.find(" Time =");
     if (t != std::string::npos) kind.erase(t);
@@ -146,6 +187,8 @@ void CountMujocoWarnings() {
     g_warning_count.fetch_add(1, std::memory_order_relaxed);
   };
 }
+
+void SetMujocoWarningsQuiet(bool quiet) { g_warnings_quiet = quiet; }
 
 long MujocoWarningCount() { return g_warning_count.load(); }
 

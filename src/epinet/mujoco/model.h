@@ -62,11 +62,13 @@ void CheckJointTypes(const mjModel* m, const JointMapping& map, const std::vecto
 
 // Routes MuJoCo's warnings to stderr as one line "epinet: MuJoCo warning: …" instead of its
 // default (stdout plus a MUJOCO_LOG.TXT in the working directory). Process-wide: the command
-// line calls it once; tests install their own handlers.
+// line calls it before any subcommand can load a model; tests install their own handlers.
 // MuJoCo's fatal errors (mju_error: an internal inconsistency, out of memory) become one line
 // "epinet: MuJoCo error: …" on stderr and exit status 1, instead of MuJoCo's default (a log file
 // and exit without a message on stderr).
 void RouteMujocoWarningsToStderr();
+// --quiet: the routed warnings are counted, not shown (nor the summary at exit); errors still are.
+void SetMujocoWarningsQuiet(bool quiet);
 
 // For batch work (epinet reproduce) where diverging policies are expected and detected from the
 // state: MuJoCo's warnings are counted, not printed (fatal errors as above).

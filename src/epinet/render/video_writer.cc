@@ -12,6 +12,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <filesystem>
 #include <fstream>
 #include <sstream>
 #include <stdexcept>
@@ -104,7 +105,10 @@ VideoWriter::VideoWriter(const std::string& path, int width, int height, double 
                                    "-f",      "rawvideo",     "-pix_fmt",  "rgb24",   "-s",       size,
                                    "-r",      rate,           "-i",        "-",       "-c:v",     "libx264",
                                    "-preset", opt.preset,     "-crf",      crf,       "-pix_fmt", "yuv420p",
-                                   "-movflags", "+faststart", "-f",        "mp4",     tmp_path_};
+                                   "-movflags", "+faststart", "-f",        "mp4",
+                                   // ffmpeg reads a leading "-" as an option and "NAME:" as a
+                                   // protocol: the file: protocol makes any name a plain path.
+                                   "file:" + std::filesystem::absolute(tmp_path_).string()};
   std::vector<char*> argv;
   for (std::string& a : args) argv.push_back(a.data());
   argv.push_back(nullptr);

@@ -2,10 +2,7 @@
 
 #include <algorithm>
 #include <atomic>
-#include <chrono>
 #include <cstddef>
-#include <cstdio>
-#include <mutex>
 #include <thread>
 
 #include "epinet/core/progress.h"
@@ -13,18 +10,6 @@
 #include "epinet/learning/least_squares.h"
 
 namespace epinet {
-namespace {
-
-std::string Eta(double s) {
-  char b[32];
-  if (s < 90)
-    std::snprintf(b, sizeof b, "%.0f s", s);
-  else
-    std::snprintf(b, sizeof b, "%.1f min", s / 60);
-  return b;
-}
-
-}  // namespace
 
 int PoolJobs(int jobs) {
   return std::max(1, jobs > 0 ? jobs : static_cast<int>(std::thread::hardware_concurrency()));
@@ -34,22 +19,11 @@ std::vector<std::string> RunPool(size_t count, const PoolOptions& opt, const std
   std::vector<std::string> errors(count);
   const int jobs = PoolJobs(opt.jobs);
   std::atomic<size_t> done{0};
-  std::mutex print_mutex;
-  const auto t0 = std::chrono::steady_clock::now();
-  // On a terminal a progress bar; otherwise (a log file, a batch job) a line every tenth.
+  // A progress bar on a terminal only: a log file or a batch job's output gets no progress
+  // lines (the summary and the tables say what ran).
   ProgressBar bar(opt.label, static_cast<long long>(count), "runs", opt.progress);
-  size_t last_printed = 0;
   auto report_progress = [&](size_t finished, const std::string& note) {
-    if (!opt.progress) return;
-    if (bar.active()) return bar.Update(static_cast<long long>(finished), note);
-    std::lock_guard<std::mutex> lock(print_mutex);
-    const double el = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    const double eta = finished ? el / finished * (count - finished) : 0.0;
-    if (finished != count && finished - last_printed < std::max<size_t>(1, count / 10)) return;
-    last_printed = finished;
-    std::fprintf(stderr, "%s: %-15s %zu/%zu runs, %s elapsed, ETA %s   \n", opt.label.c_str(), note.c_str(), finished,
-                 count, Eta(el).c_str(), Eta(eta).c_str());
-    std::fflush(stderr);
+    if (bar.active()) bar.Update(static_cast<long long>(finished), note);
   };
   // The caller and min(jobs, count) − 1 helpers take the runs one at a time.
   ThreadTeam team(static_cast<int>(std::min<size_t>(static_cast<size_t>(jobs), count)));

@@ -1,6 +1,6 @@
 // The pool of threads that `reproduce` and `sweep` run their independent runs on: each worker
-// takes the next index, runs it and reports progress (a bar on a terminal, else a line every
-// tenth of the work). Results are stored by index by the caller, so what a run writes never
+// takes the next index, runs it and reports progress (a bar when stderr is a terminal, else
+// nothing). Results are stored by index by the caller, so what a run writes never
 // depends on the number of jobs or the order in which runs finish.
 #pragma once
 
