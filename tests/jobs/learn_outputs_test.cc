@@ -103,6 +103,22 @@ TEST_F(LearnOutputs, EveryCsvColumnHoldsItsQuantity) {
 
 // The per-iteration curve is that of the improved policy W_{k+1}: it ends at the reported error
 // of the final W, and its first point is not the error of W0.
+// Why a finished run did not succeed (the command line's exit status 3): its status unless
+// converged, its task check unless passed, both when both.
+TEST(LearnFailure, NamesTheStatusAndTheTask) {
+  LearnReport rep;
+  rep.learn.status = LearnStatus::kConverged;
+  rep.learn.iterations = 7;
+  rep.task.success = true;
+  EXPECT_EQ(LearnFailure(rep), "");
+  rep.task.success = false;
+  EXPECT_EQ(LearnFailure(rep), "task failed");
+  rep.learn.status = LearnStatus::kMaxIter;
+  EXPECT_EQ(LearnFailure(rep), "status max_iter after 7 episodes; task failed");
+  rep.task.success = true;
+  EXPECT_EQ(LearnFailure(rep), "status max_iter after 7 episodes");
+}
+
 TEST(LearnMetrics, CurveEndsAtTheReportedError) {
   Config c;
   c.Set("plant", "cartpole");

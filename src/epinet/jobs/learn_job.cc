@@ -302,4 +302,13 @@ std::string LearnSummary(const LearnReport& rep) {
   return o.str();
 }
 
+std::string LearnFailure(const LearnReport& rep) {
+  std::string why;
+  if (rep.learn.status != LearnStatus::kConverged)
+    why = std::string("status ") + ToString(rep.learn.status) + " after " + std::to_string(rep.learn.iterations) +
+          " episodes";
+  if (!rep.task.success) why += (why.empty() ? "" : "; ") + std::string("task failed");
+  return why;
+}
+
 }  // namespace epinet

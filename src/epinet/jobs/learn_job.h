@@ -65,6 +65,11 @@ void WriteLearnOutputs(const std::string& dir, const LearnReport& report);
 // A few human-readable lines for stdout.
 std::string LearnSummary(const LearnReport& report);
 
+// Why a finished run did not succeed — it ended other than converged ("status max_iter after 50
+// episodes") and/or its noise-free task check failed ("task failed") — or "" when it did. A
+// lesioned run counts as the others: it succeeds when the lesioned network converges.
+std::string LearnFailure(const LearnReport& report);
+
 // @throws ConfigError if `dir` cannot be created or written (checked before any work is done).
 void CheckWritableOutput(const std::string& dir);
 

@@ -74,6 +74,7 @@ RecordedEpisode RunEpisode(MujocoPlant& plant, const Problem& pr, const Eigen::M
 Settings LearningSettings(const RenderJobSettings& job) {
   Config s;
   if (!job.config.empty()) s = ConfigFromFile(job.config, s);
+  for (const std::string& a : job.sets) ApplySetArgument(s, a);
   s.values.plant = job.plant;
   if (job.seed) s.Set("seed", *job.seed);
   if (s.values.backend != BackendKind::kLinear)
@@ -169,6 +170,9 @@ void ResolvePolicyDefaults(RenderJobSettings& job) {
     if (job.plant.empty()) job.plant = DefaultStudyPlant().name();
     return;
   }
+  if (!job.config.empty() || !job.sets.empty())
+    throw ConfigError("--config and --set are settings for learning first; --policy " + job.policy +
+                      " renders a policy already learned (its own config.json gives its settings)");
   std::error_code ec;
   if (!fs::is_regular_file(job.policy, ec)) throw ConfigError("--policy " + job.policy + ": no such file");
   const fs::path result(job.policy);

@@ -18,6 +18,7 @@ struct RenderJobSettings {
   std::string plant;                // a registered plant; "" = the policy's, else DefaultStudyPlant()
   std::string model;                // MJCF; "" = the policy's MuJoCo model, else models/<plant>.xml
   std::string config;               // JSON settings for learning (as `epinet learn --config`)
+  std::vector<std::string> sets;    // KEY=VALUE settings on top of it (as `epinet learn --set`)
   std::optional<std::uint64_t> seed;
   std::string policy;               // result.json of `epinet learn`; "" = learn first
   double theta0_deg = 5.0;          // start amplitude of the plant's task start (the cart-pole's θ0, deg)

@@ -32,6 +32,10 @@ Settings Resolve(const Config& c, const ResolveOptions& options) {
   }
   s.used = AlwaysUsedKeys();
   spec.Resolve(c, s, options);
+  for (const std::string& key : c.null_keys)
+    if (s.used.count(key))
+      throw ConfigError("config key \"" + key + "\" is null, but plant \"" + spec.name() + "\" on the " +
+                        ToString(s.backend) + " backend uses it (give a value, or leave the key out for its default)");
   if (!options.allow_unused_keys)
     for (const std::string& key : c.given)
       if (!s.used.count(key))

@@ -5,6 +5,7 @@
 #include <filesystem>
 
 #include "epinet/core/io.h"
+#include "epinet/core/strict.h"
 
 namespace epinet {
 namespace {
@@ -77,9 +78,25 @@ std::vector<double> Weights(const json& v, const std::string& key) {
   return dst;
 }
 
+// Range-checked reals; the message names the key and the value as written.
 double NonNegative(const json& v, const std::string& key) {
   const double x = GetNumber(v, key);
-  if (!(x >= 0)) Fail("config key \"" + key + "\" must be non-negative");
+  if (!(x >= 0)) Fail("config key \"" + key + "\" must be non-negative, got " + v.dump());
+  return x;
+}
+
+double Positive(const json& v, const std::string& key) {
+  const double x = GetNumber(v, key);
+  if (!(x > 0)) Fail("config key \"" + key + "\" must be positive, got " + v.dump());
+  return x;
+}
+
+// A real in (lo, hi] (`closed_lo`: [lo, hi]; `open_hi`: hi excluded).
+double Within(const json& v, const std::string& key, double lo, double hi, bool closed_lo, bool open_hi) {
+  const double x = GetNumber(v, key);
+  if (!((closed_lo ? x >= lo : x > lo) && (open_hi ? x < hi : x <= hi)))
+    Fail("config key \"" + key + "\" must lie in " + (closed_lo ? "[" : "(") + CsvNumber(lo) + ", " + CsvNumber(hi) +
+         (open_hi ? ")" : "]") + ", got " + v.dump());
   return x;
 }
 
@@ -158,9 +175,9 @@ const std::vector<ConfigKey> kKeys = {
        c.values.n = static_cast<int>(n);
      },
      [](const Settings& s) { return json(s.n); }},
-    {"dt", "control period (s)", "0.1", [](const json& v, Config& c) { c.values.dt = GetNumber(v, "dt"); },
+    {"dt", "control period (s)", "0.1", [](const json& v, Config& c) { c.values.dt = Positive(v, "dt"); },
      [](const Settings& s) { return json(s.dt); }},
-    {"gamma", "discount, in (0, 1]", "0.99", [](const json& v, Config& c) { c.values.gamma = GetNumber(v, "gamma"); },
+    {"gamma", "discount, in (0, 1]", "0.99", [](const json& v, Config& c) { c.values.gamma = Within(v, "gamma", 0, 1, false, false); },
      [](const Settings& s) { return json(s.gamma); }},
     {"T", "episode length (samples per regression), at least p", "per plant",
      [](const json& v, Config& c) {
@@ -170,7 +187,7 @@ const std::vector<ConfigKey> kKeys = {
      },
      [](const Settings& s) { return json(s.T); }},
     {"sigma2", "exploration variance", "per plant",
-     [](const json& v, Config& c) { c.values.sigma2 = GetNumber(v, "sigma2"); },
+     [](const json& v, Config& c) { c.values.sigma2 = NonNegative(v, "sigma2"); },
      [](const Settings& s) { return json(s.sigma2); }},
     {"seed", "random seed (b, exploration noise, initial states)", "1",
      [](const json& v, Config& c) {
@@ -180,7 +197,7 @@ const std::vector<ConfigKey> kKeys = {
      },
      [](const Settings& s) { return json(s.seed); }},
     {"tol", "stop rule: |H_k - H_k-1|_F <= tol |H_k|_F", "per plant",
-     [](const json& v, Config& c) { c.values.tol = GetNumber(v, "tol"); },
+     [](const json& v, Config& c) { c.values.tol = Positive(v, "tol"); },
      [](const Settings& s) { return json(s.tol); }},
     {"max_iter", "episodes at most", "50",
      [](const json& v, Config& c) {
@@ -200,28 +217,28 @@ const std::vector<ConfigKey> kKeys = {
      },
      [](const Settings& s) { return json(ToString(s.solver)); }},
     {"divergence_bound", "|Omega| beyond this ends a run as diverged", "1e8",
-     [](const json& v, Config& c) { c.values.divergence_bound = GetNumber(v, "divergence_bound"); },
+     [](const json& v, Config& c) { c.values.divergence_bound = Positive(v, "divergence_bound"); },
      [](const Settings& s) { return json(s.divergence_bound); }},
     {"theta0_max", "initial angles theta0 ~ U(-theta0_max, theta0_max) (deg)", "per plant",
-     [](const json& v, Config& c) { c.values.theta0_max_deg = GetNumber(v, "theta0_max"); },
+     [](const json& v, Config& c) { c.values.theta0_max_deg = Within(v, "theta0_max", 0, 180, true, true); },
      [](const Settings& s) { return json(s.theta0_max_deg); }, false},
     {"physics.lambda_v", "velocity damping rate (1/s)", "0.25",
      [](const json& v, Config& c) { c.values.pointmass.lambda_v = NonNegative(v, "physics.lambda_v"); },
      [](const Settings& s) { return json(s.pointmass.lambda_v); }, false},
     {"physics.mass", "moving mass (kg)", "1",
-     [](const json& v, Config& c) { c.values.pointmass.mass = NonNegative(v, "physics.mass"); },
+     [](const json& v, Config& c) { c.values.pointmass.mass = Positive(v, "physics.mass"); },
      [](const Settings& s) { return json(s.pointmass.mass); }, false},
     {"physics.mp", "pole mass (kg)", "0.2",
-     [](const json& v, Config& c) { c.values.cartpole.mp = NonNegative(v, "physics.mp"); },
+     [](const json& v, Config& c) { c.values.cartpole.mp = Positive(v, "physics.mp"); },
      [](const Settings& s) { return json(s.cartpole.mp); }, false},
     {"physics.l", "pivot to pole centre of mass (m)", "0.3",
-     [](const json& v, Config& c) { c.values.cartpole.l = NonNegative(v, "physics.l"); },
+     [](const json& v, Config& c) { c.values.cartpole.l = Positive(v, "physics.l"); },
      [](const Settings& s) { return json(s.cartpole.l); }, false},
     {"physics.I", "pole inertia about its centre of mass (kg m^2)", "0.006",
      [](const json& v, Config& c) { c.values.cartpole.I = NonNegative(v, "physics.I"); },
      [](const Settings& s) { return json(s.cartpole.I); }, false},
     {"physics.M", "cart mass (kg)", "0.5",
-     [](const json& v, Config& c) { c.values.cartpole.M = NonNegative(v, "physics.M"); },
+     [](const json& v, Config& c) { c.values.cartpole.M = Positive(v, "physics.M"); },
      [](const Settings& s) { return json(s.cartpole.M); }, false},
     {"physics.bf", "cart friction (N s/m)", "0.1",
      [](const json& v, Config& c) { c.values.cartpole.bf = NonNegative(v, "physics.bf"); },
@@ -235,9 +252,16 @@ const std::vector<ConfigKey> kKeys = {
        c.values.target = {GetNumber(t[0], "target"), GetNumber(t[1], "target")};
      },
      [](const Settings& s) { return json{s.target(0), s.target(1)}; }, false},
-    {"model", "MJCF file", "the plant's shipped model",
-     [](const json& v, Config& c) { c.values.model = GetString(v, "model"); },
-     [](const Settings& s) { return s.model.empty() ? json(nullptr) : json(s.model); }, false},
+    {"model", "MJCF file (null: the plant's shipped model)", "the plant's shipped model",
+     [](const json& v, Config& c) {
+       if (v.is_null()) {  // config.json records the shipped model so
+         c.values.model.clear();
+         c.given.erase("model");
+       } else {
+         c.values.model = GetString(v, "model");
+       }
+     },
+     [](const Settings& s) { return s.model.empty() ? json(nullptr) : json(s.model); }, false, true},
     {"joints", "mapped MuJoCo joints, in order", "the plant's",
      [](const json& v, Config& c) { c.values.joints = Names(v, "joints"); },
      [](const Settings& s) { return json(s.joints); }, false},
@@ -245,7 +269,7 @@ const std::vector<ConfigKey> kKeys = {
      [](const json& v, Config& c) { c.values.actuators = Names(v, "actuators"); },
      [](const Settings& s) { return json(s.actuators); }, false},
     {"fall_angle", "a mapped hinge beyond this ends a run as fell (deg)", "90",
-     [](const json& v, Config& c) { c.values.fall_angle_deg = GetNumber(v, "fall_angle"); },
+     [](const json& v, Config& c) { c.values.fall_angle_deg = Positive(v, "fall_angle"); },
      [](const Settings& s) { return json(s.fall_angle_deg); }, false},
     {"keyframe", "the keyframe whose qpos/ctrl is the operating pose (\"\" = qpos0)", "\"\"",
      [](const json& v, Config& c) {  // "" = none (config.json records it so)
@@ -349,16 +373,48 @@ Config& Config::Set(const std::string& key, const json& value) {
   const ConfigKey* k = FindConfigKey(key);
   if (!k) {
     const std::set<std::string> members = GroupMembers(key);
-    if (members.empty()) Fail("unknown config key \"" + key + "\"");
-    if (value.is_null()) return *this;
+    if (members.empty()) {
+      std::vector<std::string> names;
+      for (const ConfigKey& row : kKeys) names.push_back(row.name);
+      const std::string near = ClosestName(key, names);
+      Fail("unknown config key \"" + key + "\"" + (near.empty() ? "" : " (did you mean \"" + near + "\"?)"));
+    }
+    if (value.is_null()) {  // config.json writes an object key no run of this plant uses so
+      for (const std::string& m : members) Set(key + "." + m, value);
+      return *this;
+    }
     CheckKeys(value, key, members);
     for (const auto& [sub, v] : value.items()) Set(key + "." + sub, v);
     return *this;
   }
-  if (value.is_null() && !k->null_is_value) return *this;  // not used by this run: the default stays
+  if (value.is_null() && !k->null_is_value) {
+    // null stands for "not used by this run" (config.json writes the keys of other plants and
+    // backends so): a key every run uses cannot be null, and one the resolved run uses is
+    // refused by Resolve (null_keys).
+    if (k->always) Fail("config key \"" + key + "\" must not be null (it is used by every run)");
+    null_keys.insert(key);
+    return *this;
+  }
+  null_keys.erase(key);
   given.insert(key);
   k->read(value, *this);
   return *this;
+}
+
+void ApplySetArgument(Config& c, const std::string& argument) {
+  const size_t eq = argument.find('=');
+  if (eq == std::string::npos || eq == 0)
+    Fail("--set \"" + argument + "\" must be KEY=VALUE (e.g. --set n=6, --set physics.mp=0.3)");
+  const std::string key = argument.substr(0, eq), text = argument.substr(eq + 1);
+  try {
+    // JSON where the text is JSON (2, 1e-3, true, [1, 2], {"units": [0]}, "quoted"), else the
+    // text itself as a string (--set plant=cartpole).
+    const json value = json::accept(text) ? ParseJsonText(text, "--set " + key) : json(text);
+    if (value.is_null()) Fail("config key \"" + key + "\" must not be null (leave the key out for its default)");
+    c.Set(key, value);
+  } catch (const ConfigError& e) {
+    throw ConfigError("--set " + argument + ": " + e.what());
+  }
 }
 
 Config ConfigFromJson(const json& j, Config c) {
@@ -374,7 +430,11 @@ Config ConfigFromFile(const std::string& path, Config base) {
   std::error_code ec;
   if (!std::filesystem::is_regular_file(path, ec)) Fail("cannot read config file " + path + " (no such regular file)");
   const json j = ReadJsonFile(path);  // names the file, line and key of a syntax or range error
-  return ConfigFromJson(j, base);  // its messages match the Python module's, key named
+  try {
+    return ConfigFromJson(j, base);  // its messages match the Python module's, key named
+  } catch (const ConfigError& e) {
+    throw ConfigError(path + ": " + e.what());
+  }
 }
 
 json SettingsToJson(const Settings& s) {

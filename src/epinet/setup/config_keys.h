@@ -21,7 +21,7 @@ struct ConfigKey {
   json (*write)(const Settings& s);  // its value in config.json
   // Used by every run (else only where the plant and backend say, Settings::used).
   bool always = true;
-  bool null_is_value = false;  // null is a value of its own (lesion: none; recover: the default)
+  bool null_is_value = false;  // null is a value of its own (lesion: none; recover, model: the default)
 };
 
 // Every key, in the order of --help and the README's table.
@@ -34,12 +34,20 @@ const std::vector<std::string>& ConfigKeys();
 std::set<std::string> AlwaysUsedKeys();
 
 // Parses a JSON config on top of `base`; every key is optional. null is "not used by this run"
-// (config.json writes the keys of other plants and backends so): the key keeps its default,
-// except where null is a value of its own.
+// (config.json writes the keys of other plants and backends so): refused for a key every run
+// uses, and by Resolve for one the resolved run uses, except where null is a value of its own.
 // @throws ConfigError naming the offending key or value.
 Config ConfigFromJson(const json& j, Config base = {});
-// Reads and parses FILE.  @throws ConfigError if it is missing or malformed.
+// Reads and parses FILE.  @throws ConfigError if it is missing or malformed; a key's message
+// begins with the file's name.
 Config ConfigFromFile(const std::string& path, Config base = {});
+
+// One `--set KEY=VALUE` on top of `c` (the command line applies them in order, after --config):
+// KEY a config key, dotted for an entry of an object key (physics.mp, cost.qpos); VALUE JSON
+// (6, 1e-3, true, [1, 2], {"units": [0], "at": 3}) or, where the text is not JSON, that text as a
+// string (plant=cartpole). Checked as the same key of a config file; null is refused (leave the
+// key out instead).  @throws ConfigError beginning with the argument.
+void ApplySetArgument(Config& c, const std::string& argument);
 
 // config.json: every key of ConfigKeys(), the resolved value where the run uses it, null where it
 // belongs to another plant or backend, so that config.json fed back as --config gives the same

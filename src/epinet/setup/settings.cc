@@ -48,12 +48,12 @@ std::vector<double> ExpandWeights(const std::vector<double>& v, const Eigen::Vec
 }
 
 void CheckCommonSettings(const Settings& s, const ResolveOptions& options, const std::string& size_note) {
-  if (!(s.dt > 0)) Fail("dt must be positive, got " + std::to_string(s.dt));
-  if (!(s.gamma > 0 && s.gamma <= 1)) Fail("gamma must lie in (0, 1], got " + std::to_string(s.gamma));
-  if (!(s.sigma2 >= 0)) Fail("sigma2 must be non-negative, got " + std::to_string(s.sigma2));
-  if (!(s.tol > 0)) Fail("tol must be positive, got " + std::to_string(s.tol));
-  if (!(s.divergence_bound > 0)) Fail("divergence_bound must be positive");
-  if (!(s.fall_angle_deg > 0)) Fail("fall_angle must be positive (degrees)");
+  if (!(s.dt > 0)) Fail("dt must be positive, got " + json(s.dt).dump());
+  if (!(s.gamma > 0 && s.gamma <= 1)) Fail("gamma must lie in (0, 1], got " + json(s.gamma).dump());
+  if (!(s.sigma2 >= 0)) Fail("sigma2 must be non-negative, got " + json(s.sigma2).dump());
+  if (!(s.tol > 0)) Fail("tol must be positive, got " + json(s.tol).dump());
+  if (!(s.divergence_bound > 0)) Fail("divergence_bound must be positive, got " + json(s.divergence_bound).dump());
+  if (!(s.fall_angle_deg > 0)) Fail("fall_angle must be positive (degrees), got " + json(s.fall_angle_deg).dump());
   if (s.T < 1) Fail("T must be a positive episode length, got " + std::to_string(s.T));
   const int p = s.feature_count();
   if (s.T < p && !options.allow_underdetermined)
@@ -63,7 +63,7 @@ void CheckCommonSettings(const Settings& s, const ResolveOptions& options, const
     Fail("W0 has shape " + std::to_string(s.W0_matrix.rows()) + "×" + std::to_string(s.W0_matrix.cols()) +
          ", expected n × n' = " + std::to_string(s.n) + "×" + std::to_string(s.state_dim()));
   if (!(s.strategy.anneal.gamma0 >= 0 && s.strategy.anneal.gamma0 <= s.gamma))
-    Fail("gamma0 must lie in (0, gamma] (0 = chosen from data), got " + std::to_string(s.strategy.anneal.gamma0));
+    Fail("gamma0 must lie in (0, gamma] (0 = chosen from data), got " + json(s.strategy.anneal.gamma0).dump());
   if (s.strategy.kind == Strategy::kReuse && s.strategy.recover_enabled())
     Fail("\"recover\" is offered with strategy \"anneal\" or \"paper\", not \"reuse\"");
   if (s.strategy.kind == Strategy::kReuse) {

@@ -85,6 +85,9 @@ struct Settings : PolicyIterationSettings {
 struct Config {
   Settings values;
   std::set<std::string> given;  // config keys set (dotted for physics.* and cost.*)
+  // Keys given as null ("not used by this run", as config.json writes the keys of other plants
+  // and backends): Resolve refuses one the resolved run uses.
+  std::set<std::string> null_keys;
 
   bool Given(const std::string& key) const { return given.count(key) > 0; }
   // Sets one config key from a JSON value, checked exactly as the same key of a config file
