@@ -89,6 +89,13 @@ def main():
                 path, n = rest.rsplit(" ", 1)
                 lines = open(P(path)).readlines()[: int(n)]
                 open(P(path), "w").write("".join(lines))
+            elif op == "nest":  # nest PATH N = BEFORE @ AFTER: BEFORE, N "[", N "]", AFTER
+                head, _, spec = rest.partition(" = ")
+                path, n = head.rsplit(" ", 1)
+                before, _, after = spec.partition("@")
+                os.makedirs(os.path.dirname(P(path)), exist_ok=True)
+                with open(P(path), "w") as f:
+                    f.write(before + "[" * int(n) + "]" * int(n) + after)
             elif op == "mkdir":
                 os.makedirs(P(rest), exist_ok=True)
             elif op == "chmod":

@@ -89,16 +89,17 @@ def main():
             base = {"max_iter": 2} if plant == "mjcf" else {"plant": plant, "backend": backend, "max_iter": 2}
             json.dump(base, open(cfg, "w"))
             a, b = os.path.join(work, f"a-{plant}-{backend}"), os.path.join(work, f"b-{plant}-{backend}")
+            # max_iter 2 ends before convergence: exit 3 (ran, did not converge), outputs written.
             r = run("learn", "--config", cfg, "--quiet", "--out", a, *extra)
-            check(r.returncode == 0, f"learn {plant}/{backend}: {r.stderr.strip()}")
-            if r.returncode:
+            check(r.returncode in (0, 3), f"learn {plant}/{backend}: {r.stderr.strip()}")
+            if r.returncode not in (0, 3):
                 continue
             first = open(os.path.join(a, "config.json")).read()
             keys = set(json.loads(first))
             check(keys == known, f"config.json of {plant}/{backend}: missing {sorted(known - keys)}, extra {sorted(keys - known)}")
             r = run("learn", "--config", os.path.join(a, "config.json"), "--quiet", "--out", b)
-            check(r.returncode == 0, f"learn --config config.json ({plant}/{backend}): {r.stderr.strip()}")
-            if r.returncode == 0:
+            check(r.returncode in (0, 3), f"learn --config config.json ({plant}/{backend}): {r.stderr.strip()}")
+            if r.returncode in (0, 3):
                 second = open(os.path.join(b, "config.json")).read()
                 check(first == second, f"config.json of {plant}/{backend} is not a fixed point")
                 for f in ("problem.json", "iterations.csv"):

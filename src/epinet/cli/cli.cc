@@ -9,8 +9,10 @@
 
 #include "epinet/cli/commands.h"
 #include "epinet/core/strict.h"
+#include "epinet/mujoco/model.h"
 #include "epinet/plants/registry.h"
 #include "epinet/setup/config_keys.h"
+#include "epinet/setup/settings.h"
 
 namespace epinet {
 
@@ -29,7 +31,51 @@ std::string ConfigHelp() {
          ". Defaults per plant: " + plants;
 }
 
+void AddSetOption(CLI::App* app, std::vector<std::string>& sets) {
+  app->add_option("--set", sets,
+                  "KEY=VALUE: set one config key (dotted inside an object: physics.mp, cost.qpos), VALUE as JSON "
+                  "(6, 1e-3, true, [1, 2]) or else as text (plant=cartpole); repeatable, applied in order after "
+                  "--config and before the other flags, checked as the same key of a config file (default: none)")
+      ->allow_extra_args(false)
+      ->type_name("KEY=VALUE");
+}
+
+void ApplySetArguments(Config& config, const std::vector<std::string>& sets) {
+  for (const std::string& a : sets) ApplySetArgument(config, a);
+}
+
+std::string KeyDefault(const char* key) {
+  const ConfigKey* k = FindConfigKey(key);
+  return k ? std::string(" (default ") + k->default_text + ")" : std::string();
+}
+
 namespace {
+
+// A flag the subcommand does not have, with the nearest one it has, or for a config key's name
+// the --set that sets it; "" when every flag is known. CLI11's own message ("The following
+// arguments were not expected: 6 --n") names neither.
+std::string UnknownFlag(CLI::App& sub, int argc, char** argv) {
+  std::vector<std::string> names;
+  for (const CLI::Option* o : sub.get_options())
+    for (const std::string& n : o->get_lnames()) names.push_back("--" + n);
+  for (int i = 2; i < argc; ++i) {
+    const std::string a = argv[i];
+    if (a == "--") break;  // positionals follow
+    if (a.rfind("--", 0) != 0 || a.size() < 3) continue;
+    const std::string name = a.substr(0, a.find('='));
+    if (std::find(names.begin(), names.end(), name) != names.end()) continue;
+    std::string hint;
+    std::string key = name.substr(2);
+    std::replace(key.begin(), key.end(), '-', '_');
+    if (sub.get_option_no_throw("--set") && (FindConfigKey(key) || std::find(ConfigKeys().begin(), ConfigKeys().end(), key) != ConfigKeys().end()))
+      hint = " (config keys are set with --set " + key + "=VALUE)";
+    else if (const std::string near = ClosestName(name, names); !near.empty())
+      hint = " (did you mean \"" + near + "\"?)";
+    return "unknown option \"" + name + "\" of epinet " + sub.get_name() + hint + "; run 'epinet " + sub.get_name() +
+           " --help'";
+  }
+  return "";
+}
 
 // Every option that takes a value is checked the same way, before CLI11 converts it: no empty
 // strings (an empty --out or --seed must not mean "the default"), and numbers strictly — the
@@ -120,7 +166,7 @@ int RunCli(int argc, char** argv) {
     const std::string a = argv[1];
     if (a != "-h" && a != "--help" && a != "--help-all" && a != "--version") {
       std::cerr << "epinet: error: unknown option \"" << a << "\" before the subcommand (run 'epinet --help')\n";
-      return 2;
+      return kExitBadInput;
     }
   }
   if (argc >= 2 && argv[1][0] != '-') {
@@ -133,12 +179,20 @@ int RunCli(int argc, char** argv) {
       for (const auto& n : names) list += (list.empty() ? "" : ", ") + n;
       std::cerr << "epinet: error: unknown subcommand \"" << word << "\""
                 << (near.empty() ? "" : " (did you mean \"" + near + "\"?)") << "; subcommands: " << list << "\n";
-      return 2;
+      return kExitBadInput;
+    }
+  }
+  CLI::App* sub = nullptr;
+  if (argc >= 2 && argv[1][0] != '-') sub = app.get_subcommand(argv[1]);  // known (checked above)
+  if (sub) {
+    if (const std::string bad = UnknownFlag(*sub, argc, argv); !bad.empty()) {
+      std::cerr << "epinet: error: " << bad << "\n";
+      return kExitBadInput;
     }
   }
   if (const std::string bad = EmptyListItem(app, argc, argv); !bad.empty()) {
     std::cerr << "epinet: error: " << bad << "\n";
-    return 2;
+    return kExitBadInput;
   }
   try {
     app.parse(argc, argv);
@@ -152,10 +206,14 @@ int RunCli(int argc, char** argv) {
     std::string what = e.what();
     for (char& ch : what)
       if (ch == '\n') ch = ' ';
-    std::cerr << "epinet: error: " << what << " (run 'epinet --help')\n";
-    return 2;
+    std::cerr << "epinet: error: " << what << " (run 'epinet " << (sub ? sub->get_name() + " " : std::string()) << "--help')\n";
+    return kExitBadInput;
   }
 
+  // MuJoCo's default handlers print to stdout and write MUJOCO_LOG.TXT into the working directory:
+  // routed before any subcommand can load a model (resolving a config may), silent under --quiet.
+  RouteMujocoWarningsToStderr();
+  if (sub && sub->get_option_no_throw("--quiet") && sub->get_option("--quiet")->count() > 0) SetMujocoWarningsQuiet(true);
   try {
     for (const Subcommand& c : commands)
       if (c.app->parsed()) return c.run();
@@ -164,15 +222,15 @@ int RunCli(int argc, char** argv) {
     for (char& ch : what)
       if (ch == '\n') ch = ' ';
     std::cerr << "epinet: error: " << what << "\n";
-    return 2;
+    return kExitBadInput;
   } catch (const std::bad_alloc&) {
     std::cerr << "epinet: failed: out of memory\n";
-    return 1;
+    return kExitFailure;
   } catch (const std::exception& e) {
     std::cerr << "epinet: failed: " << e.what() << "\n";
-    return 1;
+    return kExitFailure;
   }
-  return 0;
+  return kExitSuccess;
 }
 
 }  // namespace epinet

@@ -32,4 +32,13 @@ Subcommand AddRenderCommand(CLI::App& app);  // render_command.cc (EPINET_RENDER
 std::string PlantChoicesHelp();
 std::string ConfigHelp();
 
+// --set KEY=VALUE (repeatable) on a subcommand that takes a config, and its application on top
+// of the config, in order (config_keys.h, ApplySetArgument).  @throws ConfigError.
+void AddSetOption(CLI::App* app, std::vector<std::string>& sets);
+struct Config;
+void ApplySetArguments(Config& config, const std::vector<std::string>& sets);
+
+// " (default D)" of a config key, from the key table.
+std::string KeyDefault(const char* key);
+
 }  // namespace epinet

@@ -6,6 +6,7 @@
 #include <string>
 #include <vector>
 
+#include "epinet/cli/cli.h"
 #include "epinet/cli/commands.h"
 #include "epinet/core/output_set.h"
 #include "epinet/backends/factory.h"
@@ -20,7 +21,7 @@ namespace {
 
 struct LearnFlags {
   std::string plant, config, out, backend, model, keyframe;
-  std::vector<std::string> joints, actuators;
+  std::vector<std::string> joints, actuators, sets;
   std::optional<long long> seed;
   bool quiet = false;
 };
@@ -28,6 +29,7 @@ struct LearnFlags {
 Settings ResolveLearnSettings(const LearnFlags& f) {
   Config s;
   if (!f.config.empty()) s = ConfigFromFile(f.config, s);
+  ApplySetArguments(s, f.sets);
   if (!f.plant.empty()) s.Set("plant", f.plant);
   if (!f.backend.empty()) s.Set("backend", f.backend);
   if (!f.model.empty()) s.Set("model", f.model);
@@ -56,7 +58,13 @@ int DoLearn(const LearnFlags& f) {
   WriteLearnOutputs(set.staging(), rep);
   set.Commit();
   if (!f.quiet) std::cout << LearnSummary(rep) << "  output     " << out << "/\n";
-  return 0;
+  // A run that did not succeed is not an error of the input or the program: its outputs stand,
+  // and the status says so (kExitRunFailed, with one line on stderr also under --quiet).
+  if (const std::string why = LearnFailure(rep); !why.empty()) {
+    std::cerr << "epinet learn: the run did not succeed: " << why << " (exit " << kExitRunFailed << ")\n";
+    return kExitRunFailed;
+  }
+  return kExitSuccess;
 }
 
 }  // namespace
@@ -68,8 +76,10 @@ Subcommand AddLearnCommand(CLI::App& app) {
   learn->add_option("--plant", flags->plant, PlantChoicesHelp() + " (overrides the config; default pointmass)")
       ->check(CLI::IsMember(PlantNames()));
   learn->add_option("--config", flags->config, ConfigHelp());
+  AddSetOption(learn, flags->sets);
   learn->add_option("--backend", flags->backend,
-                    "linear (the paper's Euler model) | mujoco (MuJoCo physics, models/PLANT.xml or --model)")
+                    "linear (the paper's Euler model) | mujoco (MuJoCo physics, models/PLANT.xml or --model) (overrides "
+                    "the config; default linear, mujoco for a plant without a linear model)")
       ->check(CLI::IsMember({"linear", "mujoco"}));
   learn->add_option("--model", flags->model,
                     "MJCF file: the generic plant mjcf, or with --plant P --backend mujoco a model of that plant "
@@ -83,9 +93,10 @@ Subcommand AddLearnCommand(CLI::App& app) {
   learn->add_option("--actuators", flags->actuators,
                     "MuJoCo actuators receiving F = b x, comma-separated (default: all, in model order)")
       ->delimiter(',');
-  learn->add_option("--seed", flags->seed, "random seed (b, exploration noise, initial states)");
+  learn->add_option("--seed", flags->seed, "random seed (b, exploration noise, initial states)" + KeyDefault("seed"));
   learn->add_option("--out", flags->out, "output directory (default runs/learn-PLANT-BACKEND)");
-  learn->add_flag("--quiet", flags->quiet, "print nothing on success");
+  learn->add_flag("--quiet", flags->quiet,
+                  "print nothing on success (a run that did not succeed still says so in one line on stderr, exit 3)");
   return {learn, [flags] { return DoLearn(*flags); }};
 }
 

@@ -49,6 +49,7 @@ constexpr int kMaxGapGrid = 100000;  // initial angles of the gap grid
 
 struct GapFlags {
   std::string plant = DefaultStudyPlant().name(), config, out, model;
+  std::vector<std::string> sets;
   std::optional<long long> seed;
   GapSettings gap;
   JointGapSettings mjcf;
@@ -59,6 +60,7 @@ int DoGap(const GapFlags& f) {
   RouteMujocoWarningsToStderr();
   Config s;
   if (!f.config.empty()) s = ConfigFromFile(f.config, s);
+  ApplySetArguments(s, f.sets);
   s.values.plant = f.plant;
   s.values.backend = BackendKind::kMujoco;
   if (!f.model.empty()) s.Set("model", f.model);
@@ -81,8 +83,13 @@ int DoGap(const GapFlags& f) {
     return 0;
   }
   Resolve(s);  // checks the config before any work
-  for (double r : f.gap.train_theta0_max_deg)
+  for (size_t i = 0; i < f.gap.train_theta0_max_deg.size(); ++i) {
+    const double r = f.gap.train_theta0_max_deg[i];
     if (!(r >= 0 && r < 180)) throw ConfigError("--train-theta0-max values must lie in [0, 180) degrees");
+    for (size_t j = 0; j < i; ++j)  // a range twice would learn and report the same controller twice
+      if (f.gap.train_theta0_max_deg[j] == r)
+        throw ConfigError("--train-theta0-max lists " + CsvNumber(r) + " twice");
+  }
   if (!(f.gap.theta0_max_deg > 0 && f.gap.theta0_max_deg < 180))
     throw ConfigError("--theta0-max must lie in (0, 180) degrees");
   if (!(f.gap.theta0_step_deg > 0) || f.gap.theta0_max_deg / f.gap.theta0_step_deg > kMaxGapGrid)
@@ -122,9 +129,10 @@ Subcommand AddGapCommand(CLI::App& app) {
                : p->Gap().sweep     ? " (the study: a grid of initial angles)"
                                     : " (a sanity check: no gap expected)");
   c->add_option("--plant", f->plant, plants)->check(CLI::IsMember(PlantNames()))->capture_default_str();
-  c->add_option("--config", f->config, "JSON config (as for learn; backend is ignored: both are used)");
+  c->add_option("--config", f->config, "JSON config (as for learn; backend is ignored: both are used; default: none)");
+  AddSetOption(c, f->sets);
   c->add_option("--model", f->model, "MJCF file (default models/PLANT.xml)");
-  c->add_option("--seed", f->seed, "random seed (b, exploration noise, initial states)");
+  c->add_option("--seed", f->seed, "random seed (b, exploration noise, initial states)" + KeyDefault("seed"));
   c->add_option("--theta0-max", f->gap.theta0_max_deg, "largest initial angle of the grid (deg)")->capture_default_str();
   c->add_option("--theta0-step", f->gap.theta0_step_deg, "grid step (deg)")->capture_default_str();
   c->add_option("--train-theta0-max", f->gap.train_theta0_max_deg,
@@ -152,7 +160,8 @@ Subcommand AddLinearizeCommand(CLI::App& app) {
       "physical parameters read out of the model.");
   c->add_option("--model", f->model, "MJCF file (default models/PLANT.xml)");
   c->add_option("--plant", f->plant, "shipped model to use when --model is not given")
-      ->check(CLI::IsMember(PlantNames()));
+      ->check(CLI::IsMember(PlantNames()))
+      ->capture_default_str();
   c->add_option("--joints", f->joints, "joints carrying the state, in order (default: all, in model order)")
       ->delimiter(',');
   c->add_option("--actuators", f->actuators, "actuators receiving the input (default: all, in model order)")

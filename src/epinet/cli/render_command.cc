@@ -80,8 +80,9 @@ Subcommand AddRenderCommand(CLI::App& app) {
   c->add_option("--policy", f->job.policy,
                 "result.json of `epinet learn` (its config.json/problem.json beside it give n and b); "
                 "default: learn first on the linear model");
-  c->add_option("--config", f->job.config, "JSON settings for learning first (as epinet learn --config)");
-  c->add_option("--seed", f->seed, "random seed when learning first");
+  c->add_option("--config", f->job.config, "JSON settings for learning first (as epinet learn --config; default: none)");
+  AddSetOption(c, f->job.sets);
+  c->add_option("--seed", f->seed, "random seed when learning first" + KeyDefault("seed"));
   f->theta0 = c->add_option("--theta0", f->job.theta0_deg,
                             "start angle in degrees of the plant's task start (the cart-pole's theta0); plant " +
                                 std::string(AnyModelPlant().name()) +
@@ -92,7 +93,7 @@ Subcommand AddRenderCommand(CLI::App& app) {
                 "to convergence, back to back, with a title card each")
       ->check(CLI::IsMember({"policy", "learning"}))
       ->capture_default_str();
-  c->add_option("--lesion", f->lesion, "lesioned units, e.g. 2,5 (columns of b zeroed; drawn grey)");
+  c->add_option("--lesion", f->lesion, "lesioned units, e.g. 2,5 (columns of b zeroed; drawn grey; default: none)");
   c->add_option("--lesion-at", f->job.lesion_at,
                 "render: lesion only the rendered episodes; K or converged: the learner runs on the lesioned "
                 "plant from episode K / after convergence (paper III-C)")
@@ -105,7 +106,7 @@ Subcommand AddRenderCommand(CLI::App& app) {
   c->add_option("--fps", f->job.out.fps, "frames per second of simulated time (and of the video)")
       ->capture_default_str();
   c->add_option("--duration", f->job.duration_s, "simulated seconds per episode (default " + durations + ")");
-  c->add_option("--frames", f->frames, "also write PNG frames DIR/frame_000000.png, ... (old ones are replaced)");
+  c->add_option("--frames", f->frames, "also write PNG frames DIR/frame_000000.png, ... (old ones are replaced; default: none)");
   c->add_option("--out", f->out,
                 "MP4 file (H.264, yuv420p; needs ffmpeg). Default renders/PLANT[-learning][-lesion].mp4, "
                 "or none when only --frames is given");

@@ -2,12 +2,15 @@
 #include <algorithm>
 #include <chrono>
 #include <filesystem>
+#include <fstream>
+#include <set>
 #include <iostream>
 #include <memory>
 #include <sstream>
 #include <string>
 #include <vector>
 
+#include "epinet/cli/cli.h"
 #include "epinet/cli/commands.h"
 #include "epinet/plants/registry.h"
 #include "epinet/setup/settings.h"
@@ -31,6 +34,7 @@ namespace {
 struct ReproduceFlags {
   std::string out = "runs/reproduce", only, shard, backends = "linear,mujoco";
   bool quick = false, no_report = false, video = false, only_given = false, quiet = false, resume = false, force = false;
+  bool fail_on_failed_run = false;
   int jobs = 0;
 };
 
@@ -79,6 +83,9 @@ void RenderVideos(const std::string& dir, bool quick, bool quiet) {
   }
 }
 #endif
+
+int FailedConvergenceRuns(const std::string& csv);
+void PrintReproduceSummary(const ReproduceFlags& f, const ReproduceStats& stats, double s, bool report);
 
 int DoReproduce(const ReproduceFlags& f) {
   ReproduceOptions o;
@@ -139,7 +146,34 @@ int DoReproduce(const ReproduceFlags& f) {
   set.Commit();  // the CSVs stand without the report
   if (!report_error.empty())
     throw std::runtime_error("the report step failed: " + report_error + " (the CSVs are in " + f.out + "/)");
-  if (f.quiet) return 0;
+  const int failed = f.fail_on_failed_run ? FailedConvergenceRuns(f.out + "/convergence.csv") : 0;
+  if (!f.quiet) PrintReproduceSummary(f, stats, s, report);
+  if (failed > 0) {
+    std::cerr << "epinet reproduce: " << failed << " run(s) of the convergence experiment did not converge ("
+              << f.out << "/convergence.csv; exit " << kExitRunFailed << ", --fail-on-failed-run)\n";
+    return kExitRunFailed;
+  }
+  return kExitSuccess;
+}
+
+// The runs of convergence.csv (one row per episode) whose status is not "converged": the
+// paper's claim that every plant learns W*. The other experiments fail runs on purpose
+// (thresholds, lesions, ranges).
+int FailedConvergenceRuns(const std::string& csv) {
+  std::ifstream in(csv);
+  std::string line;
+  if (!std::getline(in, line)) return 0;  // not in this --only selection or shard
+  std::set<std::string> failed;
+  while (std::getline(in, line)) {
+    const std::string run = line.substr(0, line.find(','));
+    const std::string status = line.substr(line.rfind(',') + 1);
+    if (status != "converged") failed.insert(run);
+  }
+  return static_cast<int>(failed.size());
+}
+
+void PrintReproduceSummary(const ReproduceFlags& f, const ReproduceStats& stats, double s, bool report) {
+  const int n = stats.runs;
   std::cout << "epinet reproduce: " << n << " runs";
   if (f.resume) std::cout << " (" << stats.resumed << " taken from the journal)";
   std::cout << " in " << s << " s; CSVs in " << f.out << "/\n";
@@ -147,7 +181,6 @@ int DoReproduce(const ReproduceFlags& f) {
     std::cout << "  journal: " << stats.journal.corrupt << " damaged record(s) and " << stats.journal.mismatch
               << " of another build ignored (their runs were computed again)\n";
   if (report) std::cout << "  report: " << f.out << "/report.md, " << f.out << "/report.html\n";
-  return 0;
 }
 
 }  // namespace
@@ -161,14 +194,17 @@ Subcommand AddReproduceCommand(CLI::App& app) {
   c->add_option("--jobs", f->jobs, "parallel runs (default: all cores); results do not depend on it");
   std::string names;
   for (const auto& n : ExperimentNames()) names += (names.empty() ? "" : ", ") + n;
-  c->add_option("--only", f->only, "comma-separated experiments: " + names)->each([f](const std::string&) { f->only_given = true; });
-  c->add_option("--shard", f->shard, "K/N: run the K-th of N disjoint slices (join them with epinet merge)");
+  c->add_option("--only", f->only, "comma-separated experiments (default: all): " + names)->each([f](const std::string&) { f->only_given = true; });
+  c->add_option("--shard", f->shard, "K/N: run the K-th of N disjoint slices (join them with epinet merge; default 1/1, all)");
   c->add_option("--backends", f->backends, "comma-separated: linear, mujoco (default both)");
   c->add_flag("--resume", f->resume, "continue an interrupted (or finished) run into --out: runs recorded in its "
                                      "journal and verified are not computed again (docs/journal.md)");
   c->add_flag("--force", f->force, "replace the set already in --out (and discard an unfinished run there)");
   c->add_flag("--no-report", f->no_report, "write the CSVs only");
-  c->add_flag("--quiet", f->quiet, "no progress (bar or lines) and no summary on success");
+  c->add_flag("--fail-on-failed-run", f->fail_on_failed_run,
+              "exit 3 when a run of the convergence experiment did not converge (default: exit 0 once every run "
+              "ran; the CSVs hold the statuses)");
+  c->add_flag("--quiet", f->quiet, "no progress bar and no summary on success");
   c->add_flag("--video", f->video, "also render videos of learned, learning and lesioned episodes to DIR/videos/ "
                                    "(epinet render; needs ffmpeg)");
   return {c, [f] { return DoReproduce(*f); }};

@@ -2,8 +2,11 @@
 #include <filesystem>
 #include <iostream>
 #include <memory>
+#include <optional>
+#include <regex>
 #include <string>
 
+#include "epinet/cli/cli.h"
 #include "epinet/cli/commands.h"
 #include "epinet/core/io.h"
 #include "epinet/core/output_set.h"
@@ -19,9 +22,10 @@ namespace fs = std::filesystem;
 
 struct SweepFlags {
   std::string grid, out = "runs/sweep", shard, partition, time, mem;
-  int jobs = 0, shards = 0, throttle = 0, cpus = 0;
+  int jobs = 0, shards = 0;
+  std::optional<int> throttle, cpus;
   bool resume = false, force = false, keep_runs = false, isolate = false, dry_run = false, quiet = false;
-  bool no_plot = false, slurm = false, submit = false;
+  bool no_plot = false, slurm = false, submit = false, fail_on_failed_run = false;
 };
 
 // sbatch --parsable prints "ID" or "ID;CLUSTER".
@@ -34,11 +38,44 @@ std::string Submit(const std::vector<std::string>& argv) {
   return id;
 }
 
+// Slurm's time limit forms (sbatch --time): minutes, minutes:seconds, hours:minutes:seconds,
+// days-hours, days-hours:minutes, days-hours:minutes:seconds; minutes and seconds after a colon
+// below 60; the whole above zero.
+bool SlurmTime(const std::string& t) {
+  static const std::regex form(R"(^(?:(\d{1,5})-)?(\d{1,7})(?::(\d{1,2}))?(?::(\d{1,2}))?$)");
+  std::smatch m;
+  if (!std::regex_match(t, m, form)) return false;
+  const bool days = m[1].matched;
+  if (days && m[4].matched && !m[3].matched) return false;
+  long long total = 0;
+  for (int i = 1; i <= 4; ++i)
+    if (m[i].matched) {
+      const long long v = std::stoll(m[i].str());
+      if (i >= 3 && v >= 60) return false;
+      total += v;
+    }
+  return total > 0;
+}
+
+// sbatch --mem: a positive integer, optionally K, M, G or T.
+bool SlurmMemory(const std::string& mem) {
+  static const std::regex form(R"(^[0-9]{1,12}[KMGT]?$)");
+  return std::regex_match(mem, form) && mem.find_first_not_of("0KMGT") != std::string::npos;
+}
+
 int DoSlurm(const SweepFlags& f, const SweepPlan& plan, const std::string& grid_text) {
   if (!f.shard.empty()) throw ConfigError("--slurm makes the shards itself: give --shards N, not --shard");
   if (f.shards < 1 || f.shards > 100000) throw ConfigError("--slurm needs --shards N with N in [1, 100000]");
-  if (f.throttle < 0 || f.throttle > 100000) throw ConfigError("--throttle must lie in [0, 100000] (0 = no limit)");
-  if (f.cpus < 0 || f.cpus > 4096) throw ConfigError("--cpus must lie in [1, 4096]");
+  if (f.throttle && (*f.throttle < 1 || *f.throttle > 100000))
+    throw ConfigError("--throttle must lie in [1, 100000] (leave it out for no limit), got " + std::to_string(*f.throttle));
+  if (f.cpus && (*f.cpus < 1 || *f.cpus > 4096))
+    throw ConfigError("--cpus must lie in [1, 4096], got " + std::to_string(*f.cpus));
+  if (!f.time.empty() && !SlurmTime(f.time))
+    throw ConfigError("--time \"" + f.time + "\" is not a Slurm time limit (MM, MM:SS, HH:MM:SS, D-HH, D-HH:MM or "
+                      "D-HH:MM:SS, above zero)");
+  if (!f.mem.empty() && !SlurmMemory(f.mem))
+    throw ConfigError("--mem \"" + f.mem + "\" is not a Slurm memory size (a positive integer with an optional unit K, M, "
+                      "G or T, e.g. 2G)");
   const std::string out = fs::absolute(f.out).lexically_normal().string();
   // #SBATCH lines are not parsed by a shell and cannot quote: the paths they hold must be plain.
   if (out.find_first_not_of("ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789/._+-") != std::string::npos)
@@ -52,8 +89,8 @@ int DoSlurm(const SweepFlags& f, const SweepPlan& plan, const std::string& grid_
   o.grid_text = grid_text;
   o.epinet = fs::read_symlink("/proc/self/exe").string();
   o.shards = f.shards;
-  o.throttle = f.throttle;
-  o.cpus = f.cpus > 0 ? f.cpus : 1;
+  o.throttle = f.throttle.value_or(0);
+  o.cpus = f.cpus.value_or(1);
   o.partition = f.partition;
   if (!f.time.empty()) o.time = f.time;
   if (!f.mem.empty()) o.mem = f.mem;
@@ -122,12 +159,19 @@ int DoSweep(const SweepFlags& f) {
   set.Commit();
   if (!plot_error.empty())
     throw std::runtime_error("the figure step failed: " + plot_error + " (the CSVs are in " + f.out + "/)");
-  if (f.quiet) return 0;
-  std::cout << "epinet sweep: " << r.runs << " runs (" << r.runs - r.failed << " converged, " << r.failed << " not";
-  if (r.resumed) std::cout << "; " << r.resumed << " already finished, not redone";
-  std::cout << ") in " << r.wall_s << " s; runs.csv" << (whole ? ", summary.csv" : "") << " in " << f.out << "/\n";
-  if (!whole) std::cout << "  shard " << k << "/" << n << ": join the shards with epinet merge\n";
-  return 0;
+  if (!f.quiet) {
+    std::cout << "epinet sweep: " << r.runs << " runs (" << r.runs - r.failed << " converged, " << r.failed << " not";
+    if (r.resumed) std::cout << "; " << r.resumed << " already finished, not redone";
+    std::cout << ") in " << r.wall_s << " s; runs.csv" << (whole ? ", summary.csv" : "") << " in " << f.out << "/\n";
+    if (!whole) std::cout << "  shard " << k << "/" << n << ": join the shards with epinet merge\n";
+  }
+  // The grid ran and runs.csv holds every status: success, unless asked to fail on a failed run.
+  if (f.fail_on_failed_run && r.failed > 0) {
+    std::cerr << "epinet sweep: " << r.failed << " of " << r.runs << " runs did not converge (runs.csv in " << f.out
+              << "/; exit " << kExitRunFailed << ", --fail-on-failed-run)\n";
+    return kExitRunFailed;
+  }
+  return kExitSuccess;
 }
 
 }  // namespace
@@ -142,7 +186,7 @@ Subcommand AddSweepCommand(CLI::App& app) {
       ->required();
   c->add_option("--out", f->out, "output directory (default runs/sweep)");
   c->add_option("--jobs", f->jobs, "parallel runs (default: all cores); results do not depend on it");
-  c->add_option("--shard", f->shard, "K/N: run the K-th of N disjoint slices (join them with epinet merge)");
+  c->add_option("--shard", f->shard, "K/N: run the K-th of N disjoint slices (join them with epinet merge; default 1/1, all)");
   c->add_flag("--resume", f->resume, "reuse the runs a sweep into the same --out finished, interrupted or complete (verified: same grid, build and shard)");
   c->add_flag("--force", f->force, "replace the sweep already in --out");
   c->add_flag("--keep-runs", f->keep_runs, "also keep each run's learn output in DIR/runs/ID/");
@@ -150,11 +194,13 @@ Subcommand AddSweepCommand(CLI::App& app) {
               "run each point in its own epinet learn process and record its peak RSS (timing.csv peak_rss_kb)");
   c->add_flag("--dry-run", f->dry_run, "print the number of runs and an estimated cost; write nothing");
   c->add_flag("--no-plot", f->no_plot, "do not run scripts/plot_sweep.py");
-  c->add_flag("--quiet", f->quiet, "no progress (bar or lines) and no summary on success");
+  c->add_flag("--fail-on-failed-run", f->fail_on_failed_run,
+              "exit 3 when a run did not converge (default: exit 0 once the grid ran; runs.csv holds the statuses)");
+  c->add_flag("--quiet", f->quiet, "no progress bar and no summary on success");
   c->add_flag("--slurm", f->slurm, "write DIR/slurm/ (a job array of --shards tasks and a merge job) instead of running");
   c->add_flag("--submit", f->submit, "with --slurm: submit both with sbatch and print the job ids");
-  c->add_option("--shards", f->shards, "with --slurm: the number of array tasks (shards)");
-  c->add_option("--throttle", f->throttle, "with --slurm: at most M array tasks at once (--array=1-N%M)");
+  c->add_option("--shards", f->shards, "with --slurm: the number of array tasks (shards; no default, required)");
+  c->add_option("--throttle", f->throttle, "with --slurm: at most M array tasks at once (--array=1-N%M; default: no limit)");
   c->add_option("--cpus", f->cpus, "with --slurm: --cpus-per-task of each array task (its --jobs; default 1)");
   c->add_option("--partition", f->partition, "with --slurm: the partition (default: the cluster's)");
   c->add_option("--time", f->time, "with --slurm: time limit per task (default 01:00:00)");
