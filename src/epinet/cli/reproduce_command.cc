@@ -140,7 +140,6 @@ int DoReproduce(const ReproduceFlags& f) {
     set.KeepPartial();  // what finished is resumed by the next run (--resume)
     throw;
   }
-  const int n = stats.runs;
   const bool report = o.shard_count == 1 && !f.no_report;
   const std::string report_error = report ? MakeReport(o.out) : "";
   set.Commit();  // the CSVs stand without the report
@@ -232,6 +231,9 @@ Subcommand AddMergeCommand(CLI::App& app) {
             // Sweep shards (epinet sweep --shard): the summary over the joined runs and a figure
             // per axis; reproduce shards: the report.
             const bool sweep = merged.value("kind", "") == "sweep";
+            // A set already in --out is replaced only by a merge of its own kind (a sweep merge
+            // must not swap away a reproduce set, nor the other way round).
+            if (set.target_holds_set()) CheckSetKind(set.target(), sweep ? "sweep" : "reproduce", *out, false);
             if (sweep) WriteSweepSummary(set.staging());
             if (sweep) WriteFileAtomic(set.staging() + "/grid.json", merged["grid"].dump(2) + "\n");
             const std::string report_error =

@@ -93,13 +93,20 @@ std::vector<json> AxisValues(const json& v, const std::string& key, const std::s
   if (!r.is_array() || r.size() < 2 || r.size() > 3) fail("\"range\" must be [start, stop] or [start, stop, step]");
   for (const auto& x : r)
     if (!x.is_number_integer()) fail("\"range\" takes integers, got " + x.dump());
+  for (const auto& x : r)
+    if (x.is_number_unsigned() && x.get<unsigned long long>() > 9223372036854775807ULL)
+      fail("\"range\" takes integers of at most 2^63 - 1, got " + x.dump());
   const long long a = r[0].get<long long>(), b = r[1].get<long long>(), step = r.size() == 3 ? r[2].get<long long>() : 1;
   if (step == 0) fail("\"range\" step must not be 0");
-  if ((b - a) / step < 0 || (b != a && (b - a > 0) != (step > 0)))
+  // The count before any value is made, in 128 bits: stop - start overflows 64 at the extremes.
+  __extension__ typedef __int128 Wide;
+  const Wide span = static_cast<Wide>(b) - a;
+  if (span / step < 0 || (b != a && (span > 0) != (step > 0)))
     fail("\"range\" " + r.dump() + " is empty (the step leads away from stop)");
-  const long long count = (b - a) / step + 1;
-  if (count > static_cast<long long>(kMaxRuns)) fail("\"range\" has more than " + std::to_string(kMaxRuns) + " values");
-  for (long long k = 0; k < count; ++k) out.push_back(a + k * step);
+  if (span / step + 1 > static_cast<Wide>(kMaxRuns))
+    fail("\"range\" has more than " + std::to_string(kMaxRuns) + " values");
+  const long long count = static_cast<long long>(span / step + 1);
+  for (long long k = 0; k < count; ++k) out.push_back(static_cast<long long>(a + static_cast<Wide>(k) * step));
   return out;
 }
 
@@ -417,6 +424,20 @@ SweepPlan PlanSweep(const json& grid, const std::string& where) {
     for (size_t a = list.size(); a-- > 0;) {
       if (++idx[a] < list[a].size) break;
       idx[a] = 0;
+    }
+  }
+  // Every MuJoCo model the runs use is loaded, mapped and linearised here once, as its runs will
+  // do: a bad model (a non-finite attribute, an unknown joint, no equilibrium) exits 2 before any
+  // run, not as a failed run after others finished.
+  std::set<std::string> checked;
+  for (const SweepRun& run : plan.runs) {
+    const Settings& s = run.settings;
+    if (s.backend != BackendKind::kMujoco) continue;
+    if (!checked.insert(json{s.plant, s.model, s.joints, s.actuators, s.keyframe, s.dt}.dump()).second) continue;
+    try {
+      const MujocoBackend backend(s);
+    } catch (const ConfigError& e) {
+      fail("point " + PointLabel(run.values, plan.columns) + ": " + e.what());
     }
   }
   return plan;
