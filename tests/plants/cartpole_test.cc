@@ -127,7 +127,9 @@ TEST(CartPoleDefaults, LesioningEveryUnitIsRefused) {
 TEST(CartPoleDefaults, ThetaRangeIsChecked) {
   Config c;
   c.Set("plant", "cartpole");
-  c.Set("theta0_max", 180.0);
+  // Past the key's reader (which refuses 180 too, config_keys_test.cc): the plant's own check.
+  c.values.theta0_max_deg = 180.0;
+  c.given.insert("theta0_max");
   EXPECT_THROW(Resolved(c), ConfigError);
 }
 

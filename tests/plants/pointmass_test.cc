@@ -48,7 +48,9 @@ TEST(PointMassDefaults, ThePapersValues) {
 
 TEST(PointMassDefaults, MassMustBePositive) {
   Config c;
-  c.Set("physics.mass", 0.0);
+  // Past the key's reader (which refuses 0 too, config_keys_test.cc): the plant's own check.
+  c.values.pointmass.mass = 0.0;
+  c.given.insert("physics.mass");
   try {
     Resolved(c);
     FAIL() << "accepted";

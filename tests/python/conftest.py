@@ -45,7 +45,7 @@ def cli_learn(cli, tmp_path, name, plant, backend, seed, config):
     out = tmp_path / name
     rc, _, err = run_cli(cli, "learn", "--plant", plant, "--backend", backend, "--seed", seed,
                          "--config", cfg, "--out", out, "--quiet")
-    assert rc == 0, err
+    assert rc in (0, 3), err  # 3: the run ended other than converged (its outputs are written)
     return out
 
 

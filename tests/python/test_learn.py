@@ -148,7 +148,11 @@ def test_bad_config_raises_the_cli_message(cli, tmp_path, config):
     assert len(lines) == 1 and lines[0].startswith("epinet: error: ")
     with pytest.raises(epinet.ConfigError) as e:
         epinet.learn(config=config)
-    assert str(e.value) == lines[0][len("epinet: error: "):]
+    # The command line names the config file first (a key's message of a file); the rest is the same.
+    cli_message = lines[0][len("epinet: error: "):]
+    if cli_message.startswith(f"{cfg}: "):
+        cli_message = cli_message[len(f"{cfg}: "):]
+    assert str(e.value) == cli_message
     assert isinstance(e.value, ValueError)
 
 
