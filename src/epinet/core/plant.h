@@ -4,6 +4,7 @@
 #pragma once
 
 #include <Eigen/Dense>
+#include <stdexcept>
 #include <string>
 #include <utility>
 #include <vector>
@@ -31,6 +32,27 @@ class Plant {
   // intact network.  @throws std::invalid_argument for an index outside [0, n).
   virtual void SetLesion(const std::vector<int>& units) = 0;
   virtual LimitCounts limit_counts() const { return {}; }
+  // ---- for environments that drive the plant directly (the Python module's Env) -------------
+  // Number of actuator inputs F (the rows of the readout b).
+  virtual int actuator_dim() const { return 0; }
+  // One control period with the actuator input F (actuator_dim() values) held in place of the
+  // readout's b x_t; the network state x is unchanged. MuJoCo: F is the mapped actuators' ctrl
+  // itself (clamped to ctrlrange where limited), not a change from the operating control.
+  // @throws std::invalid_argument on a wrong size; std::logic_error where a plant has no such input.
+  virtual const Eigen::VectorXd& StepActuators(const Eigen::VectorXd& F) {
+    (void)F;
+    throw std::logic_error("this plant cannot be driven by its actuators directly");
+  }
+  // The complete simulation state as numbers (for copies of a plant: a plant made from the same
+  // settings and given this state continues bit for bit as the original would).
+  // The default (the state Ω) suits a plant whose Ω is its whole state.
+  virtual std::vector<double> SaveState() const { return {state().data(), state().data() + state().size()}; }
+  // @throws std::invalid_argument if `state` is not a SaveState() of a plant of this shape;
+  // std::logic_error where a plant cannot restore one.
+  virtual void RestoreState(const std::vector<double>& state) {
+    (void)state;
+    throw std::logic_error("this plant cannot restore a saved state");
+  }
   // The same by name (cumulative control steps): actuators whose control was clamped, and joints
   // or tendons ("tendon NAME") at a limit; only those with a positive count, in model order.
   using NamedCounts = std::vector<std::pair<std::string, long>>;

@@ -77,7 +77,7 @@ std::vector<IterationMetrics> ComputeIterationMetrics(const Problem& pr, const L
   return out;
 }
 
-LearnReport RunLearn(const Settings& s, const PlantBackend& backend) {
+LearnReport RunLearn(const Settings& s, const PlantBackend& backend, const LearnObserver& observer) {
   const auto t0 = std::chrono::steady_clock::now();
   LearnReport rep;
   Rng rng(s.seed);
@@ -88,6 +88,7 @@ LearnReport RunLearn(const Settings& s, const PlantBackend& backend) {
 
   PolicyIterationSettings ps = s.learner();
   ps.fell = backend.FellPredicate(pr);
+  if (observer) ps.observer = [&](const IterationRecord& r) { return observer(pr, r); };
   rep.learn = RunStrategy(*plant, pr.cost, pr.D, pr.W0, ps, s.strategy, rng);  // "paper": Algorithm 1
   rep.limits = plant->limit_counts();
   LimitCounts prev;
@@ -229,13 +230,12 @@ json LearnResultJson(const LearnReport& rep) {
   return res;
 }
 
-void WriteLearnOutputs(const std::string& dir, const LearnReport& rep) {
+std::vector<std::pair<std::string, std::string>> LearnOutputFiles(const LearnReport& rep) {
   const Problem& pr = rep.problem;
   const Settings& s = pr.settings;
-  EnsureDirectory(dir);
-  const std::string d = dir + "/";
-  WriteFileAtomic(d + "config.json", SettingsToJson(s).dump(2) + "\n");
-  WriteFileAtomic(d + "problem.json", ProblemJson(pr).dump(2) + "\n");
+  std::vector<std::pair<std::string, std::string>> files;
+  files.emplace_back("config.json", SettingsToJson(s).dump(2) + "\n");
+  files.emplace_back("problem.json", ProblemJson(pr).dump(2) + "\n");
 
   const bool limits = pr.plant().reports_limits();
   std::ostringstream csv;
@@ -251,8 +251,14 @@ void WriteLearnOutputs(const std::string& dir, const LearnReport& rep) {
     if (limits) csv << ',' << rep.limits_per_iteration[i].ctrl_clamped << ',' << rep.limits_per_iteration[i].joint_limit;
     csv << '\n';
   }
-  WriteFileAtomic(d + "iterations.csv", csv.str());
-  WriteFileAtomic(d + "result.json", LearnResultJson(rep).dump(2) + "\n");
+  files.emplace_back("iterations.csv", csv.str());
+  files.emplace_back("result.json", LearnResultJson(rep).dump(2) + "\n");
+  return files;
+}
+
+void WriteLearnOutputs(const std::string& dir, const LearnReport& rep) {
+  EnsureDirectory(dir);
+  for (const auto& [name, text] : LearnOutputFiles(rep)) WriteFileAtomic(dir + "/" + name, text);
 }
 
 std::string LearnSummary(const LearnReport& rep) {

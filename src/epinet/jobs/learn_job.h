@@ -5,6 +5,7 @@
 #include <functional>
 #include <memory>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "epinet/backends/backend.h"
@@ -42,9 +43,13 @@ struct LearnReport {
 };
 
 
+// Called with the problem and each iteration's record as the learner goes
+// (PolicyIterationSettings::observer); returning false stops the run (status "stopped").
+using LearnObserver = std::function<bool(const Problem&, const IterationRecord&)>;
+
 // Runs the learner on `backend` (already loaded, e.g. shared by several runs of one model).
 // @throws ConfigError on bad settings.
-LearnReport RunLearn(const Settings& resolved, const PlantBackend& backend);
+LearnReport RunLearn(const Settings& resolved, const PlantBackend& backend, const LearnObserver& observer = {});
 // RunLearn on the settings' own backend (MakeBackend).  @throws ConfigError as MakeBackend does.
 LearnReport RunLearn(const Settings& resolved);
 
@@ -59,6 +64,8 @@ nlohmann::json ProblemJson(const Problem& problem);
 // operating point and limit activity. Python's LearnResult.to_dict() is built from it.
 nlohmann::json LearnResultJson(const LearnReport& report);
 
+// The four output files' names and contents, in the order they are written.
+std::vector<std::pair<std::string, std::string>> LearnOutputFiles(const LearnReport& report);
 // Writes the four output files into `dir` (created if needed), each atomically.
 void WriteLearnOutputs(const std::string& dir, const LearnReport& report);
 

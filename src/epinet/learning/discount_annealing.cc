@@ -102,7 +102,7 @@ class Annealer {
         gamma_cap_(target_), stages_(start_at_target ? 1 : 0), step_fraction_(as.bound_step) {}
 
   LearnResult Run() {
-    for (int k = 0;; ++k) {
+    for (int k = 0; !loop_.stopped(); ++k) {
       loop_.Begin(k);
       if (!StartIteration()) break;
       const LoopStep next = Iterate(k);

@@ -12,6 +12,7 @@ const char* ToString(LearnStatus s) {
     case LearnStatus::kDiverged: return "diverged";
     case LearnStatus::kRankDeficient: return "rank_deficient";
     case LearnStatus::kFell: return "fell";
+    case LearnStatus::kStopped: return "stopped";
   }
   return "unknown";
 }

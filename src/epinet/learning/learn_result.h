@@ -16,7 +16,8 @@
 
 namespace epinet {
 
-enum class LearnStatus { kConverged, kMaxIter, kDiverged, kRankDeficient, kFell };
+// kStopped: the run's observer (PolicyIterationSettings::observer) asked it to stop.
+enum class LearnStatus { kConverged, kMaxIter, kDiverged, kRankDeficient, kFell, kStopped };
 const char* ToString(LearnStatus s);
 
 // Zero the readout columns `units` from episode `at_episode` on, or — when `after_convergence`
@@ -26,6 +27,8 @@ struct LesionSchedule {
   int at_episode = 0;
   bool after_convergence = false;
 };
+
+struct IterationRecord;
 
 struct PolicyIterationSettings {
   double gamma = 0.99;
@@ -38,6 +41,10 @@ struct PolicyIterationSettings {
   std::optional<LesionSchedule> lesion;
   // Optional task failure (e.g. the pole past 90° on MuJoCo): ends the run as "fell".
   std::function<bool(const Eigen::VectorXd&)> fell;
+  // Optional, called with each iteration's record once it is in the history (a caller's progress
+  // or stop hook: the Python module's callback and its Ctrl-C check). Returning false ends the run
+  // before its next episode with status "stopped", unless that iteration ended it otherwise.
+  std::function<bool(const IterationRecord&)> observer;
 };
 
 struct IterationRecord {

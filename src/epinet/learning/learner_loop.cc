@@ -42,7 +42,7 @@ LoopStep LesionScheduler::StopRuleMet(int k) {
 }
 
 LearnerLoop::LearnerLoop(Plant& plant, const PolicyIterationSettings& ps, std::string unfinished)
-    : plant_(plant), stop_rule_(ps.tol), lesion_(plant, ps.lesion), run_start_(Clock::now()) {
+    : plant_(plant), stop_rule_(ps.tol), lesion_(plant, ps.lesion), run_start_(Clock::now()), observer_(ps.observer) {
   result_.status = LearnStatus::kMaxIter;
   result_.message = std::move(unfinished);
 }
@@ -67,6 +67,10 @@ void LearnerLoop::Commit(IterationRecord rec) {
   rec.seconds = std::chrono::duration<double>(Clock::now() - iteration_start_).count();
   rec.limits_total = plant_.limit_counts();
   result_.history.push_back(std::move(rec));
+  if (observer_ && !stopped_ && !observer_(result_.history.back())) {
+    stopped_ = true;
+    End(LearnStatus::kStopped, "stopped by the caller after " + std::to_string(result_.iterations) + " episodes");
+  }
 }
 
 bool LearnerLoop::Improve(IterationRecord& rec, const std::string& where) {

@@ -113,6 +113,9 @@ class LearnerLoop {
   StopRule& stop_rule() { return stop_rule_; }
   const LesionScheduler& lesion() const { return lesion_; }
   const LearnResult& result() const { return result_; }
+  // The observer asked the run to stop (its status is then "stopped" unless the iteration that
+  // asked ended the run otherwise): a strategy leaves its loop before the next episode.
+  bool stopped() const { return stopped_; }
 
  private:
   using Clock = std::chrono::steady_clock;
@@ -122,6 +125,8 @@ class LearnerLoop {
   LearnResult result_;
   Clock::time_point run_start_, iteration_start_;
   int k_ = 0;
+  std::function<bool(const IterationRecord&)> observer_;
+  bool stopped_ = false;
 };
 
 // rec.rank, rec.cond_estimate and rec.solver_used from the regression that produced rec.H.

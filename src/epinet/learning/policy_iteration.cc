@@ -101,7 +101,7 @@ LearnResult RunPolicyIteration(Plant& plant, const CostWeights& cost,
   data.Z_next.setZero(s.T, N);
   LearnerLoop loop(plant, s, "reached max_iter without meeting the stop rule");
 
-  for (int k = 0; k < s.max_iter; ++k) {
+  for (int k = 0; k < s.max_iter && !loop.stopped(); ++k) {
     loop.Begin(k);
     CollectEpisode(plant, cost, D, W, s, rng, data);
     IterationRecord rec = loop.Record(s.gamma, W);

@@ -73,7 +73,7 @@ LearnResult RunSampleReuse(Plant& plant, const CostWeights& cost, const InitialS
   Eigen::MatrixXd W = W0;
   EpisodeStore store(ns, n, rs.batch);
   double prev_dH = kNaN;
-  for (int k = 0; k < ps.max_iter; ++k) {
+  for (int k = 0; k < ps.max_iter && !loop.stopped(); ++k) {
     if (loop.Begin(k) && k > 0) store.DropIntact(rs.batch);
     IterationRecord rec = loop.Record(ps.gamma, W);
     const std::string where = "iteration " + std::to_string(k) + ": ";

@@ -25,6 +25,27 @@ const VectorXd& LinearPlant::Step(const VectorXd& u) {
   return Omega_;
 }
 
+const VectorXd& LinearPlant::StepActuators(const VectorXd& F) {
+  if (F.size() != plant_.Bd.cols())
+    throw std::invalid_argument("StepActuators: input has size " + std::to_string(F.size()) + ", expected " +
+                                std::to_string(plant_.Bd.cols()));
+  const Eigen::Index s = plant_.Ad.rows();
+  next_ = Omega_;
+  next_.head(s).noalias() = plant_.Ad * Omega_.head(s);
+  next_.head(s).noalias() += plant_.Bd * F;
+  Omega_.swap(next_);
+  return Omega_;
+}
+
+std::vector<double> LinearPlant::SaveState() const { return {Omega_.data(), Omega_.data() + Omega_.size()}; }
+
+void LinearPlant::RestoreState(const std::vector<double>& state) {
+  if (static_cast<Eigen::Index>(state.size()) != Omega_.size())
+    throw std::invalid_argument("RestoreState: state has " + std::to_string(state.size()) + " values, expected " +
+                                std::to_string(Omega_.size()));
+  Omega_ = Eigen::Map<const VectorXd>(state.data(), Omega_.size());
+}
+
 void LinearPlant::SetLesion(const std::vector<int>& units) { sys_ = Augment(plant_, b_, dt_, units); }
 
 }  // namespace epinet

@@ -17,6 +17,11 @@ class LinearPlant final : public Plant {
   const VectorXd& Step(const VectorXd& u) override;
   const VectorXd& state() const override { return Omega_; }
   void SetLesion(const std::vector<int>& units) override;
+  int actuator_dim() const override { return static_cast<int>(plant_.Bd.cols()); }
+  // [Ψ; ν]_{t+1} = Ad [Ψ; ν]_t + Bd F, x_{t+1} = x_t.
+  const VectorXd& StepActuators(const VectorXd& F) override;
+  std::vector<double> SaveState() const override;  // Ω
+  void RestoreState(const std::vector<double>& state) override;
 
   const AugmentedSystem& system() const { return sys_; }
 

@@ -96,14 +96,30 @@ const Eigen::VectorXd& MujocoPlant::Step(const Eigen::VectorXd& u) {
   if (u.size() != n_)
     throw std::invalid_argument("Step: input has size " + std::to_string(u.size()) + ", expected " +
                                 std::to_string(n_));
+  ctrl_.noalias() = b_eff_ * x_;  // F = b x_t, held over the period
+  x_next_.noalias() = x_ + dt_ * u;
+  Simulate(true);
+  return Omega_;
+}
+
+const Eigen::VectorXd& MujocoPlant::StepActuators(const Eigen::VectorXd& F) {
+  if (F.size() != mapping_.a())
+    throw std::invalid_argument("StepActuators: input has size " + std::to_string(F.size()) + ", expected " +
+                                std::to_string(mapping_.a()));
+  ctrl_ = F;
+  x_next_ = x_;
+  Simulate(false);
+  return Omega_;
+}
+
+void MujocoPlant::Simulate(bool add_operating) {
   const mjModel* m = model_.get();
   mjData* d = data_.get();
-  ctrl_.noalias() = b_eff_ * x_;  // F = b x_t, held over the period
   bool clamped = false;
   for (int j = 0; j < mapping_.a(); ++j) {
     const int id = mapping_.actuators[j];
     double c = ctrl_(j);
-    if (op_ctrl_.size()) c += op_ctrl_(id);  // ctrl = ctrl* + b x (generic plant)
+    if (add_operating && op_ctrl_.size()) c += op_ctrl_(id);  // ctrl = ctrl* + b x (generic plant)
     if (m->actuator_ctrllimited[id]) {
       const double raw = c;
       c = std::clamp(c, m->actuator_ctrlrange[2 * id], m->actuator_ctrlrange[2 * id + 1]);
@@ -154,10 +170,48 @@ const Eigen::VectorXd& MujocoPlant::Step(const Eigen::VectorXd& u) {
         tendon_hit_[t] = 0;
       }
   }
-  x_.noalias() += dt_ * u;
+  x_.swap(x_next_);
   ReadState();
   if (BadStateWarnings(d) != bad_before) Omega_.head(2 * m_).setConstant(std::numeric_limits<double>::quiet_NaN());
-  return Omega_;
+}
+
+std::vector<double> MujocoPlant::SaveState() const {
+  const mjModel* m = model_.get();
+  const mjData* d = data_.get();
+  std::vector<double> out{d->time};
+  auto put = [&](const mjtNum* p, int count) { out.insert(out.end(), p, p + count); };
+  put(d->qpos, m->nq);
+  put(d->qvel, m->nv);
+  put(d->act, m->na);
+  put(d->qacc_warmstart, m->nv);
+  put(d->ctrl, m->nu);
+  put(Omega_.data(), state_dim());
+  return out;
+}
+
+void MujocoPlant::RestoreState(const std::vector<double>& state) {
+  const mjModel* m = model_.get();
+  mjData* d = data_.get();
+  const size_t expected = 1 + static_cast<size_t>(m->nq) + 2 * m->nv + m->na + m->nu + state_dim();
+  if (state.size() != expected)
+    throw std::invalid_argument("RestoreState: state has " + std::to_string(state.size()) + " values, expected " +
+                                std::to_string(expected));
+  const double* p = state.data();
+  d->time = *p++;
+  auto get = [&](mjtNum* dst, int count) {
+    std::copy(p, p + count, dst);
+    p += count;
+  };
+  get(d->qpos, m->nq);
+  get(d->qvel, m->nv);
+  get(d->act, m->na);
+  get(d->qacc_warmstart, m->nv);
+  get(d->ctrl, m->nu);
+  Omega_ = Eigen::Map<const Eigen::VectorXd>(p, state_dim());
+  x_ = Omega_.tail(n_);
+  const double time = d->time;
+  mj_forward(m, d);  // derived quantities from the restored state (mj_forward keeps time)
+  d->time = time;
 }
 
 Plant::NamedCounts MujocoPlant::clamped_actuators() const {

@@ -41,6 +41,14 @@ class MujocoPlant final : public Plant {
   const Eigen::VectorXd& Step(const Eigen::VectorXd& u) override;
   const Eigen::VectorXd& state() const override { return Omega_; }
   void SetLesion(const std::vector<int>& units) override;
+  int actuator_dim() const override { return mapping_.a(); }
+  // One control period with ctrl = F on the mapped actuators (clamped where limited; the
+  // unmapped ones hold their operating control), x unchanged.
+  const Eigen::VectorXd& StepActuators(const Eigen::VectorXd& F) override;
+  // [time, qpos (nq), qvel (nv), act (na), qacc_warmstart (nv), ctrl (nu), Ω (n')]: what the next
+  // steps depend on (the limit counts are not part of it).
+  std::vector<double> SaveState() const override;
+  void RestoreState(const std::vector<double>& state) override;
 
   // Generic MJCF plant (docs/method.md §9): every episode starts from the full pose qpos (nq)
   // instead of qpos0, and ctrl = ctrl0 + b x (ctrl0: nu entries, the operating control; the
@@ -71,6 +79,9 @@ class MujocoPlant final : public Plant {
 
  private:
   void ReadState();
+  // The period after ctrl_ is set: clamping into d->ctrl (adding the operating control when
+  // `add_operating`), the substeps and the limit counts; then Ψ, ν are read (x as it is now).
+  void Simulate(bool add_operating);
 
   MjModelPtr model_;
   MjDataPtr data_;
@@ -78,7 +89,7 @@ class MujocoPlant final : public Plant {
   Eigen::MatrixXd b_, b_eff_;  // a × n, b_eff_ with lesioned columns zeroed
   double dt_;
   int substeps_, m_, n_;
-  Eigen::VectorXd origin_, x_, ctrl_, Omega_;
+  Eigen::VectorXd origin_, x_, x_next_, ctrl_, Omega_;
   std::vector<int> lesion_;
   SubstepObserver observer_;
   Eigen::VectorXd op_qpos_, op_ctrl_;  // empty: qpos0 and zero control
