@@ -17,6 +17,7 @@ PACKAGES=(
   python3 python3-numpy python3-matplotlib   # plots and the NumPy benchmark peer
   pybind11-dev python3-dev   # the Python module epinet (src/epinet/python)
   python3-pytest             # its tests (tests/python)
+  python3-nbconvert python3-ipykernel   # the tutorial notebook, executed headless (examples/tutorial.ipynb)
   chromium                   # headless browser: the report.html test (tests/report)
   python3-scipy libopenblas0-pthread   # bench/peer.py: the SciPy peer (qr_multiply, gelsy) on an optimised BLAS
   slurm-wlm munge            # tests/slurm: a private localhost Slurm runs the epinet sweep --slurm test

@@ -75,13 +75,29 @@ set_tests_properties(report.HtmlInChromium PROPERTIES TIMEOUT 600 ENVIRONMENT "M
 # The Python module (tests/python, pytest): one ctest test per file. Not under the sanitizers: an
 # ASan-instrumented extension cannot be loaded into an uninstrumented Python.
 if(EPINET_PYTHON AND NOT EPINET_SANITIZE)
-  foreach(file test_learn test_plant test_render test_install test_example)
+  foreach(file test_learn test_plant test_render test_install test_example test_env test_persist test_interrupt
+               test_hardening)
     add_test(NAME python.${file}
              COMMAND ${Python3_EXECUTABLE} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/python/${file}.py
              WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
     set_tests_properties(python.${file} PROPERTIES TIMEOUT 600 ENVIRONMENT
       "PYTHONPATH=${PROJECT_BINARY_DIR}/python;EPINET_BINARY=$<TARGET_FILE:epinet>;EPINET_BUILD_DIR=${PROJECT_BINARY_DIR};EPINET_SOURCE_DIR=${PROJECT_SOURCE_DIR};EPINET_PYTHON_INSTALL_DIR=${EPINET_PYTHON_INSTALL_DIR};MPLBACKEND=Agg")
   endforeach()
+  # The tutorial notebook, executed headless (Debian's python3-nbconvert + python3-ipykernel):
+  # nbconvert exits non-zero when a cell raises.
+  execute_process(COMMAND ${Python3_EXECUTABLE} -c "import nbconvert, ipykernel"
+                  RESULT_VARIABLE epinet_nbconvert_missing OUTPUT_QUIET ERROR_QUIET)
+  if(epinet_nbconvert_missing EQUAL 0)
+    add_test(NAME python.tutorial_notebook
+             COMMAND ${Python3_EXECUTABLE} -m nbconvert --to notebook --execute
+                     --ExecutePreprocessor.timeout=120 --ExecutePreprocessor.kernel_name=python3
+                     --output-dir ${CMAKE_CURRENT_BINARY_DIR}/tutorial --output tutorial.executed.ipynb
+                     ${PROJECT_SOURCE_DIR}/examples/tutorial.ipynb)
+    set_tests_properties(python.tutorial_notebook PROPERTIES TIMEOUT 300 ENVIRONMENT
+      "PYTHONPATH=${PROJECT_BINARY_DIR}/python;MPLBACKEND=module://matplotlib_inline.backend_inline;PYDEVD_DISABLE_FILE_VALIDATION=1")
+  else()
+    message(STATUS "epinet: python3-nbconvert/python3-ipykernel not found, the tutorial notebook is not tested")
+  endif()
 endif()
 
 # The command line's promises (README "What is promised"): every bad input of the table is a

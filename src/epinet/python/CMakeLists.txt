@@ -1,4 +1,4 @@
-# The Python module `epinet` (pybind11): learn, linearize, make_plant and render_frames from
+# The Python module `epinet` (pybind11): learn, load, make_plant, make_env, linearize and render_frames from
 # NumPy, through the same Config → Resolve → Settings → job path as the command line. Not a
 # library layer: a module on top of jobs (it links what the command line links, minus CLI11).
 #
@@ -8,7 +8,7 @@
 # Install: <prefix>/${EPINET_PYTHON_INSTALL_DIR} (top-level CMakeLists.txt), which is on the
 # system Python's path for the prefixes /usr and /usr/local on Debian.
 # NO_EXTRAS: no LTO or stripping (the layers it links are ordinary static libraries).
-pybind11_add_module(epinet_python MODULE NO_EXTRAS module.cc convert.cc)
+pybind11_add_module(epinet_python MODULE NO_EXTRAS module.cc common.cc convert.cc env.cc learn.cc render.cc)
 target_link_libraries(epinet_python PRIVATE epinet_jobs)
 set_target_properties(epinet_python PROPERTIES
   OUTPUT_NAME epinet

@@ -5,10 +5,33 @@
 
 #include <cmath>
 
+#include "epinet/core/error.h"
+
 namespace epinet::python {
+namespace {
+
+struct JsonBudget {
+  long values = 0;
+};
+
+nlohmann::json ToJsonAt(py::handle v, const std::string& where, int depth, JsonBudget& budget);
+
+}  // namespace
 
 nlohmann::json ToJson(py::handle v, const std::string& where) {
+  JsonBudget budget;
+  return ToJsonAt(v, where, 0, budget);
+}
+
+namespace {
+
+nlohmann::json ToJsonAt(py::handle v, const std::string& where, int depth, JsonBudget& budget) {
   using nlohmann::json;
+  if (depth > kMaxConfigDepth)
+    throw ConfigError(where + ": nested deeper than " + std::to_string(kMaxConfigDepth) +
+                      " levels (a dict or list that contains itself?)");
+  if (++budget.values > kMaxConfigValues)
+    throw ConfigError(where + ": more than " + std::to_string(kMaxConfigValues) + " values");
   if (v.is_none()) return nullptr;
   // bool before int: Python's bool is an int; NumPy's bool_ is neither.
   if (PyBool_Check(v.ptr())) return v.cast<bool>();
@@ -19,7 +42,12 @@ nlohmann::json ToJson(py::handle v, const std::string& where) {
     if (overflow) throw py::value_error(where + ": integer " + py::str(v).cast<std::string>() + " is out of range");
     return x;
   }
-  if (PyFloat_Check(v.ptr())) return v.cast<double>();
+  if (PyFloat_Check(v.ptr())) {
+    const double x = v.cast<double>();
+    if (!std::isfinite(x))
+      throw ConfigError(where + " must be a finite number, got " + py::repr(v).cast<std::string>());
+    return x;
+  }
   if (PyUnicode_Check(v.ptr())) return v.cast<std::string>();
   if (py::isinstance<py::dict>(v)) {
     json obj = json::object();
@@ -27,23 +55,29 @@ nlohmann::json ToJson(py::handle v, const std::string& where) {
       if (!PyUnicode_Check(item.first.ptr()))
         throw py::type_error(where + ": keys must be strings, got " + py::repr(item.first).cast<std::string>());
       const std::string key = item.first.cast<std::string>();
-      obj[key] = ToJson(item.second, where + "." + key);
+      obj[key] = ToJsonAt(item.second, where + "." + key, depth + 1, budget);
     }
     return obj;
   }
   if (py::isinstance<py::list>(v) || py::isinstance<py::tuple>(v)) {
     json arr = json::array();
-    for (auto item : v) arr.push_back(ToJson(item, where));
+    for (auto item : v) arr.push_back(ToJsonAt(item, where, depth + 1, budget));
     return arr;
   }
   // NumPy arrays and scalars (np.int64, np.float32, …): through their Python equivalents.
-  if (py::hasattr(v, "tolist") && py::hasattr(v, "dtype")) return ToJson(v.attr("tolist")(), where);
-  if (PyIndex_Check(v.ptr())) return ToJson(py::reinterpret_steal<py::object>(PyNumber_Index(v.ptr())), where);
+  if (py::hasattr(v, "tolist") && py::hasattr(v, "dtype")) {
+    --budget.values;
+    return ToJsonAt(v.attr("tolist")(), where, depth, budget);
+  }
+  if (PyIndex_Check(v.ptr())) {
+    --budget.values;
+    return ToJsonAt(py::reinterpret_steal<py::object>(PyNumber_Index(v.ptr())), where, depth, budget);
+  }
+  if (py::isinstance(v, py::module_::import("os").attr("PathLike")))
+    return py::str(py::module_::import("os").attr("fspath")(v)).cast<std::string>();
   throw py::type_error(where + ": a " + py::str(py::type::of(v).attr("__name__")).cast<std::string>() +
                        " cannot be a config value (use dict, list, str, int, float, bool or None)");
 }
-
-namespace {
 
 bool IsMatrix(const nlohmann::json& j) {
   if (!j.is_array() || j.empty()) return false;
@@ -110,7 +144,18 @@ Eigen::VectorXd ToVector(py::handle value, Eigen::Index n, const char* what) {
   }
   // float64 and contiguous: read in place; otherwise one converting copy.
   auto d = py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(a);
-  return Eigen::Map<const Eigen::VectorXd>(d.data(), n);
+  Eigen::VectorXd out = Eigen::Map<const Eigen::VectorXd>(d.data(), n);
+  for (Eigen::Index i = 0; i < n; ++i)
+    if (!std::isfinite(out(i)))
+      throw py::value_error(std::string(what) + " must be finite, got " + std::to_string(out(i)) + " at index " +
+                            std::to_string(i));
+  return out;
+}
+
+py::array_t<double> ToArray(const Eigen::VectorXd& v) {
+  py::array_t<double> out(v.size());
+  std::copy(v.data(), v.data() + v.size(), out.mutable_data());
+  return out;
 }
 
 std::vector<int> ToIndexList(py::handle value, const char* what) {
