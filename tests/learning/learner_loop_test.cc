@@ -390,5 +390,53 @@ INSTANTIATE_TEST_SUITE_P(
                       MessageCase{"fell", StateCut::kFell, "the task failed (fell)"}),
     [](const ::testing::TestParamInfo<MessageCase>& info) { return std::string(info.param.name); });
 
+// ---- the observer (PolicyIterationSettings::observer) ----
+
+TEST(LearnerLoop, ObserverSeesEachCommittedRecord) {
+  LesionRecorder plant;
+  PolicyIterationSettings ps;
+  std::vector<int> seen;
+  ps.observer = [&](const IterationRecord& r) {
+    seen.push_back(r.k);
+    return true;
+  };
+  LearnerLoop loop(plant, ps, "");
+  for (int k = 0; k < 3; ++k) {
+    loop.Begin(k);
+    loop.Commit(loop.Record(0.9, MatrixXd::Ones(1, 2)));
+  }
+  EXPECT_EQ(seen, (std::vector<int>{0, 1, 2}));
+  EXPECT_FALSE(loop.stopped());
+}
+
+TEST(LearnerLoop, ObserverReturningFalseStopsTheRun) {
+  LesionRecorder plant;
+  PolicyIterationSettings ps;
+  int calls = 0;
+  ps.observer = [&](const IterationRecord&) { return ++calls < 2; };
+  LearnerLoop loop(plant, ps, "unfinished");
+  for (int k = 0; k < 4 && !loop.stopped(); ++k) {
+    loop.Begin(k);
+    loop.Commit(loop.Record(0.9, MatrixXd::Ones(1, 2)));
+  }
+  EXPECT_EQ(calls, 2);
+  EXPECT_EQ(loop.result().status, LearnStatus::kStopped);
+  EXPECT_EQ(loop.result().message, "stopped by the caller after 2 episodes");
+}
+
+TEST(LearnerLoop, ConvergenceInTheStoppingIterationWins) {
+  LesionRecorder plant;
+  PolicyIterationSettings ps;
+  ps.observer = [](const IterationRecord&) { return false; };
+  LearnerLoop loop(plant, ps, "");
+  loop.Begin(0);
+  IterationRecord rec = loop.Record(0.9, MatrixXd::Ones(1, 2));
+  rec.dH_rel = ps.tol;
+  EXPECT_EQ(loop.Keep(std::move(rec)), LoopStep::kConverged);
+  EXPECT_TRUE(loop.stopped());
+}
+
+TEST(LearnStatus, StoppedHasItsName) { EXPECT_STREQ(ToString(LearnStatus::kStopped), "stopped"); }
+
 }  // namespace
 }  // namespace epinet

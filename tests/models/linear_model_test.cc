@@ -132,5 +132,33 @@ TEST(Models, EquationsForNonDefaultParametersMatchAnOracle) {
   EXPECT_TRUE(CompareMatrices(pm.Bc, B, 1e-15));
 }
 
+TEST(LinearPlant, StepActuatorsAppliesTheActuatorInputAndHoldsX) {
+  const DiscretePlant d = DiscretizeEuler(CartPoleContinuous({}), 0.1);
+  const MatrixXd b = MatrixXd::Constant(1, 3, 0.5);
+  LinearPlant plant(d, b, 0.1);
+  VectorXd Omega(7);
+  Omega << 0.1, 0.02, -0.3, 0.4, 1.0, 2.0, 3.0;
+  plant.Reset(Omega);
+  const VectorXd F = VectorXd::Constant(1, 0.7);
+  const VectorXd next = plant.StepActuators(F);
+  const VectorXd expected = d.Ad * Omega.head(4) + d.Bd * F;
+  EXPECT_LE((next.head(4) - expected).cwiseAbs().maxCoeff(), 1e-15);
+  EXPECT_EQ(next.tail(3), Omega.tail(3));
+  EXPECT_THROW(plant.StepActuators(VectorXd::Zero(2)), std::invalid_argument);
+}
+
+TEST(LinearPlant, SaveStateIsOmegaAndRestoresIt) {
+  LinearPlant plant(DiscretizeEuler(CartPoleContinuous({}), 0.1), MatrixXd::Constant(1, 2, 0.5), 0.1);
+  VectorXd Omega(6);
+  Omega << 0.1, 0.2, 0.3, 0.4, 0.5, 0.6;
+  plant.Reset(Omega);
+  const std::vector<double> saved = plant.SaveState();
+  EXPECT_EQ(saved, std::vector<double>(Omega.data(), Omega.data() + 6));
+  plant.Step(VectorXd::Ones(2));
+  plant.RestoreState(saved);
+  EXPECT_EQ(plant.state(), Omega);
+  EXPECT_THROW(plant.RestoreState({1.0}), std::invalid_argument);
+}
+
 }  // namespace
 }  // namespace epinet

@@ -165,5 +165,34 @@ TEST_F(MujocoPlantTest, UnstableSimulationReadsAsNaN) {
   EXPECT_EQ(warnings, 1);
 }
 
+TEST_F(MujocoPlantTest, StepActuatorsIsTheStepWithCtrlEqualToBx) {
+  MujocoPlant net = Make("cartpole", 3);
+  MujocoPlant act(model_, map_, b_, 0.1);
+  Eigen::VectorXd Omega = Eigen::VectorXd::Zero(7);
+  Omega << 0.01, 0.03, -0.2, 0.1, 0.5, -0.3, 0.2;
+  net.Reset(Omega);
+  act.Reset(Omega);
+  const Eigen::VectorXd after_net = net.Step(Eigen::Vector3d::Zero());
+  const Eigen::VectorXd after_act = act.StepActuators(b_ * Omega.tail(3));
+  EXPECT_TRUE(MatricesNear(after_act, after_net, 0.0));  // the same period, x unchanged in both
+  EXPECT_THROW(act.StepActuators(Eigen::Vector2d::Zero()), std::invalid_argument);
+}
+
+TEST_F(MujocoPlantTest, RestoredStateContinuesBitForBit) {
+  MujocoPlant a = Make("cartpole", 2);
+  MujocoPlant b(model_, map_, b_, 0.1);
+  Eigen::VectorXd Omega = Eigen::VectorXd::Zero(6);
+  Omega << 0.0, 0.05, 0.0, 0.0, 0.3, -0.1;
+  a.Reset(Omega);
+  for (int t = 0; t < 5; ++t) a.Step(Eigen::Vector2d(0.2, -0.1));
+  b.RestoreState(a.SaveState());
+  EXPECT_EQ(b.data()->time, a.data()->time);
+  for (int t = 0; t < 5; ++t) {
+    const Eigen::VectorXd next_a = a.Step(Eigen::Vector2d(-0.3, 0.4));
+    EXPECT_TRUE(MatricesNear(b.Step(Eigen::Vector2d(-0.3, 0.4)), next_a, 0.0));
+  }
+  EXPECT_THROW(b.RestoreState({1.0, 2.0}), std::invalid_argument);
+}
+
 }  // namespace
 }  // namespace epinet
