@@ -334,6 +334,11 @@ void EpisodeRenderer::DrawOverlays(const RecordedEpisode& ep, size_t i, double x
   const RecordedFrame& f = ep.frames[i];
   InfoLines info;
   info.Add("time", Format("%.2f s", f.time));
+  if (settings_.height < kCompactOverlayHeight) {  // small frames: the time and unlabelled bars only
+    DrawInfo(con_, viewport_, info);
+    if (f.x.size() > 0) DrawNetworkBars(con_, viewport_, f.x, ep.lesion, x_scale, true);
+    return;
+  }
   if (ep.k >= 0) info.Add("episode", "k = " + std::to_string(ep.k));
   for (const PlantView::Readout& r : view_.readouts) {
     std::string text;

@@ -35,6 +35,9 @@ struct RenderSettings {
 
 // Limits of the frame size (llvmpipe's renderbuffer limit is far above this).
 constexpr int kMaxFrameSize = 8192;
+// Frames less high than this get compact overlays (the time and unlabelled network bars: the
+// smallest font would otherwise cover the scene).
+constexpr int kCompactOverlayHeight = 200;
 
 class EpisodeRenderer {
  public:

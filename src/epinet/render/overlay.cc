@@ -34,19 +34,20 @@ void DrawCaption(const mjrContext& con, mjrRect viewport, const std::string& cap
 }
 
 void DrawNetworkBars(const mjrContext& con, mjrRect viewport, const Eigen::VectorXd& x,
-                     const std::vector<int>& lesion, double scale) {
+                     const std::vector<int>& lesion, double scale, bool compact) {
   const int n = static_cast<int>(x.size());
   if (n == 0) return;
   const int W = viewport.width, H = viewport.height;
-  const int text_h = con.charHeight;
-  const int margin = std::max(2, W / 80);
-  const int slot_w = std::clamp((W / 2) / n, 3, std::max(3, W / 24));
+  const int text_h = compact ? 0 : con.charHeight;
+  const int margin = compact ? 1 : std::max(2, W / 80);
+  const int slot_w = compact ? std::clamp((W / 3) / n, 2, std::max(2, W / 32))
+                             : std::clamp((W / 2) / n, 3, std::max(3, W / 24));
   const int gap = std::max(1, slot_w / 6);
   const int slots_w = n * slot_w;
-  const int bar_h = std::max(8, H / 7);
-  const std::string label = "network x  (full bar = " + Format("%.3g", scale) + ")";
-  const int panel_w = std::max(slots_w, TextWidth(con, label)) + 2 * margin;
-  const int panel_h = bar_h + text_h + 3 * margin;
+  const int bar_h = compact ? std::max(4, H / 10) : std::max(8, H / 7);
+  const std::string label = compact ? "" : "network x  (full bar = " + Format("%.3g", scale) + ")";
+  const int panel_w = std::max(slots_w, compact ? 0 : TextWidth(con, label)) + 2 * margin;
+  const int panel_h = bar_h + text_h + (compact ? 2 : 3) * margin;
   const int x0 = viewport.left + margin, y0 = viewport.bottom + margin;
 
   mjr_rectangle({x0, y0, panel_w, panel_h}, 0.08f, 0.08f, 0.10f, 0.70f);
@@ -78,6 +79,7 @@ void DrawNetworkBars(const mjrContext& con, mjrRect viewport, const Eigen::Vecto
     }
     mjr_rectangle({sx, mid, w, 1}, 0.75f, 0.75f, 0.75f, 1.0f);  // zero line
   }
+  if (compact) return;
   mjr_label({bx, by + bar_h + margin / 2, panel_w - 2 * margin, text_h + margin}, mjFONT_NORMAL, label.c_str(),
             0.08f, 0.08f, 0.10f, 0.0f, 0.95f, 0.95f, 0.95f, &con);
 }

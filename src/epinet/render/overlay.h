@@ -31,8 +31,9 @@ void DrawCaption(const mjrContext& con, mjrRect viewport, const std::string& cap
 // One bar per unit along the bottom edge: height x_i / scale of half the slot (clamped),
 // orange for x_i > 0, blue for x_i < 0; lesioned units drawn in grey. `scale` > 0 is fixed per
 // episode (max |x_i| over it) so bars are comparable over time; it is printed with the label.
+// `compact` (small frames): no label, a panel of a third of the width and a tenth of the height.
 void DrawNetworkBars(const mjrContext& con, mjrRect viewport, const Eigen::VectorXd& x,
-                     const std::vector<int>& lesion, double scale);
+                     const std::vector<int>& lesion, double scale, bool compact = false);
 
 // A full-frame card: a big title and a subtitle line, on a dark background.
 void DrawTitleCard(const mjrContext& con, mjrRect viewport, const std::string& title,
