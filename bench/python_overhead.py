@@ -11,6 +11,8 @@ per-call minimum and median over all rounds are compared. Also printed: the Pyth
 spent inside RunLearn (perf_counter around the call minus the report's own wall_s), alone and
 relative to that call's RunLearn time ("paired": robust on a loaded machine, where the two
 processes' timings drift by more than the overhead).
+Then the environment: per-step time of epinet.Env.step (reward, termination check, info dict)
+against Plant.step (the bare C++ step behind one binding call) on the MuJoCo cart-pole.
 Needs a Release build with EPINET_PYTHON (cmake --workflow --preset release).
 """
 import argparse
@@ -69,3 +71,26 @@ for p in plants:
 print("overhead: py / C++ - 1 (min and median over all runs); outside RunLearn: perf_counter around\n"
       "epinet.learn minus the report's wall_s (conversion, Resolve, MakeBackend, result object), median;\n"
       "paired: that time over the same call's wall_s, median")
+
+# Env.step against Plant.step: the same MuJoCo cart-pole, the same inputs, K rounds of N steps.
+import numpy as np  # noqa: E402
+
+steps = 400
+env = epinet.make_env(plant="cartpole", backend="mujoco", seed=1, render_mode=None)
+plant = epinet.make_plant(plant="cartpole", backend="mujoco", seed=1)
+W0 = epinet.learn(plant="cartpole", backend="mujoco", seed=1, theta0_max=2).W  # keeps the pole up
+env_t, plant_t = [], []
+for _ in range(args.rounds * 3):
+    obs, _ = env.reset(options={"theta0": 2})
+    t0 = time.perf_counter()
+    for _ in range(steps):
+        obs, _, terminated, truncated, _ = env.step(W0 @ obs)
+    env_t.append((time.perf_counter() - t0) / steps)
+    omega = plant.reset(plant.task_initial_state(2.0))
+    t0 = time.perf_counter()
+    for _ in range(steps):
+        omega = plant.step(W0 @ omega)
+    plant_t.append((time.perf_counter() - t0) / steps)
+e, p_ = min(env_t), min(plant_t)
+print(f"Env.step {e*1e6:.1f} us per step, Plant.step {p_*1e6:.1f} us (min over {len(env_t)} rounds of {steps}):"
+      f" Env adds {(e/p_-1)*100:.1f} % to a MuJoCo control step")

@@ -96,6 +96,12 @@ def test_load_refuses_what_is_not_a_learn_output(tmp_path):
         epinet.load(tmp_path / "r")
     with pytest.raises(ValueError):
         pickle.loads(pickle.dumps(r).replace(b"result.json", b"resulx.json"))
+    # a config.json that does not give the recorded b (here: another seed) is refused
+    r.save(tmp_path / "s")
+    cfg = tmp_path / "s" / "config.json"
+    cfg.write_text(cfg.read_text().replace('"seed": 1', '"seed": 2'))
+    with pytest.raises(epinet.ConfigError, match="readout b"):
+        epinet.load(tmp_path / "s")
 
 
 def test_plant_pickle_keeps_its_state():

@@ -209,9 +209,7 @@ void MujocoPlant::RestoreState(const std::vector<double>& state) {
   get(d->ctrl, m->nu);
   Omega_ = Eigen::Map<const Eigen::VectorXd>(p, state_dim());
   x_ = Omega_.tail(n_);
-  const double time = d->time;
-  mj_forward(m, d);  // derived quantities from the restored state (mj_forward keeps time)
-  d->time = time;
+  mj_forward(m, d);  // derived quantities from the restored state
 }
 
 Plant::NamedCounts MujocoPlant::clamped_actuators() const {

@@ -8,6 +8,7 @@
 #include <pybind11/stl.h>
 
 #include <algorithm>
+#include <cctype>
 #include <cstdlib>
 #include <filesystem>
 #include <limits>
@@ -48,6 +49,7 @@ py::object Linearize(const py::args& args, const py::kwargs& kwargs) {
   const Args a("linearize", args, kwargs, {"model", "dt", "plant", "joints", "actuators", "eps"});
   const std::vector<std::string> j = Names(a, "joints"), act = Names(a, "actuators");
   const double dt = a.Number("dt", 0.1);
+  if (!(dt > 0)) throw ConfigError("linearize(): dt must be positive, got " + std::to_string(dt));
   const double eps = a.Number("eps", kLinearizeEps);
   if (!(eps > 0) || eps > 1e-2)
     throw ConfigError("linearize(): eps must lie in (0, 0.01] (a finite-difference step), got " + std::to_string(eps));
@@ -65,6 +67,28 @@ py::object Linearize(const py::args& args, const py::kwargs& kwargs) {
 }
 
 #ifdef EPINET_WITH_RENDER
+// A message of the render job with its command-line flags (--duration, --lesion-at, …) as the
+// keywords the caller used.
+std::string AsKeywords(std::string msg, const Args& a) {
+  static const std::vector<std::pair<std::string, std::string>> kFlags = {
+      {"--lesion-at", "lesion_at"}, {"--duration", "duration"}, {"--theta0", "theta0"}, {"--episodes", "episodes"},
+      {"--lesion", "lesion"},       {"--camera", "camera"},     {"--width", "width"},   {"--height", "height"},
+      {"--fps", "fps"},             {"--policy", "policy"},     {"--model", "model"},   {"--config", "config"},
+      {"--plant", "plant"},         {"--seed", "seed"},         {"--multisamples", "multisamples"}};
+  for (const auto& [flag, name] : kFlags)
+    for (size_t at = msg.find(flag); at != std::string::npos; at = msg.find(flag, at)) {
+      const size_t end = at + flag.size();
+      if (end < msg.size() && (std::isalnum(static_cast<unsigned char>(msg[end])) || msg[end] == '-')) {
+        at = end;  // a longer flag (--lesion-at when looking for --lesion)
+        continue;
+      }
+      const std::string kw = a.Spelled(name);
+      msg.replace(at, flag.size(), kw);
+      at += kw.size();
+    }
+  return msg;
+}
+
 struct TempDir {
   fs::path path;
   TempDir() {
@@ -148,7 +172,12 @@ py::array_t<std::uint8_t> RenderFrames(const py::args& args, const py::kwargs& k
       res->WriteTo(dir);
       job.policy = dir + "/result.json";
     }
-    render::RunRenderJob(job);
+    try {
+      render::RunRenderJob(job);
+    } catch (const ConfigError& e) {
+      py::gil_scoped_acquire acquire;  // Args reads Python objects
+      throw ConfigError("render_frames(): " + AsKeywords(e.what(), a));
+    }
     std::vector<fs::path> files;
     for (const auto& e : fs::directory_iterator(job.out.frames_dir))
       if (e.path().extension() == ".png") files.push_back(e.path());
