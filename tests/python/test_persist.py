@@ -127,3 +127,21 @@ def test_repr_says_status_plant_n_and_error():
     assert failed.status == "diverged" and not failed.task_success and not failed.converged
     assert "diverged" in repr(failed) and "task FAILED" in repr(failed)
     assert repr(epinet.make_plant(plant="pointmass", n=4)).startswith("<epinet.Plant pointmass/linear n=4")
+
+
+def test_load_a_generic_mjcf_output(cli, source_dir, tmp_path):
+    from conftest import run_cli
+    model = source_dir / "tests" / "data" / "mjcf" / "off_axis_pole.xml"
+    out = tmp_path / "cli"
+    rc, _, err = run_cli(cli, "learn", "--model", model, "--seed", 3, "--out", out, "--quiet")
+    assert rc == 0, err
+    r = epinet.load(out)
+    res = load_json(out / "result.json")
+    assert r.problem["plant"] == "mjcf" and r.status == res["status"]
+    np.testing.assert_array_equal(r.W, matrix(res["W"]))
+    np.testing.assert_array_equal(r.to_dict()["operating_point"]["qpos"], res["operating_point"]["qpos"])
+    assert r.task_success == res["task_success"]
+    r.save(tmp_path / "again")
+    for f in out.iterdir():
+        assert (tmp_path / "again" / f.name).read_bytes() == f.read_bytes(), f.name
+    same_result(pickle.loads(pickle.dumps(r)), r)

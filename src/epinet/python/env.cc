@@ -93,6 +93,21 @@ const Eigen::VectorXd& StepPlant(PyPlant& p, const Eigen::VectorXd& v, bool actu
   return p.plant->state();
 }
 
+// Plant.step / step_actuators: one period from a started episode; a state that stops being finite
+// ends the episode (reset() again) and raises.
+py::array_t<double> StepChecked(PyPlant& p, py::handle input, bool actuators) {
+  const char* who = actuators ? "Plant.step_actuators()" : "Plant.step()";
+  CheckStarted(p, who);
+  const Eigen::VectorXd v =
+      ToVector(input, actuators ? p.plant->actuator_dim() : p.plant->input_dim(), actuators ? "F" : "u");
+  const Eigen::VectorXd& s = StepPlant(p, v, actuators);
+  if (!s.allFinite()) {
+    p.started = false;
+    throw py::value_error(std::string(who) + ": the state is no longer finite (diverged); reset() to start again");
+  }
+  return ToArray(s);
+}
+
 py::tuple PlantState(const PyPlant& p) {
   return py::make_tuple(1, SettingsToJson(p.problem.settings).dump(), p.lesion, p.plant->SaveState(), p.started);
 }
@@ -456,31 +471,13 @@ void RegisterEnv(py::module_& m) {
           "the task check's start state); returns the state, ndarray (n',).")
       .def(
           "step",
-          [](PyPlant& p, py::handle u) {
-            CheckStarted(p, "Plant.step()");
-            const Eigen::VectorXd v = ToVector(u, p.plant->input_dim(), "u");
-            const Eigen::VectorXd& s = StepPlant(p, v, false);
-            if (!s.allFinite()) {
-              p.started = false;
-              throw py::value_error("Plant.step(): the state is no longer finite (diverged); reset() to start again");
-            }
-            return ToArray(s);
-          },
+          [](PyPlant& p, py::handle u) { return StepChecked(p, u, false); },
           "u"_a,
           "Advance one control period with network input u (ndarray (n,), finite); returns Omega_{t+1},\n"
           "ndarray (n',). Raises ValueError before reset() and when the state stops being finite.")
       .def(
           "step_actuators",
-          [](PyPlant& p, py::handle F) {
-            CheckStarted(p, "Plant.step_actuators()");
-            const Eigen::VectorXd v = ToVector(F, p.plant->actuator_dim(), "F");
-            const Eigen::VectorXd& s = StepPlant(p, v, true);
-            if (!s.allFinite()) {
-              p.started = false;
-              throw py::value_error("Plant.step_actuators(): the state is no longer finite (diverged); reset() to start again");
-            }
-            return ToArray(s);
-          },
+          [](PyPlant& p, py::handle F) { return StepChecked(p, F, true); },
           "F"_a,
           "Advance one control period with the actuator inputs F (ndarray (a,)) in place of b x; x is\n"
           "unchanged. Returns Omega_{t+1}.")
