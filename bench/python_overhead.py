@@ -42,7 +42,7 @@ inside = {p: [] for p in plants}
 for p in plants:  # warm-up (page cache, allocator)
     epinet.learn(plant=p)
 for _ in range(args.rounds):
-    out = subprocess.run([bench, "--benchmark_filter=BM_Learn", f"--benchmark_repetitions={args.reps}",
+    out = subprocess.run([bench, "--benchmark_filter=BM_Learn/", f"--benchmark_repetitions={args.reps}",
                           "--benchmark_min_time=0", "--benchmark_format=json"],
                          capture_output=True, text=True, check=True).stdout
     for b in json.loads(out)["benchmarks"]:

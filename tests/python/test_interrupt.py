@@ -44,10 +44,17 @@ def test_callback_exception_propagates():
         epinet.learn(plant="pointmass", callback=3)
 
 
-def test_keyboard_interrupt_within_a_fraction_of_a_second(tmp_path):
-    """SIGINT during a learn whose every iteration takes seconds (n = 32, T = 4000: a QR of a
-    4000 x 2346 matrix each): KeyboardInterrupt comes at once, not at the end of the iteration;
-    a later learn works, and the interpreter exits cleanly."""
+RUNS = {  # a run whose every iteration takes seconds (n = 32, T = 4000: a QR of a 4000 x 2346
+          # matrix each, on a worker thread), and one of many short iterations (on the calling thread)
+    "long iterations": 'plant="cartpole", n=32, T=4000, max_iter=50, tol=1e-300, seed=1',
+    "short iterations": 'plant="pointmass", n=10, T=500, max_iter=1000, tol=1e-300, seed=1',
+}
+
+
+@pytest.mark.parametrize("run", RUNS.values(), ids=RUNS.keys())
+def test_keyboard_interrupt_within_a_fraction_of_a_second(run):
+    """SIGINT during a learn: KeyboardInterrupt within half a second (not at the end of the run,
+    nor of a long iteration); a later learn works, and the interpreter exits cleanly."""
     code = textwrap.dedent("""
         import os, signal, threading, time, epinet
         t = {}
@@ -57,13 +64,13 @@ def test_keyboard_interrupt_within_a_fraction_of_a_second(tmp_path):
         threading.Timer(1.0, interrupt).start()
         start = time.perf_counter()
         try:
-            epinet.learn(plant="cartpole", n=32, T=4000, max_iter=50, tol=1e-300, seed=1)
+            epinet.learn(RUN)
             print("finished", time.perf_counter() - start)
         except KeyboardInterrupt:
             print("interrupted", time.perf_counter() - t["sent"])
         r = epinet.learn(plant="pointmass", n=4, T=100, seed=1)
         print(r.status)
-    """)
+    """).replace("epinet.learn(RUN)", f"epinet.learn({run})")
     p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
     assert p.returncode == 0, p.stderr
     lines = p.stdout.split("\n")

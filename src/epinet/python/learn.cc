@@ -1,10 +1,12 @@
 // epinet.learn and LearnResult.
 //
-// learn runs RunLearn (jobs/learn_job.h) on a worker thread while the calling thread waits with
-// the GIL released and checks for signals every kPollInterval: Ctrl-C raises KeyboardInterrupt
-// at once, and the worker stops at its next iteration (its result is dropped). A callback, when
-// given, is called on the calling thread after each iteration with that iteration's record; a
-// false return stops the run (status "stopped").
+// learn runs RunLearn (jobs/learn_job.h) with the GIL released. A run of short iterations runs on
+// the calling thread, which takes the GIL between iterations to check for signals (Ctrl-C raises
+// KeyboardInterrupt once the iteration ends, a few tenths of a second at most). A longer run goes
+// to a worker thread while the calling thread waits and checks for signals every kPollInterval:
+// Ctrl-C raises at once, and the worker stops at its next iteration (its result is dropped). A
+// callback, when given, is called on the calling thread after each iteration with that
+// iteration's record; a false return stops the run (status "stopped").
 //
 // A LearnResult persists as the four files of `epinet learn --out`: pickling carries them, load()
 // reads them, and both rebuild the problem from config.json (same seed → same b; checked against
@@ -21,6 +23,7 @@
 #include <limits>
 #include <map>
 #include <mutex>
+#include <optional>
 #include <sstream>
 #include <thread>
 
@@ -359,6 +362,19 @@ struct LearnJob {
   std::map<bool, Eigen::MatrixXd> W_star;  // per lesion state, computed once
 };
 
+// ‖W_{k+1} − W*‖_F / ‖W*‖_F of a record, W* of the reference map as lesioned in that iteration
+// (computed once per lesion state into `cache`), as iterations.csv's W_rel_err; NaN without W_{k+1}.
+double IterationError(const Problem& pr, const IterationRecord& r, std::map<bool, Eigen::MatrixXd>& cache) {
+  if (!r.W_next.size()) return std::numeric_limits<double>::quiet_NaN();
+  auto it = cache.find(r.lesioned);
+  if (it == cache.end()) {
+    const std::vector<int> units = r.lesioned && pr.settings.lesion ? pr.settings.lesion->units : std::vector<int>{};
+    const AugmentedSystem ref = pr.ReferenceSystem(units);
+    it = cache.emplace(r.lesioned, DiscountedDare(ref.A, ref.B, pr.cost.Q, pr.cost.R, pr.settings.gamma).W).first;
+  }
+  return RelErr(r.W_next, it->second);
+}
+
 std::mutex g_detached_mutex;
 std::vector<std::shared_ptr<LearnJob>> g_detached;  // interrupted runs still finishing
 
@@ -372,16 +388,7 @@ void Work(const std::shared_ptr<LearnJob>& job) {
         if (j->cancel) return false;
         if (!j->has_callback) return true;
       }
-      double err = std::numeric_limits<double>::quiet_NaN();
-      if (r.W_next.size()) {
-        auto it = j->W_star.find(r.lesioned);
-        if (it == j->W_star.end()) {
-          const std::vector<int> units = r.lesioned && pr.settings.lesion ? pr.settings.lesion->units : std::vector<int>{};
-          const AugmentedSystem ref = pr.ReferenceSystem(units);
-          it = j->W_star.emplace(r.lesioned, DiscountedDare(ref.A, ref.B, pr.cost.Q, pr.cost.R, pr.settings.gamma).W).first;
-        }
-        err = RelErr(r.W_next, it->second);
-      }
+      const double err = IterationError(pr, r, j->W_star);
       std::unique_lock<std::mutex> lock(j->mu);
       j->rec = r;
       j->W_rel_err = err;
@@ -401,15 +408,14 @@ void Work(const std::shared_ptr<LearnJob>& job) {
   job->cv.notify_all();
 }
 
-py::dict CallbackInfo(const LearnJob& job) {
-  const IterationRecord& r = job.rec;
+py::dict CallbackInfo(const IterationRecord& r, double W_rel_err) {
   py::dict d;
   d["k"] = r.k;
   d["W"] = r.W_next.size() ? r.W_next : r.W;
   d["W_k"] = r.W;
   d["H"] = r.H;
   d["dH_rel"] = r.dH_rel;
-  d["W_rel_err"] = job.W_rel_err;
+  d["W_rel_err"] = W_rel_err;
   d["episode_cost"] = r.episode_cost;
   d["samples"] = r.samples;
   d["gamma"] = r.gamma;
@@ -426,7 +432,61 @@ void Cancel(LearnJob& job) {
   job.cv.notify_all();
 }
 
+// Runs whose iterations are short (T p² below kInlineWork: a few tenths of a second at most) learn
+// on the calling thread: the observer takes the GIL between iterations to check for signals and
+// call the callback. That saves the two thread hand-offs, which cost milliseconds on a loaded
+// machine; a longer run takes the worker thread, where Ctrl-C does not wait for an iteration.
+constexpr double kInlineWork = 5e8;
+
+LearnReport LearnInline(const Settings& s, const py::object& callback) {
+  std::optional<py::error_already_set> error;  // a signal's or the callback's exception
+  std::map<bool, Eigen::MatrixXd> W_star;
+  LearnReport rep;
+  {
+    py::gil_scoped_release release;
+    const std::unique_ptr<PlantBackend> backend = MakeBackend(s);
+    const LearnObserver observer = [&](const Problem& pr, const IterationRecord& r) {
+      const double err = callback.is_none() ? 0.0 : IterationError(pr, r, W_star);
+      py::gil_scoped_acquire acquire;
+      try {
+        if (PyErr_CheckSignals() != 0) throw py::error_already_set();
+        if (callback.is_none()) return true;
+        const py::object out = callback(CallbackInfo(r, err));
+        return out.is_none() || static_cast<bool>(py::bool_(out));
+      } catch (py::error_already_set& e) {
+        error.emplace(std::move(e));
+        return false;  // the run ends "stopped"; the exception is raised once it has
+      }
+    };
+    rep = RunLearn(s, *backend, observer);
+  }
+  if (error) throw std::move(*error);
+  return rep;
+}
+
+// The result of a finished run, with its warnings emitted (the run's own: joints left out).
+PyLearnResult Finished(LearnReport rep) {
+  const json& info = rep.problem.backend_info;
+  if (info.is_object() && info.contains("unmapped_joints") && !info["unmapped_joints"].empty()) {
+    std::string names;
+    for (const auto& n : info["unmapped_joints"]) names += (names.empty() ? "" : ", ") + n.get<std::string>();
+    HoldWarning("joints not in the state (simulated, not observed): " + names);
+  }
+  EmitWarnings();
+  return PyLearnResult{std::make_shared<LearnReport>(std::move(rep)), nullptr};
+}
+
 PyLearnResult Learn(const Settings& s, const py::object& callback) {
+  if (static_cast<double>(s.T) * s.feature_count() * s.feature_count() <= kInlineWork) {
+    LearnReport rep;
+    try {
+      rep = LearnInline(s, callback);
+    } catch (...) {
+      EmitWarnings();
+      throw;
+    }
+    return Finished(std::move(rep));
+  }
   auto job = std::make_shared<LearnJob>();
   job->s = s;
   job->has_callback = !callback.is_none();
@@ -452,7 +512,7 @@ PyLearnResult Learn(const Settings& s, const py::object& callback) {
     if (!pending) continue;
     bool verdict = true;
     try {
-      const py::object out = callback(CallbackInfo(*job));
+      const py::object out = callback(CallbackInfo(job->rec, job->W_rel_err));
       verdict = out.is_none() || py::bool_(out);
     } catch (...) {
       Cancel(*job);
@@ -475,15 +535,7 @@ PyLearnResult Learn(const Settings& s, const py::object& callback) {
   }
   EmitWarnings();
   if (job->error) std::rethrow_exception(job->error);
-  const LearnReport& rep = job->rep;
-  if (rep.problem.backend_info.is_object() && rep.problem.backend_info.contains("unmapped_joints") &&
-      !rep.problem.backend_info["unmapped_joints"].empty()) {
-    std::string names;
-    for (const auto& n : rep.problem.backend_info["unmapped_joints"]) names += (names.empty() ? "" : ", ") + n.get<std::string>();
-    HoldWarning("joints not in the state (simulated, not observed): " + names);
-    EmitWarnings();
-  }
-  return PyLearnResult{std::make_shared<LearnReport>(std::move(job->rep)), nullptr};
+  return Finished(std::move(job->rep));
 }
 
 // At interpreter exit: interrupted runs are told to stop and waited for (a thread still running
