@@ -168,8 +168,12 @@ def plot_mjcf(plt, d):
     axes[1].set_ylabel("max |deviation| of a mapped joint (%s)" % unit)
     axes[1].set_title("largest deviation over the run (× lost)")
     axes[1].legend(fontsize=9)
-    fig.suptitle("%s: W* of MuJoCo's linearisation on MuJoCo and on the linearisation" %
-                 os.path.basename(str(info.get("model", "model"))))
+    rules = info.get("stop_rules")
+    title = "%s: W* of MuJoCo's linearisation on MuJoCo and on the linearisation" % os.path.basename(
+        str(info.get("model", "model")))
+    if rules:  # which rule ends a run early on each side (gap.csv's stopped_by)
+        title += "\nstopped by: MuJoCo %s; linearised %s" % (rules.get("mujoco", "?"), rules.get("linearised", "?"))
+    fig.suptitle(title, **({"fontsize": 10} if rules else {}))
     save_figure(plt, fig, d, "gap")
 
 

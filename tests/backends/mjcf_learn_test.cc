@@ -13,6 +13,7 @@
 #include <string>
 
 #include "epinet/backends/mujoco_backend.h"
+#include "epinet/core/math.h"
 #include "epinet/jobs/learn_job.h"
 #include "epinet/jobs/linearize_job.h"
 #include "epinet/jobs/joint_gap_job.h"
@@ -71,7 +72,9 @@ INSTANTIATE_TEST_SUITE_P(Models, MjcfDefaults,
                          ::testing::Values(Case{"off_axis_pole", ""}, Case{"tendon_pointmass", ""},
                                            Case{"cart_two_poles", ""}, Case{"elbow_arm", ""},
                                            Case{"rk4_pendulum", ""}, Case{"flipped_axis", ""},
-                                           Case{"lift", "hover"}, Case{"elbow_acrobot", ""}),
+                                           Case{"lift", "hover"}, Case{"elbow_acrobot", ""},
+                                           Case{"held_arm", ""}, Case{"tilted_double_pole", ""},
+                                           Case{"arm_and_spinner", ""}),
                          [](const auto& info) { return std::string(info.param.model); });
 
 TEST_F(MjcfLearn, DefaultsFollowTheMappedJoints) {
@@ -97,7 +100,7 @@ TEST_F(MjcfLearn, DefaultsFollowTheMappedJoints) {
 TEST_F(MjcfLearn, OperatingPointIsTheAnalyticEquilibrium) {
   const MjModelPtr model = LoadMujocoModel(Model("off_axis_pole"));
   const OperatingPoint start = StartingPoint(model.get(), "");
-  const OperatingPoint op = FindEquilibrium(model.get(), start);
+  const OperatingPoint op = FindEquilibrium(model.get(), start, {0});
   EXPECT_GT(op.given_residual, 1e-3);
   EXPECT_FALSE(op.was_equilibrium());
   EXPECT_NEAR(op.qpos(1), std::atan(0.0005 / 0.5), 1e-10);
@@ -113,13 +116,66 @@ TEST_F(MjcfLearn, OperatingPointIsTheAnalyticEquilibrium) {
 
 TEST_F(MjcfLearn, KeyframeGivesPoseAndHoldingControl) {
   const MjModelPtr model = LoadMujocoModel(Model("lift"));
-  const OperatingPoint op = FindEquilibrium(model.get(), StartingPoint(model.get(), "hover"));
+  const OperatingPoint op = FindEquilibrium(model.get(), StartingPoint(model.get(), "hover"), {0, 1});
   EXPECT_EQ(op.source, "keyframe hover");
   EXPECT_EQ(op.qpos(0), 0.3);
   EXPECT_EQ(op.ctrl(0), 7.5);  // m g = 0.75 · 10 holds it
   EXPECT_TRUE(op.was_equilibrium());
-  EXPECT_THROW(FindEquilibrium(model.get(), StartingPoint(model.get(), "drop")), ConfigError);
+  // The keyframe without its control: the thrust motor is found to hold the pose.
+  const OperatingPoint drop = FindEquilibrium(model.get(), StartingPoint(model.get(), "drop"), {0, 1});
+  EXPECT_EQ(drop.qpos(0), 0.3);
+  EXPECT_NEAR(drop.ctrl(0), 7.5, 1e-9);
+  EXPECT_FALSE(drop.was_equilibrium());
+  // Without the thrust motor nothing holds it.
+  EXPECT_THROW(FindEquilibrium(model.get(), StartingPoint(model.get(), "drop"), {1}), ConfigError);
   EXPECT_THROW(StartingPoint(model.get(), "nope"), ConfigError);
+}
+
+// The spinner no actuator reaches leaves the state by default (said in the settings' derivation
+// and the summary); named in --joints it is refused. Learn's reference is the one map W* refers
+// to (its W*_paper is W*).
+TEST_F(MjcfLearn, UnreachableJointLeavesTheStateByDefault) {
+  const Settings s = MjcfSettings("arm_and_spinner");
+  EXPECT_EQ(s.joints, std::vector<std::string>{"arm"});
+  EXPECT_EQ(s.m(), 1);
+  EXPECT_EQ(s.derived["joints"]["left_out"], json::array({"spinner"}));
+  try {
+    MjcfSettings("arm_and_spinner", {{"joints", {"arm", "spinner"}}});
+    FAIL() << "no error";
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("cannot reach joint(s) \"spinner\""), std::string::npos) << e.what();
+  }
+  const LearnReport r = RunLearn(s);
+  EXPECT_EQ(r.learn.status, LearnStatus::kConverged) << r.learn.message;
+  EXPECT_EQ(r.W_rel_err_paper, r.W_rel_err);
+  EXPECT_NE(LearnSummary(r).find("derived    joints = [arm]"), std::string::npos) << LearnSummary(r);
+}
+
+// The derived keys yield to given ones; what was derived is recorded with its reason.
+TEST_F(MjcfLearn, DerivedDefaultsYieldToGivenKeys) {
+  const Settings d = MjcfSettings("elbow_acrobot");
+  ASSERT_TRUE(d.derived.contains("dt"));
+  EXPECT_EQ(d.dt, d.derived["dt"]["value"].get<double>());
+  EXPECT_EQ(d.dt, 0.05);  // its faster unstable mode grows by more than 1.5 in 0.075 s (3 timesteps)
+  EXPECT_EQ(d.sigma2, d.derived["sigma2"]["value"].get<double>());
+  const Settings g = MjcfSettings("elbow_acrobot", {{"dt", 0.1}, {"sigma2", 1e-9}});
+  EXPECT_EQ(g.dt, 0.1);
+  EXPECT_EQ(g.sigma2, 1e-9);
+  EXPECT_FALSE(g.derived.contains("dt"));
+  EXPECT_FALSE(g.derived.contains("sigma2"));
+}
+
+// The task starts from 2 deg per hinge and 2 cm per slide (half the way to a limited joint's
+// range end at most), and result.json records it.
+TEST_F(MjcfLearn, TaskPerturbationHasAFixedPhysicalSize) {
+  const Settings s = MjcfSettings("tilted_double_pole");
+  EXPECT_EQ(s.task_perturbation, (std::vector<double>{0.02, 2 * kDeg, 2 * kDeg}));
+  const MjModelPtr m = LoadMujocoModel(Model("tendon_pointmass"));
+  const Settings t = MjcfSettings("tendon_pointmass");
+  for (int i = 0; i < t.m(); ++i) {
+    const double lo = m->jnt_range[2 * i], hi = m->jnt_range[2 * i + 1];
+    EXPECT_EQ(t.task_perturbation[i], std::min(0.02, 0.5 * std::min(0.0 - lo, hi - 0.0)));
+  }
 }
 
 // A hinge axis of the opposite sign is a sign convention, not a physics mismatch.
@@ -166,6 +222,18 @@ TEST_F(MjcfLearn, GapSweepsTheFirstHinge) {
   EXPECT_EQ(r.unit, "deg");
   EXPECT_EQ(r.rows.size(), 24u);
   EXPECT_EQ(r.summary["basin"]["linearised"].get<double>(), 60.0);
+  // The fall rule stops MuJoCo runs only: the linearised rows keep their real values.
+  bool mujoco_fell = false;
+  for (const JointGapRow& row : r.rows) {
+    if (row.plant == "linearised") {
+      EXPECT_EQ(row.stopped_by, "") << row.delta;
+      EXPECT_TRUE(std::isfinite(row.max_abs_dev)) << row.delta;
+      EXPECT_GE(row.max_abs_dev, row.delta);
+    } else {
+      mujoco_fell = mujoco_fell || row.stopped_by == "fall";
+    }
+  }
+  EXPECT_TRUE(mujoco_fell);
   const double mj = r.summary["basin"]["mujoco"].get<double>();
   EXPECT_GE(mj, 5.0);   // measured 18 deg (grid of 2 deg)
   EXPECT_LT(mj, 60.0);
@@ -231,7 +299,7 @@ TEST_F(MjcfCli, BadModelsExitTwoWithOneLineAndWriteNothing) {
       {"--model " + Model("filter_actuator"), "actuator \"lagged\" has an activation state (dyntype filter)"},
       {"--model " + Model("filter_actuator") + " --actuators direct", "actuator \"lagged\" has an activation state"},
       {"--model " + Model("lift") + " --keyframe nope", "no keyframe named \"nope\""},
-      {"--model " + Model("lift"), "no equilibrium near the operating pose"},
+      {"--model " + Model("lift") + " --actuators twist", "no equilibrium near the operating pose (qpos0): joint \"lift\""},
       {"--plant mjcf", "needs a model"},
   };
   for (const auto& c : cases) {
@@ -242,7 +310,8 @@ TEST_F(MjcfCli, BadModelsExitTwoWithOneLineAndWriteNothing) {
     EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
     EXPECT_FALSE(fs::exists(out)) << c.args;
   }
-  const CliRun l = Epinet("linearize --model " + Model("lift") + " --out " + (dir_ / "lin.json").string());
+  const CliRun l =
+      Epinet("linearize --model " + Model("lift") + " --actuators twist --out " + (dir_ / "lin.json").string());
   EXPECT_EQ(l.status, 2) << l.err;
   EXPECT_FALSE(fs::exists(dir_ / "lin.json"));
 }

@@ -7,6 +7,7 @@
 #include <sstream>
 
 #include "epinet/backends/mujoco_backend.h"
+#include "epinet/core/format.h"
 #include "epinet/core/io.h"
 #include "epinet/core/math.h"
 #include "epinet/known_model/lqr.h"
@@ -53,11 +54,14 @@ JointGapResult RunJointGap(const Config& base, const JointGapSettings& g) {
   JointGapResult res;
   res.joint = map.joint_names[j];
   res.unit = hinge ? "deg" : "m";
-  const std::function<bool(const Eigen::VectorXd&)> fell = pr.plant().Fell(s);
+  const std::function<bool(const Eigen::VectorXd&)> fall = pr.plant().Fell(s);
   for (int k = 1; k <= g.points; ++k) {
     const double delta = max * k / g.points;
     for (int which = 0; which < 2; ++which) {
+      // The fall rule belongs to the nonlinear plant; the linearised model keeps its real values
+      // (it only stops on divergence).
       Plant& plant = which == 0 ? static_cast<Plant&>(*mujoco) : static_cast<Plant&>(linear);
+      const std::function<bool(const Eigen::VectorXd&)> fell = which == 0 ? fall : nullptr;
       Eigen::VectorXd Omega0 = Eigen::VectorXd::Zero(s.state_dim());
       Omega0(j) = delta * unit;
       const LimitCounts l0 = plant.limit_counts();
@@ -76,6 +80,7 @@ JointGapResult RunJointGap(const Config& base, const JointGapSettings& g) {
       row.delta = delta;
       row.plant = which == 0 ? "mujoco" : "linearised";
       row.limit_steps = (l1.ctrl_clamped - l0.ctrl_clamped) + (l1.joint_limit - l0.joint_limit);
+      row.stopped_by = r.diverged ? "divergence" : r.stopped ? "fall" : "";
       row.final_rel = bad ? std::numeric_limits<double>::infinity() : r.Omega.head(m).norm() / (delta * unit);
       row.max_abs_dev = bad ? std::numeric_limits<double>::infinity() : std::max(dev, delta * unit) / unit;
       row.returned = !bad && row.limit_steps == 0 && row.final_rel <= pr.plant().return_fraction();
@@ -99,6 +104,10 @@ JointGapResult RunJointGap(const Config& base, const JointGapSettings& g) {
                  {"points", g.points},
                  {"steps", steps},
                  {"controller", "W* of the mujoco_discrete linearisation at the operating point"},
+                 {"stop_rules",
+                  {{"mujoco", "divergence, or fall (a mapped hinge beyond fall_angle " +
+                                  Format("%g", s.fall_angle_deg) + " deg)"},
+                   {"linearised", "divergence only (its trajectory's real values are kept)"}}},
                  {"operating_point", pr.backend_info["operating_point"]},
                  {"basin", basins}};
   return res;
@@ -107,10 +116,11 @@ JointGapResult RunJointGap(const Config& base, const JointGapSettings& g) {
 void WriteJointGapOutputs(const std::string& dir, const JointGapResult& r) {
   EnsureDirectory(dir);
   std::ostringstream csv;
-  csv << "delta_" << r.unit << ",plant,returned,final_rel,max_abs_dev_" << r.unit << ",limit_steps\n";
+  csv << "delta_" << r.unit << ",plant,returned,final_rel,max_abs_dev_" << r.unit << ",limit_steps,stopped_by\n";
   for (const JointGapRow& row : r.rows)
     csv << CsvNumber(row.delta) << ',' << row.plant << ',' << (row.returned ? 1 : 0) << ',' << CsvNumber(row.final_rel)
-        << ',' << CsvNumber(row.max_abs_dev) << ',' << row.limit_steps << '\n';
+        << ',' << CsvNumber(row.max_abs_dev) << ',' << row.limit_steps << ','
+        << (row.stopped_by.empty() ? "none" : row.stopped_by) << '\n';
   WriteFileAtomic(dir + "/gap.csv", csv.str());
   WriteFileAtomic(dir + "/gap.json", r.summary.dump(2) + "\n");
 }

@@ -28,6 +28,9 @@ struct JointGapRow {
   double final_rel = 0.0;  // final ‖Ψ‖ / δ
   double max_abs_dev = 0.0;  // largest |Ψ_j| along the episode (deg or m)
   long limit_steps = 0;
+  // What ended the episode early: "" (ran its steps), "fall" (the fall rule, MuJoCo only) or
+  // "divergence"; final_rel and max_abs_dev are then inf.
+  std::string stopped_by;
 };
 
 struct JointGapResult {

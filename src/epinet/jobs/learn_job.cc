@@ -11,6 +11,7 @@
 
 #include "epinet/learning/quadratic_features.h"
 #include "epinet/backends/factory.h"
+#include "epinet/core/format.h"
 #include "epinet/core/io.h"
 #include "epinet/core/math.h"
 #include "epinet/core/version.h"
@@ -29,6 +30,25 @@ double PolicyCost(const AugmentedSystem& sys, const Problem& pr, const Eigen::Ma
   if (!W.allFinite() || !IsAdmissible(sys.A, sys.B, W, pr.settings.gamma)) return kInf;
   const Eigen::MatrixXd P = PolicyValue(sys.A, sys.B, pr.cost.Q, pr.cost.R, W, pr.settings.gamma);
   return ExpectedCost(P, pr.D.SecondMoment());
+}
+
+// How often a run's discount went down between iterations (discount annealing falling back after
+// rollouts cut as grown or fell, or after an inadmissible policy; a retreat of an adaptive step).
+int DiscountDrops(const LearnResult& r) {
+  int drops = 0;
+  for (size_t i = 1; i < r.history.size(); ++i)
+    if (r.history[i].gamma < r.history[i - 1].gamma) ++drops;
+  return drops;
+}
+
+// For a generic model: what a run whose discount was driven down should change.
+std::string DropAdvice(const LearnReport& rep, int drops) {
+  const Settings& s = rep.problem.settings;
+  return Format("the discount was driven down %d time(s): rollouts were cut (grown or fallen) or the policy in use "
+                "was inadmissible, a sign that the data left the linear regime or the open loop grows too fast per "
+                "period; try a smaller sigma2 (now %g%s) or initial_spread, or a shorter dt (now %g s%s)",
+                drops, s.sigma2, s.derived.contains("sigma2") ? ", derived" : ", given", s.dt,
+                s.derived.contains("dt") ? ", derived" : ", given");
 }
 
 }  // namespace
@@ -209,6 +229,13 @@ json LearnResultJson(const LearnReport& rep) {
     res["operating_point"] = {{"qpos", op["qpos"]}, {"qvel", op["qvel"]}, {"ctrl", op["ctrl"]},
                               {"qacc_residual", op["qacc_residual"]}, {"source", op["source"]}};
   }
+  if (pr.backend_info.contains("derived") && !pr.backend_info["derived"].empty())
+    res["derived"] = pr.backend_info["derived"];
+  if (plant.holds_operating_point()) {
+    const int drops = DiscountDrops(rep.learn);
+    res["discount_drops"] = drops;
+    if (drops > 0) res["advice"] = DropAdvice(rep, drops);
+  }
   if (plant.reports_limits()) {
     json lim;
     lim["ctrl_clamped_steps"] = rep.limits.ctrl_clamped;
@@ -283,6 +310,20 @@ std::string LearnSummary(const LearnReport& rep) {
     o << "  operating  " << op["source"].get<std::string>() << ", refined to qacc = 0 (max |qacc| "
       << op["qacc_residual"].get<double>() << ", was " << op["given_qacc_residual"].get<double>() << ")\n";
   }
+  if (rep.problem.backend_info.contains("derived"))
+    for (const auto& [key, d] : rep.problem.backend_info["derived"].items()) {
+      o << "  derived    " << key << " = ";
+      if (d["value"].is_array()) {
+        std::string names;
+        for (const auto& v : d["value"]) names += (names.empty() ? "" : ", ") + v.get<std::string>();
+        o << "[" << names << "]";
+      } else {
+        o << d["value"].get<double>();
+      }
+      o << ": " << d["reason"].get<std::string>() << "\n";
+    }
+  if (plant.holds_operating_point() && DiscountDrops(rep.learn) > 0)
+    o << "  ADVICE     " << DropAdvice(rep, DiscountDrops(rep.learn)) << "\n";
   if (rep.problem.backend_info.contains("unmapped_joints")) {
     const json& unmapped = rep.problem.backend_info["unmapped_joints"];
     if (!unmapped.empty()) {

@@ -20,7 +20,7 @@ LinearizeReport RunLinearize(const std::string& model_path, const std::vector<st
   const mjModel* m = model.get();
   r.map = ResolveMapping(m, joints, actuators);
   r.timestep = m->opt.timestep;
-  r.op = FindEquilibrium(m, StartingPoint(m, keyframe));
+  r.op = FindEquilibrium(m, StartingPoint(m, keyframe), r.map.actuators);
   r.L = Linearize(m, r.map, dt, eps, &r.op);
   // The paper's equations, for the first plant whose structure the mapping has.
   try {
@@ -131,8 +131,8 @@ std::string LinearizeReportTable(const LinearizeReport& r) {
   if (!r.op.was_equilibrium()) {
     std::snprintf(buf, sizeof buf,
                   "  WARNING: the given pose (%s) is not an equilibrium (max |qacc| = %.3g); linearised about the "
-                  "nearest one instead (max pose change %.3g)\n",
-                  r.op.source.c_str(), r.op.given_residual, r.op.pose_change);
+                  "nearest one instead (max pose change %.3g, max holding control change %.3g)\n",
+                  r.op.source.c_str(), r.op.given_residual, r.op.pose_change, r.op.ctrl_change);
     o << buf;
   }
   if (r.paper_continuous) {

@@ -205,6 +205,18 @@ std::string JoinNames(const mjModel* m, int type, int count) {
   return s.empty() ? "none" : s;
 }
 
+// "#k" (0 ≤ k < total, decimal digits only), as MujocoName prints an object without a name; −1
+// otherwise. A real name "#k" wins (mj_name2id is asked first).
+int IndexOf(const std::string& name, int total) {
+  if (name.size() < 2 || name.size() > 10 || name[0] != '#') return -1;
+  long k = 0;
+  for (size_t i = 1; i < name.size(); ++i) {
+    if (name[i] < '0' || name[i] > '9') return -1;
+    k = 10 * k + (name[i] - '0');
+  }
+  return k < total ? static_cast<int>(k) : -1;
+}
+
 std::vector<int> ResolveIds(const mjModel* m, int type, const char* what, int total,
                             const std::vector<std::string>& names) {
   std::vector<int> ids;
@@ -214,7 +226,8 @@ std::vector<int> ResolveIds(const mjModel* m, int type, const char* what, int to
   }
   std::set<int> seen;
   for (const std::string& name : names) {
-    const int id = mj_name2id(m, type, name.c_str());
+    int id = mj_name2id(m, type, name.c_str());
+    if (id < 0) id = IndexOf(name, total);
     if (id < 0)
       throw ConfigError(std::string("the model has no ") + what + " named \"" + name + "\" (it has: " +
                         JoinNames(m, type, total) + ")");

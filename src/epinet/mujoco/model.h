@@ -39,7 +39,8 @@ struct JointMapping {
   int a() const { return static_cast<int>(actuators.size()); }
 };
 
-// Resolves joint and actuator names; an empty list takes all of them in model order.
+// Resolves joint and actuator names; an empty list takes all of them in model order. "#k" names
+// object k (as MujocoName prints one without a name) unless an object is named "#k" itself.
 // expected_m / expected_a (−1 = any) are the counts the plant needs.
 // @throws ConfigError for an unknown name, a joint that is not a slide or hinge, a name listed
 //         twice, or a count that does not fit the plant.

@@ -15,6 +15,14 @@ AugmentedSystem Problem::ReferenceSystem(const std::vector<int>& lesion) const {
   return Augment(reference, b, settings.dt, lesion);
 }
 
+Eigen::MatrixXd DrawReadout(int a, int n, Rng& rng) {
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  Eigen::MatrixXd b(a, n);
+  for (int i = 0; i < a; ++i)
+    for (int j = 0; j < n; ++j) b(i, j) = unit(rng);
+  return b;
+}
+
 Problem BuildProblem(const Settings& s, Rng& rng) {
   Problem pr;
   pr.settings = s;
@@ -22,11 +30,7 @@ Problem BuildProblem(const Settings& s, Rng& rng) {
   pr.n = s.n;
   pr.m = s.m();
   pr.spec->BuildModel(s, pr);
-  const int a = pr.continuous.a();
-  std::uniform_real_distribution<double> unit(0.0, 1.0);
-  pr.b.resize(a, s.n);
-  for (int i = 0; i < a; ++i)
-    for (int j = 0; j < s.n; ++j) pr.b(i, j) = unit(rng);
+  pr.b = DrawReadout(pr.continuous.a(), s.n, rng);
   pr.paper = DiscretizeEuler(pr.continuous, s.dt);
   pr.reference = pr.paper;
   if (pr.spec->builds_W0_with_problem()) BuildInitialPolicy(pr);

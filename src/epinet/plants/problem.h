@@ -34,6 +34,9 @@ struct Problem {
   AugmentedSystem ReferenceSystem(const std::vector<int>& lesion = {}) const;
 };
 
+// The readout b (a × n, entries U(0, 1), row by row): the first draws of a run's generator.
+Eigen::MatrixXd DrawReadout(int a, int n, Rng& rng);
+
 // Draws b from `rng` (U(0, 1), row by row) and assembles the problem; the learner continues
 // with the same generator.  @throws ConfigError if W0 cannot be built (e.g. a DARE failure).
 Problem BuildProblem(const Settings& resolved, Rng& rng);

@@ -67,6 +67,11 @@ struct Settings : PolicyIterationSettings {
   int joint_count = 2;
   int actuator_count = 0;
   std::vector<char> joint_is_hinge;  // per mapped joint
+  std::vector<double> task_perturbation;  // per mapped joint: the task check's start (rad / m)
+  std::vector<double> ctrl_room;  // per mapped actuator: distance of ctrl* to its ctrlrange (inf: unlimited)
+  // How the plant derived its model-dependent defaults (value and reason per key; null for the
+  // paper plants), written to result.json and the summary (never read from JSON).
+  json derived;
   // The config keys this run uses (filled by Resolve); config.json writes null for the others.
   std::set<std::string> used;
 

@@ -1,5 +1,6 @@
 <!-- A body on a vertical slide under gravity, held by a motor. qpos0 with zero control is no
-     equilibrium (qacc = -g everywhere); the keyframe "hover" holds it with ctrl = m g. -->
+     equilibrium (qacc = -g everywhere); the keyframe "hover" holds it with ctrl = m g, and so does
+     the operating point found from qpos0 or from "drop" (the thrust motor's holding control). -->
 <mujoco model="lift">
   <option timestep="0.01" gravity="0 0 -10"/>
   <worldbody>
