@@ -34,7 +34,8 @@ epinet_add_test(test_gram_kernels learning/gram_kernels_test.cc LIBS epinet_lear
 epinet_add_test(test_writers core/writers_test.cc LIBS epinet_core)
 epinet_add_test(test_config setup/config_keys_test.cc LIBS epinet_plants)
 epinet_add_test(test_plants plants/registry_test.cc plants/resolve_test.cc plants/problem_test.cc
-                plants/pointmass_test.cc plants/cartpole_test.cc LIBS epinet_plants epinet_known_model)
+                plants/pointmass_test.cc plants/cartpole_test.cc plants/mjcf_defaults_test.cc
+                LIBS epinet_plants epinet_known_model)
 epinet_add_test(test_cli cli/cli_test.cc LIBS epinet_jobs)
 epinet_add_test(test_strategies learning/discount_annealing_test.cc learning/sample_reuse_test.cc
                 learning/strategy_test.cc studies/beyond_paper_test.cc LIBS epinet_studies)
@@ -52,7 +53,6 @@ epinet_add_test(test_mujoco_linearize mujoco/linearize_test.cc LIBS epinet_jobs)
 epinet_add_test(test_mujoco_plant mujoco/plant_test.cc LIBS epinet_mujoco epinet_plants)
 epinet_add_test(test_mujoco_operating_point mujoco/operating_point_test.cc LIBS epinet_mujoco)
 epinet_add_test(test_mujoco_model mujoco/model_test.cc LIBS epinet_mujoco)
-epinet_add_test(test_plants_mjcf_defaults plants/mjcf_defaults_test.cc LIBS epinet_plants)
 epinet_add_test(test_mujoco_learn backends/mujoco_backend_test.cc LIBS epinet_jobs)
 epinet_add_test(test_mjcf backends/mjcf_learn_test.cc LIBS epinet_jobs)
 epinet_add_test(test_mujoco_gap jobs/gap_job_test.cc LIBS epinet_jobs)

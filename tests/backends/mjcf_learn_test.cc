@@ -165,6 +165,19 @@ TEST_F(MjcfLearn, DerivedDefaultsYieldToGivenKeys) {
   EXPECT_FALSE(g.derived.contains("sigma2"));
 }
 
+// Exploration far beyond the small-signal regime: every rollout is cut, annealing drives the
+// discount down, and the run says which settings would help (with the values it used).
+TEST_F(MjcfLearn, DrivenDownDiscountIsExplainedWithTheSettingThatHelps) {
+  const LearnReport r = RunLearn(MjcfSettings("held_arm", {{"sigma2", 1.0}, {"max_iter", 5}}));
+  const json j = LearnResultJson(r);
+  ASSERT_GT(j["discount_drops"].get<int>(), 0);
+  EXPECT_NE(j["advice"].get<std::string>().find("try a smaller sigma2 (now 1, given)"), std::string::npos) << j["advice"];
+  EXPECT_NE(LearnSummary(r).find("  ADVICE     the discount was driven down"), std::string::npos);
+  const LearnReport ok = RunLearn(MjcfSettings("arm_and_spinner"));
+  EXPECT_EQ(LearnResultJson(ok)["discount_drops"].get<int>(), 0);
+  EXPECT_FALSE(LearnResultJson(ok).contains("advice"));
+}
+
 // The task starts from 2 deg per hinge and 2 cm per slide (half the way to a limited joint's
 // range end at most), and result.json records it.
 TEST_F(MjcfLearn, TaskPerturbationHasAFixedPhysicalSize) {
@@ -295,6 +308,7 @@ TEST_F(MjcfCli, BadModelsExitTwoWithOneLineAndWriteNothing) {
     std::string args, needle;
   } cases[] = {
       {"--model " + Model("ball_joint"), "not a slide or hinge joint"},
+      {"--model " + Model("resting_ball"), "has 1 contact(s), e.g. geoms floor / ball"},
       {"--model " + Model("no_actuator"), "no actuators"},
       {"--model " + Model("filter_actuator"), "actuator \"lagged\" has an activation state (dyntype filter)"},
       {"--model " + Model("filter_actuator") + " --actuators direct", "actuator \"lagged\" has an activation state"},

@@ -229,8 +229,7 @@ json LearnResultJson(const LearnReport& rep) {
     res["operating_point"] = {{"qpos", op["qpos"]}, {"qvel", op["qvel"]}, {"ctrl", op["ctrl"]},
                               {"qacc_residual", op["qacc_residual"]}, {"source", op["source"]}};
   }
-  if (pr.backend_info.contains("derived") && !pr.backend_info["derived"].empty())
-    res["derived"] = pr.backend_info["derived"];
+  if (s.derived.is_object() && !s.derived.empty()) res["derived"] = s.derived;
   if (plant.holds_operating_point()) {
     const int drops = DiscountDrops(rep.learn);
     res["discount_drops"] = drops;
@@ -310,8 +309,8 @@ std::string LearnSummary(const LearnReport& rep) {
     o << "  operating  " << op["source"].get<std::string>() << ", refined to qacc = 0 (max |qacc| "
       << op["qacc_residual"].get<double>() << ", was " << op["given_qacc_residual"].get<double>() << ")\n";
   }
-  if (rep.problem.backend_info.contains("derived"))
-    for (const auto& [key, d] : rep.problem.backend_info["derived"].items()) {
+  if (s.derived.is_object())
+    for (const auto& [key, d] : s.derived.items()) {
       o << "  derived    " << key << " = ";
       if (d["value"].is_array()) {
         std::string names;

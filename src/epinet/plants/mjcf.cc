@@ -103,9 +103,10 @@ class Mjcf final : public PlantSpec {
       throw ConfigError("config key \"cost.u\" must be positive (R must be positive definite)");
     if (!(*std::max_element(s.initial_spread.begin(), s.initial_spread.end()) > 0))
       throw ConfigError("config key \"initial_spread\" must have a positive entry");
+    CheckCommonSettings(s, options, " (n = " + std::to_string(s.n) + ", m = " + std::to_string(m) + ")");
     if (!c.Given("sigma2")) {
-      // The run's own b (its generator's first draws, as BuildProblem takes them) and the map W*
-      // refers to.
+      // After the common checks (a valid n, gamma, ...): the run's own b (its generator's first
+      // draws, as BuildProblem takes them) and the map W* refers to.
       Rng rng(s.seed);
       const Eigen::MatrixXd b = DrawReadout(map.a(), s.n, rng);
       const CostWeights cost = Cost(s);
@@ -115,7 +116,6 @@ class Mjcf final : public PlantSpec {
       s.sigma2 = e.sigma2;
       s.derived["sigma2"] = {{"value", e.sigma2}, {"reason", e.reason}};
     }
-    CheckCommonSettings(s, options, " (n = " + std::to_string(s.n) + ", m = " + std::to_string(m) + ")");
     s.used.insert({"model", "joints", "actuators", "fall_angle", "keyframe", "cost.qpos", "cost.qvel", "cost.x",
                    "cost.u", "initial_spread"});
   }
@@ -241,7 +241,7 @@ class Mjcf final : public PlantSpec {
             {"perturbation_rule", Format("every mapped joint at once: %g deg per hinge, %g m per slide, at most half "
                                          "the way to a limited joint's range end, scaled down where W* on the "
                                          "linearisation would need more than half a limited actuator's room in "
-                                         "ctrlrange or swing a joint beyond 10 deg / 0.1 m",
+                                         "ctrlrange or swing a hinge beyond 10 deg or a slide beyond 1 m",
                                          kMjcfTaskHinge / kDeg, kMjcfTaskSlide)},
             {"final_rel_error", t.final_error},
             {"tolerance", kMjcfTaskFinalFraction},
@@ -282,7 +282,8 @@ class Mjcf final : public PlantSpec {
   OperatingPoint OperatingPointOf(const mjModel* m, const Settings& s) const override {
     return FindEquilibrium(m, StartingPoint(m, s.keyframe), MapModel(m, s).actuators);
   }
-  // The operating point, the joints left out, the derived defaults and the reference map.
+  // The operating point, the joints left out and the reference map (the derived defaults are the
+  // settings', result.json's "derived": problem.json stays the same when config.json is fed back).
   void PrepareMujoco(Problem& pr, const MujocoModelInfo& info, nlohmann::json& backend) const override {
     const mjModel* m = info.model;
     backend["operating_point"] = OperatingPointJson(info.op);
@@ -296,7 +297,6 @@ class Mjcf final : public PlantSpec {
     // refers to, and linearize's first row); forward Euler is only reported.
     pr.paper = info.lin.mujoco;
     backend["rho_A_d_euler"] = SpectralRadius(info.lin.euler.Ad);
-    backend["derived"] = pr.settings.derived;
   }
   Eigen::VectorXd Origin(const Problem&, const MujocoModelInfo& info) const override {
     Eigen::VectorXd origin(info.map.m());

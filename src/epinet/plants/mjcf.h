@@ -27,7 +27,7 @@ constexpr double kMjcfTol = 1e-5;
 // range end, and scaled down where W* on the linearisation would need more than
 // kMjcfTaskCtrlShare of a limited actuator's room to its ctrlrange or swing a joint beyond
 // kMjcfTaskPeakHinge / kMjcfTaskPeakSlide along that linear closed loop (what the actuators can
-// reject while the loop stays small-signal; the share leaves a margin for the nonlinear plant),
+// reject while the hinges stay small-angle; the share leaves a margin for the nonlinear plant),
 // the noise-free
 // closed loop on MuJoCo runs max(T, kMjcfTaskSteps) control steps
 // (slow closed-loop modes of weakly actuated models need more than one learning episode to decay
@@ -38,7 +38,7 @@ inline constexpr double kMjcfTaskHinge = 2.0 * kDeg;  // rad
 inline constexpr double kMjcfTaskSlide = 0.02;                // m
 inline constexpr double kMjcfTaskCtrlShare = 0.5;
 inline constexpr double kMjcfTaskPeakHinge = 10.0 * kDeg;  // rad
-inline constexpr double kMjcfTaskPeakSlide = 0.1;          // m
+inline constexpr double kMjcfTaskPeakSlide = 1.0;          // m
 inline constexpr double kMjcfTaskFinalFraction = 0.01;
 inline constexpr int kMjcfTaskSteps = 2000;
 
