@@ -70,9 +70,13 @@ TEST_F(Runner, RunsEveryRunOfTheShardOnce) {
   EXPECT_EQ(out.results[3].at("squares"), (std::vector<std::string>{"3,9"}));
 }
 
+// Both groups write "squares", so the file left is the group that ended last: with one worker the
+// runs end in run order and that is group "b" (with two, either group may end last).
 TEST_F(Runner, WritesEachGroupsTablesUnderTheRunIds) {
-  RunJournaled(Plan(), Options());
-  EXPECT_EQ(Slurp(dir_ / "squares.csv"), "run,x,x2\n3,3,9\n4,4,16\n");  // group "b", written last
+  RunnerOptions o = Options();
+  o.pool = {"test", 1, false};
+  RunJournaled(Plan(), o);
+  EXPECT_EQ(Slurp(dir_ / "squares.csv"), "run,x,x2\n3,3,9\n4,4,16\n");
 }
 
 TEST_F(Runner, SecondInvocationTakesEveryRunFromTheJournal) {
