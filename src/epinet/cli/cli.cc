@@ -154,6 +154,7 @@ int RunCli(int argc, char** argv) {
   commands.push_back(AddLearnCommand(app));
   commands.push_back(AddLinearizeCommand(app));
   commands.push_back(AddGapCommand(app));
+  commands.push_back(AddRoaCommand(app));
 #ifdef EPINET_WITH_RENDER
   commands.push_back(AddRenderCommand(app));
 #endif

@@ -21,6 +21,7 @@ Subcommand AddMergeCommand(CLI::App& app);      // reproduce_command.cc
 Subcommand AddSweepCommand(CLI::App& app);      // sweep_command.cc
 Subcommand AddLinearizeCommand(CLI::App& app);  // mujoco_commands.cc
 Subcommand AddGapCommand(CLI::App& app);        // mujoco_commands.cc
+Subcommand AddRoaCommand(CLI::App& app);        // mujoco_commands.cc
 Subcommand AddDemoCommand(CLI::App& app);       // demo_command.cc
 
 #ifdef EPINET_WITH_RENDER

@@ -1,4 +1,4 @@
-// `epinet linearize` and `epinet gap`: the MuJoCo side of the study.
+// `epinet linearize`, `epinet gap` and `epinet roa`: the MuJoCo side of the study.
 #include <filesystem>
 #include <iostream>
 #include <memory>
@@ -17,6 +17,7 @@
 #include "epinet/jobs/joint_gap_job.h"
 #include "epinet/core/progress.h"
 #include "epinet/jobs/linearize_job.h"
+#include "epinet/jobs/roa_job.h"
 #include "epinet/mujoco/model.h"
 
 namespace epinet {
@@ -111,7 +112,115 @@ int DoGap(const GapFlags& f) {
   return 0;
 }
 
+struct RoaFlags {
+  std::string plant, config, out, model;
+  std::vector<std::string> sets, x_range, y_range;
+  std::optional<long long> seed;
+  RoaSettings roa;
+  bool no_plot = false, quiet = false;
+};
+
+std::optional<std::pair<double, double>> ParseRange(const std::vector<std::string>& v, const char* flag) {
+  if (v.empty()) return std::nullopt;
+  if (v.size() != 2) throw ConfigError(std::string(flag) + " takes LO,HI");
+  double lo = 0, hi = 0;
+  try {
+    size_t a = 0, b = 0;
+    lo = std::stod(v[0], &a);
+    hi = std::stod(v[1], &b);
+    if (a != v[0].size() || b != v[1].size()) throw std::invalid_argument("trailing text");
+  } catch (const std::exception&) {
+    throw ConfigError(std::string(flag) + " takes two numbers LO,HI, got \"" + v[0] + "," + v[1] + "\"");
+  }
+  return std::make_pair(lo, hi);
+}
+
+int DoRoa(RoaFlags f) {
+  RouteMujocoWarningsToStderr();
+  Config s;
+  if (!f.config.empty()) s = ConfigFromFile(f.config, s);
+  ApplySetArguments(s, f.sets);
+  // Without --plant the study is on the plant of the first policy (and its model), else the
+  // config's plant.
+  if (f.plant.empty() && !f.roa.policies.empty()) {
+    const std::filesystem::path dir = std::filesystem::path(f.roa.policies[0]).parent_path();
+    const std::filesystem::path cfg = (dir.empty() ? std::filesystem::path(".") : dir) / "config.json";
+    std::error_code ec;
+    if (!std::filesystem::is_regular_file(f.roa.policies[0], ec))
+      throw ConfigError("--policy " + f.roa.policies[0] + ": no such file");
+    if (!std::filesystem::exists(cfg, ec))
+      throw ConfigError("--policy " + f.roa.policies[0] + ": no config.json beside it (the settings that give n and b)");
+    const Config pc = ConfigFromFile(cfg.string(), Config{});
+    s.values.plant = pc.values.plant;
+    if (f.model.empty() && pc.given.count("model") && !s.given.count("model")) s.Set("model", pc.values.model);
+  } else if (!f.plant.empty()) {
+    s.values.plant = f.plant;
+  } else if (!s.given.count("plant")) {
+    s.values.plant = DefaultStudyPlant().name();
+  }
+  s.values.backend = BackendKind::kMujoco;
+  if (!f.model.empty()) s.Set("model", f.model);
+  if (f.seed) {
+    if (*f.seed < 0) throw ConfigError("--seed must be non-negative");
+    s.Set("seed", *f.seed);
+  }
+  f.roa.x_range = ParseRange(f.x_range, "--x-range");
+  f.roa.y_range = ParseRange(f.y_range, "--y-range");
+  if (f.roa.jobs < 0 || f.roa.jobs > 4096) throw ConfigError("--jobs must lie in [0, 4096]");
+  const Settings resolved = Resolve(s);  // checks the config and the model before any work
+  ResolveRoaAxes(s, f.roa);               // and the slice
+  const std::string stem = FindPlant(resolved.plant).takes_any_model()
+                               ? "-" + std::filesystem::path(resolved.model).stem().string()
+                               : std::string();
+  const std::string out = f.out.empty() ? "runs/roa-" + resolved.plant + stem : f.out;
+  OutputSet set(out, "--out", ReplacingSet("roa.json"));
+  ProgressBar bar("roa", 0, "episodes", !f.quiet);
+  f.roa.progress = [&bar](long long done, long long total) { bar.Update(done, total, ""); };
+  const RoaResult r = RunRoa(s, f.roa);
+  bar.Finish();
+  WriteRoaOutputs(set.staging(), r);
+  const std::string note = f.no_plot ? std::string() : PlotRoa(set.staging());
+  set.Commit();
+  if (!f.quiet) std::cout << RoaSummaryText(r) << "  output     " << out << "/\n";
+  if (!note.empty()) std::cerr << "epinet roa: " << note << "\n";
+  return 0;
+}
+
 }  // namespace
+
+Subcommand AddRoaCommand(CLI::App& app) {
+  auto f = std::make_shared<RoaFlags>();
+  CLI::App* c = app.add_subcommand(
+      "roa",
+      "Regions of attraction on MuJoCo (docs/roa.md): a 2-D slice of initial states, each controller (W* of\n"
+      "MuJoCo's linearisation, W* of the paper's model for the paper's plants, every --policy) run\n"
+      "noise-free from each grid point on MuJoCo and on its linearisation, and the inner estimates that\n"
+      "sampling certifies for V = Omega'P Omega (P from the known model's Lyapunov equation, and from the\n"
+      "learned H); writes roa.csv, roa_summary.csv, certificates.csv, roa.json, roa.png and roa.svg.");
+  c->add_option("--plant", f->plant, "plant (default: the first --policy's, else " +
+                                         std::string(DefaultStudyPlant().name()) + ")")
+      ->check(CLI::IsMember(PlantNames()));
+  c->add_option("--config", f->config, "JSON config (as for learn; the backend is MuJoCo)");
+  AddSetOption(c, f->sets);
+  c->add_option("--model", f->model, "MJCF file (default models/PLANT.xml, or the policy's)");
+  c->add_option("--seed", f->seed, "random seed (b, the certificates' samples)" + KeyDefault("seed"));
+  c->add_option("--policy", f->roa.policies, "result.json of epinet learn on this plant and model (repeatable)");
+  c->add_option("--axes", f->roa.axes,
+                "the slice: two of qpos:JOINT, qvel:JOINT (JOINT a mapped joint or #k), comma-separated (default: "
+                "the plant's, e.g. qpos:hinge,qvel:hinge for the cart-pole; for a generic model the joint that "
+                "dominates the least stable open-loop mode)")
+      ->delimiter(',');
+  c->add_option("--x-range", f->x_range, "LO,HI of the first axis in its unit (deg, deg/s, m, m/s)")->delimiter(',');
+  c->add_option("--y-range", f->y_range, "LO,HI of the second axis")->delimiter(',');
+  c->add_option("--points", f->roa.points, "grid points per axis")->capture_default_str();
+  c->add_option("--samples", f->roa.samples, "full-state samples per certificate")->capture_default_str();
+  c->add_option("--jobs", f->roa.jobs, "threads (0 = all cores); the results do not depend on it")
+      ->capture_default_str();
+  c->add_option("--out", f->out, "output directory (default runs/roa-PLANT)");
+  c->add_flag("--no-plot", f->no_plot, "do not run scripts/plot_roa.py");
+  c->add_flag("--quiet", f->quiet, "print nothing on success");
+  return {c, [f] { return DoRoa(*f); }};
+}
 
 Subcommand AddGapCommand(CLI::App& app) {
   auto f = std::make_shared<GapFlags>();

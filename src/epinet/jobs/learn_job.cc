@@ -208,6 +208,15 @@ json LearnResultJson(const LearnReport& rep) {
   res["W"] = MatrixToJson(rep.learn.W);
   res["W_star"] = MatrixToJson(rep.W_star);
   res["W_star_paper"] = MatrixToJson(rep.W_star_paper);
+  // The learned Q-function whose greedy policy is W (the last one, where the run ended on its
+  // greedy step): a Lyapunov candidate V(Ω) = [Ω; WΩ]' H [Ω; WΩ] found without a model
+  // (epinet roa, docs/roa.md).
+  for (auto it = rep.learn.history.rbegin(); it != rep.learn.history.rend(); ++it)
+    if (it->H.size() && it->W_next.rows() == rep.learn.W.rows() && it->W_next.cols() == rep.learn.W.cols() &&
+        it->W_next == rep.learn.W) {
+      res["H"] = MatrixToJson(it->H);
+      break;
+    }
   res["W_rel_err"] = rep.W_rel_err;
   res["W_rel_err_paper"] = rep.W_rel_err_paper;
   res["J"] = rep.J;

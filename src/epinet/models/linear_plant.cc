@@ -6,7 +6,7 @@
 namespace epinet {
 
 LinearPlant::LinearPlant(DiscretePlant plant, MatrixXd b, double dt)
-    : plant_(std::move(plant)), b_(std::move(b)), dt_(dt), sys_(Augment(plant_, b_, dt_)) {
+    : plant_(std::move(plant)), b_(std::move(b)), dt_(dt), sys_(Augment(plant_, b_, dt_)), b_lesioned_(b_) {
   Omega_ = VectorXd::Zero(sys_.A.rows());
   next_ = Omega_;
 }
@@ -21,8 +21,26 @@ void LinearPlant::Reset(const VectorXd& Omega0) {
 const VectorXd& LinearPlant::Step(const VectorXd& u) {
   next_.noalias() = sys_.A * Omega_;
   next_.noalias() += sys_.B * u;
+  if (lo_.size()) {
+    // [Ψ; ν]' = Ad [Ψ; ν] + Bd clamp(b x); x' = x + dt u as above.
+    const Eigen::Index s = plant_.Ad.rows();
+    F_.noalias() = b_lesioned_ * Omega_.tail(sys_.n);
+    const VectorXd clamped = F_.cwiseMax(lo_).cwiseMin(hi_);
+    if (clamped != F_) ++counts_.ctrl_clamped;
+    next_.head(s).noalias() = plant_.Ad * Omega_.head(s);
+    next_.head(s).noalias() += plant_.Bd * clamped;
+  }
   Omega_.swap(next_);
   return Omega_;
+}
+
+void LinearPlant::SetActuatorLimits(const VectorXd& lo, const VectorXd& hi) {
+  const Eigen::Index a = plant_.Bd.cols();
+  if (lo.size() != a || hi.size() != a)
+    throw std::invalid_argument("SetActuatorLimits: limits need " + std::to_string(a) + " entries each");
+  if ((lo.array() > hi.array()).any()) throw std::invalid_argument("SetActuatorLimits: lo > hi");
+  lo_ = lo;
+  hi_ = hi;
 }
 
 const VectorXd& LinearPlant::StepActuators(const VectorXd& F) {
@@ -46,6 +64,9 @@ void LinearPlant::RestoreState(const std::vector<double>& state) {
   Omega_ = Eigen::Map<const VectorXd>(state.data(), Omega_.size());
 }
 
-void LinearPlant::SetLesion(const std::vector<int>& units) { sys_ = Augment(plant_, b_, dt_, units); }
+void LinearPlant::SetLesion(const std::vector<int>& units) {
+  sys_ = Augment(plant_, b_, dt_, units);
+  b_lesioned_ = LesionReadout(b_, units);
+}
 
 }  // namespace epinet

@@ -24,6 +24,12 @@ class LinearPlant final : public Plant {
   void RestoreState(const std::vector<double>& state) override;
 
   const AugmentedSystem& system() const { return sys_; }
+  // Clamps the actuator input F = b x of Step to [lo, hi] (a entries each, ±inf = unlimited: the
+  // model's control range about its operating control) and counts the steps that clamped one,
+  // as MuJoCo does with ctrlrange. Without a call, Step is A Ω + B u exactly.
+  // @throws std::invalid_argument on sizes other than a, or lo > hi.
+  void SetActuatorLimits(const VectorXd& lo, const VectorXd& hi);
+  LimitCounts limit_counts() const override { return counts_; }
 
  private:
   DiscretePlant plant_;
@@ -31,6 +37,9 @@ class LinearPlant final : public Plant {
   double dt_;
   AugmentedSystem sys_;
   VectorXd Omega_, next_;
+  MatrixXd b_lesioned_;  // b with the lesioned columns zeroed (the clamped Step's readout)
+  VectorXd lo_, hi_, F_;  // actuator limits (empty: none)
+  LimitCounts counts_;
 };
 
 }  // namespace epinet

@@ -167,6 +167,10 @@ class CartPole final : public PlantSpec {
   bool GapSuccess(const Settings&, const Eigen::VectorXd& Omega) const override {
     return std::abs(Omega(1) / kDeg) <= kCartPoleFinalAngleDeg;
   }
+  // θ × θ̇, θ within ±60 deg (θ̇'s range from the open loop's unstable mode).
+  std::optional<RoaSlice> DefaultRoaSlice(const Settings&) const override { return RoaSlice{1, 3, 60.0, 0.0}; }
+  bool Returned(const Settings& s, const Eigen::VectorXd& Omega) const override { return GapSuccess(s, Omega); }
+  std::string ReturnRule() const override { return "final |theta| <= 0.5 deg (the gap study's rule)"; }
   std::pair<double, double> PlotCoordinates(const Problem&, const Eigen::VectorXd& Om) const override {
     return {Om(0), Om(1) / kDeg};
   }

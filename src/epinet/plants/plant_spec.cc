@@ -1,6 +1,9 @@
 #include "epinet/plants/plant_spec.h"
 
+#include <cmath>
+
 #include "epinet/core/error.h"
+#include "epinet/core/format.h"
 #include "epinet/core/math.h"
 #include "epinet/known_model/lqr.h"
 #include "epinet/core/paths.h"
@@ -8,6 +11,12 @@
 #include "epinet/plants/problem.h"
 
 namespace epinet {
+namespace {
+
+constexpr double kReturnedHingeDeg = 0.5;  // the cart-pole's final-angle tolerance, for every hinge
+constexpr double kReturnedSlide = 0.005;   // m
+
+}  // namespace
 
 std::optional<Eigen::MatrixXd> PlantSpec::NominalW0(const Problem& problem) const {
   (void)problem;
@@ -70,6 +79,24 @@ double PlantSpec::GapQuantity(const Settings& s, const Eigen::VectorXd& Omega) c
 bool PlantSpec::GapSuccess(const Settings& s, const Eigen::VectorXd& Omega_T) const {
   (void)s, (void)Omega_T;
   return false;
+}
+
+std::optional<RoaSlice> PlantSpec::DefaultRoaSlice(const Settings& s) const {
+  (void)s;
+  return std::nullopt;
+}
+
+bool PlantSpec::Returned(const Settings& s, const Eigen::VectorXd& Omega) const {
+  for (int i = 0; i < s.m(); ++i) {
+    const bool hinge = i < static_cast<int>(s.joint_is_hinge.size()) && s.joint_is_hinge[i];
+    if (!(std::abs(Omega(i)) <= (hinge ? kReturnedHingeDeg * kDeg : kReturnedSlide))) return false;
+  }
+  return true;
+}
+
+std::string PlantSpec::ReturnRule() const {
+  return Format("every mapped hinge within %g deg and every slide within %g m of the operating point at the end",
+                kReturnedHingeDeg, kReturnedSlide);
 }
 
 std::pair<double, double> PlantSpec::PlotCoordinates(const Problem& pr, const Eigen::VectorXd& Omega) const {

@@ -64,6 +64,14 @@ struct GapAxis {
   std::string success_rule;      // gap.json's description of a success
 };
 
+// The default slice of the region-of-attraction study (`epinet roa`, docs/roa.md): two Ω indices
+// and their half ranges in display units: deg (/s) for a hinge, m (/s) for a slide (0 = derived from
+// the open loop's least stable mode).
+struct RoaSlice {
+  int x = 0, y = 1;
+  double x_half = 0, y_half = 0;
+};
+
 class PlantSpec {
  public:
   virtual ~PlantSpec() = default;
@@ -153,6 +161,13 @@ class PlantSpec {
   // The gap study's per-step quantity (theta in degrees, a distance) and its success rule.
   virtual double GapQuantity(const Settings& s, const Eigen::VectorXd& Omega) const;
   virtual bool GapSuccess(const Settings& s, const Eigen::VectorXd& Omega_T) const;
+  // The region-of-attraction study: the default slice (nullopt: the coordinates of the least
+  // stable open-loop mode, docs/roa.md), and whether the state at the end of a noise-free episode
+  // has returned (default: every mapped hinge within 0.5 deg and every slide within 5 mm of the
+  // operating point), with the rule in words.
+  virtual std::optional<RoaSlice> DefaultRoaSlice(const Settings& s) const;
+  virtual bool Returned(const Settings& s, const Eigen::VectorXd& Omega) const;
+  virtual std::string ReturnRule() const;
   // The two plant coordinates of a trajectory plot (e.g. p1, p2 or p, θ in degrees).
   virtual std::pair<double, double> PlotCoordinates(const Problem& problem, const Eigen::VectorXd& Omega) const;
   // What the renderer shows (overlays, decorations, framing).

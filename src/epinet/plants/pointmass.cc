@@ -1,5 +1,6 @@
 #include "epinet/plants/pointmass.h"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
@@ -97,6 +98,13 @@ class PointMass final : public PlantSpec {
   bool GapSuccess(const Settings& s, const Eigen::VectorXd& Omega) const override {
     return Omega.head(2).norm() <= PointMassTaskBound(s);
   }
+  // p1 × p2 (Ψ = p − p_T) within twice the target's distance.
+  std::optional<RoaSlice> DefaultRoaSlice(const Settings& s) const override {
+    const double half = 2.0 * std::max(s.target.norm(), 0.1);
+    return RoaSlice{0, 1, half, half};
+  }
+  bool Returned(const Settings& s, const Eigen::VectorXd& Omega) const override { return GapSuccess(s, Omega); }
+  std::string ReturnRule() const override { return "final distance to the target <= 5 % of |p_T|"; }
   std::pair<double, double> PlotCoordinates(const Problem& pr, const Eigen::VectorXd& Om) const override {
     return {Om(0) + pr.settings.target(0), Om(1) + pr.settings.target(1)};
   }
