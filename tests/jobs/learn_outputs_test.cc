@@ -99,6 +99,27 @@ TEST_F(LearnOutputs, EveryCsvColumnHoldsItsQuantity) {
   EXPECT_EQ(W, rep.learn.W);
   EXPECT_EQ(ReadMatrix(dir_ / "result.json", "W_star"), rep.W_star);
   EXPECT_EQ(ReadMatrix(dir_ / "result.json", "W_star_intact"), rep.W_star_intact);
+  // H is the Q-function whose greedy step gave W: the last iteration's, for a converged run.
+  EXPECT_EQ(ReadMatrix(dir_ / "result.json", "H"), rep.learn.history.back().H);
+}
+
+// FinalQFunction: the last record whose W_{k+1} is the final W; none when no record's is.
+TEST(FinalQFunction, IsTheLastRecordWhoseGreedyStepGaveW) {
+  LearnResult r;
+  r.W = Eigen::MatrixXd::Constant(1, 2, 3.0);
+  EXPECT_FALSE(FinalQFunction(r).has_value());
+  IterationRecord a, b, c;
+  a.H = Eigen::MatrixXd::Constant(3, 3, 1.0);
+  a.W_next = r.W;
+  b.H = Eigen::MatrixXd::Constant(3, 3, 2.0);
+  b.W_next = r.W;
+  c.H = Eigen::MatrixXd::Constant(3, 3, 4.0);
+  c.W_next = Eigen::MatrixXd::Constant(1, 2, 5.0);  // a later record that did not give W (a failed one)
+  r.history = {a, b, c};
+  ASSERT_TRUE(FinalQFunction(r).has_value());
+  EXPECT_EQ(*FinalQFunction(r), b.H);
+  r.history = {c};
+  EXPECT_FALSE(FinalQFunction(r).has_value());
 }
 
 // The per-iteration curve is that of the improved policy W_{k+1}: it ends at the reported error

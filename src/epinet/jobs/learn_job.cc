@@ -195,6 +195,13 @@ json ProblemJson(const Problem& pr) {
   return prob;
 }
 
+std::optional<Eigen::MatrixXd> FinalQFunction(const LearnResult& r) {
+  for (auto it = r.history.rbegin(); it != r.history.rend(); ++it)
+    if (it->H.size() && it->W_next.rows() == r.W.rows() && it->W_next.cols() == r.W.cols() && it->W_next == r.W)
+      return it->H;
+  return std::nullopt;
+}
+
 json LearnResultJson(const LearnReport& rep) {
   const Problem& pr = rep.problem;
   const Settings& s = pr.settings;
@@ -211,12 +218,7 @@ json LearnResultJson(const LearnReport& rep) {
   // The learned Q-function whose greedy policy is W (the last one, where the run ended on its
   // greedy step): a Lyapunov candidate V(Ω) = [Ω; WΩ]' H [Ω; WΩ] found without a model
   // (epinet roa, docs/roa.md).
-  for (auto it = rep.learn.history.rbegin(); it != rep.learn.history.rend(); ++it)
-    if (it->H.size() && it->W_next.rows() == rep.learn.W.rows() && it->W_next.cols() == rep.learn.W.cols() &&
-        it->W_next == rep.learn.W) {
-      res["H"] = MatrixToJson(it->H);
-      break;
-    }
+  if (const std::optional<Eigen::MatrixXd> H = FinalQFunction(rep.learn)) res["H"] = MatrixToJson(*H);
   res["W_rel_err"] = rep.W_rel_err;
   res["W_rel_err_paper"] = rep.W_rel_err_paper;
   res["J"] = rep.J;

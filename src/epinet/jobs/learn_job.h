@@ -4,6 +4,7 @@
 
 #include <functional>
 #include <memory>
+#include <optional>
 #include <string>
 #include <utility>
 #include <vector>
@@ -60,8 +61,12 @@ std::vector<IterationMetrics> ComputeIterationMetrics(const Problem& problem, co
 // initial-state distribution and, for MuJoCo, the backend's information).
 nlohmann::json ProblemJson(const Problem& problem);
 
-// result.json: status, W, W*, errors, J, the task check and, for a generic MJCF plant, the
-// operating point and limit activity. Python's LearnResult.to_dict() is built from it.
+// The learned Q-function whose greedy policy is the run's final W (the last iteration whose
+// W_{k+1} is W); nullopt where the run did not end on a greedy step (it diverged or fell).
+std::optional<Eigen::MatrixXd> FinalQFunction(const LearnResult& r);
+
+// result.json: status, W, W*, errors, J, the task check, H (FinalQFunction) and, for a generic
+// MJCF plant, the operating point and limit activity. Python's LearnResult.to_dict() is built from it.
 nlohmann::json LearnResultJson(const LearnReport& report);
 
 // The four output files' names and contents, in the order they are written.

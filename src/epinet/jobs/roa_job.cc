@@ -313,6 +313,16 @@ double Fraction(long a, long b) { return b > 0 ? static_cast<double>(a) / static
 
 }  // namespace
 
+Eigen::MatrixXd ValueFromQFunction(const Eigen::MatrixXd& H, const Eigen::MatrixXd& W) {
+  const Eigen::Index dim = W.cols(), n = W.rows();
+  if (H.rows() != dim + n || H.cols() != dim + n)
+    throw std::invalid_argument("ValueFromQFunction: H must be (n'+n) x (n'+n) for W n x n'");
+  Eigen::MatrixXd IW(dim + n, dim);
+  IW << Eigen::MatrixXd::Identity(dim, dim), W;
+  const Eigen::MatrixXd P = IW.transpose() * H * IW;
+  return 0.5 * (P + P.transpose());
+}
+
 std::pair<RoaAxis, RoaAxis> ResolveRoaAxes(const Config& base, const RoaSettings& g) {
   const std::unique_ptr<Subject> sub = MakeSubject(ResolveStudy(base));
   return AxesFor(*sub, g);
@@ -341,8 +351,10 @@ RoaResult RunRoa(const Config& base, const RoaSettings& g) {
     e.subject = study.get();
     entries.push_back(std::move(e));
   };
-  add_star("W_star_mujoco", "W* of MuJoCo's discrete linearisation", pr.ReferenceSystem());
-  if (pr.plant().paper_plant()) add_star("W_star_paper", "W* of the paper's Euler model", pr.PaperSystem());
+  if (g.stars) {
+    add_star("W_star_mujoco", "W* of MuJoCo's discrete linearisation", pr.ReferenceSystem());
+    if (pr.plant().paper_plant()) add_star("W_star_paper", "W* of the paper's Euler model", pr.PaperSystem());
+  }
   for (size_t i = 0; i < policies.size(); ++i) {
     Entry e;
     const fs::path p(policies[i].path);
@@ -357,6 +369,18 @@ RoaResult RunRoa(const Config& base, const RoaSettings& g) {
     e.subject = policies[i].subject.get();
     entries.push_back(std::move(e));
   }
+  for (const RoaPolicy& p : g.given) {
+    if (p.W.rows() != s.n || p.W.cols() != s.state_dim())
+      throw std::invalid_argument("RunRoa: policy " + p.name + " has the wrong shape");
+    Entry e;
+    e.c.name = p.name;
+    e.c.source = "given";
+    e.c.W = p.W;
+    e.H = p.H;
+    e.subject = study.get();
+    entries.push_back(std::move(e));
+  }
+  if (entries.empty()) throw ConfigError("roa: no controller to study");
 
   const int N = g.points, steps = pr.plant().task_steps(s);
   const int threads = g.jobs > 0 ? g.jobs : std::max(1u, std::thread::hardware_concurrency());
@@ -436,11 +460,7 @@ RoaResult RunRoa(const Config& base, const RoaSettings& g) {
     } catch (const std::exception&) {
       missing.push_back("lyapunov");
     }
-    if (e.H) {
-      Eigen::MatrixXd IW(dim + sub.s.n, dim);
-      IW << Eigen::MatrixXd::Identity(dim, dim), e.c.W;
-      candidates.push_back({"learned_H", IW.transpose() * *e.H * IW});
-    }
+    if (e.H) candidates.push_back({"learned_H", ValueFromQFunction(*e.H, e.c.W)});
     for (const std::string& which : missing) {
       RoaCertificate cert;
       cert.controller = e.c.name;

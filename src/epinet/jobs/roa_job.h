@@ -30,6 +30,13 @@ struct RoaAxis {
   double lo = 0, hi = 0;  // display units
 };
 
+// A controller given in memory (a study's learned W), run on the study's own problem.
+struct RoaPolicy {
+  std::string name;
+  Eigen::MatrixXd W;
+  std::optional<Eigen::MatrixXd> H;  // its learned Q-function, for the model-free certificate
+};
+
 struct RoaSettings {
   // Two "qpos:JOINT" / "qvel:JOINT" (JOINT a mapped joint's name or #k, its index in the
   // mapping); empty = the plant's default slice.
@@ -39,6 +46,8 @@ struct RoaSettings {
   int points = 41;       // grid points per axis
   int samples = 4000;    // full-state samples per certificate
   std::vector<std::string> policies;  // result.json files of epinet learn (MuJoCo runs)
+  std::vector<RoaPolicy> given;       // after the files
+  bool stars = true;                  // W* of MuJoCo's linearisation (and of the paper's model)
   int jobs = 0;          // threads (0 = hardware concurrency); results do not depend on it
   // Called with (done, total) grid episodes.
   std::function<void(long long, long long)> progress;
@@ -82,6 +91,11 @@ struct RoaResult {
   std::vector<RoaCertificate> certificates;
   nlohmann::json summary;  // roa.json
 };
+
+// The value matrix of policy W under the Q-function H: V(Ω) = [Ω; WΩ]' H [Ω; WΩ] = Ω' P Ω with
+// P = [I; W]' H [I; W] (symmetrised). For H = H_W of the known model it is P_W.
+// @throws std::invalid_argument unless H is (n'+n) × (n'+n) for W n × n'.
+Eigen::MatrixXd ValueFromQFunction(const Eigen::MatrixXd& H, const Eigen::MatrixXd& W);
 
 // The axes of `g` (or the plant's default slice) resolved against the config's plant and model.
 // @throws ConfigError for an unknown axis, a joint that is not mapped, a bad range or grid.

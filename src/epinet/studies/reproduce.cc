@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cmath>
 #include <functional>
+#include <optional>
 #include <set>
 
 #include "epinet/learning/least_squares.h"
@@ -15,6 +16,7 @@
 #include "epinet/studies/beyond_paper.h"
 #include "epinet/studies/runner.h"
 #include "epinet/setup/settings.h"
+#include "epinet/core/format.h"
 #include "epinet/core/io.h"
 #include "epinet/core/journal.h"
 #include "epinet/core/strict.h"
@@ -27,6 +29,7 @@
 #include "epinet/known_model/lqr.h"
 #include "epinet/backends/mujoco_backend.h"
 #include "epinet/jobs/gap_job.h"
+#include "epinet/jobs/roa_job.h"
 #include "epinet/mujoco/model.h"
 #include "epinet/plants/problem.h"
 
@@ -273,6 +276,97 @@ TableRows Gap(const PlantSpec* plant, bool quick) {
   return t;
 }
 
+// The region-of-attraction grid of the roa and curriculum experiments (the plant's default
+// slice; a pool run, so one thread each).
+RoaSettings RoaGrid(bool quick) {
+  RoaSettings g;
+  g.points = quick ? 11 : 41;
+  g.samples = quick ? 300 : 2000;
+  g.jobs = 1;
+  return g;
+}
+
+void RoaRows(const RoaResult& r, TableRows& t, bool axes) {
+  if (axes)
+    for (const auto& [name, a] : {std::pair<const char*, const RoaAxis*>{"x", &r.x}, {"y", &r.y}})
+      t["roa_axes"].push_back(std::string(name) + "," + a->name + "," + a->unit + "," + Num(a->lo) + "," +
+                              Num(a->hi) + "," + Int(r.points));
+  for (const RoaController& c : r.controllers) {
+    for (const auto& [pname, pts] : {std::pair<const char*, const std::vector<RoaPoint>*>{"mujoco", &c.mujoco},
+                                     {"linearised", &c.linearised}}) {
+      for (const RoaPoint& p : *pts)
+        t["roa"].push_back(c.name + "," + pname + "," + Int(p.ix) + "," + Int(p.iy) + "," + Num(p.x) + "," +
+                           Num(p.y) + "," + p.outcome + "," + Num(p.time_to_return));
+      const nlohmann::json& j = r.summary["controllers"][c.name]["plants"][pname];
+      const nlohmann::json& b = j["basin_along_x_at_y0"];
+      t["roa_summary"].push_back(c.name + "," + pname + "," + Num(j["returned_fraction"].get<double>()) + "," +
+                                 Num(j["basin_area"].get<double>()) + "," + Num(b.is_null() ? NAN : b.get<double>()));
+    }
+  }
+  for (const RoaCertificate& c : r.certificates)
+    t["roa_certificates"].push_back(c.controller + "," + c.source + "," + Bool(c.available) + "," +
+                                    Num(c.available ? c.level : NAN) + "," + Bool(c.at_sampled_bound) + "," +
+                                    Num(c.available ? c.slice_fraction : NAN) + "," +
+                                    Num(c.available ? c.basin_fraction : NAN) + "," + Int(c.inside_not_returned) +
+                                    "," + Int(c.violations) + "," + Int(c.samples_full) + "," +
+                                    Num(c.P_slice(0, 0)) + "," + Num(c.P_slice(0, 1)) + "," + Num(c.P_slice(1, 1)));
+}
+
+// The learned controller of the MuJoCo studies: learned on MuJoCo at the plant's first training
+// range of the gap study (the cart-pole's 2°), from the plant's default W0 or from W0.
+LearnReport LearnOnMujoco(const PlantSpec* plant, double theta0_max, const Eigen::MatrixXd* W0 = nullptr) {
+  Config c = Base(plant, BackendKind::kMujoco, 1);
+  c.Set("theta0_max", theta0_max);
+  if (W0) c.Set("W0", MatrixToJson(*W0));
+  const Settings s = Resolve(c);
+  return Learn(s).rep;
+}
+
+// Regions of attraction on MuJoCo (epinet roa): W* of MuJoCo's linearisation, W* of the paper's
+// model and W learned on MuJoCo, on the plant's default slice.
+TableRows Roa(const PlantSpec* plant, bool quick) {
+  const LearnReport learned = LearnOnMujoco(plant, plant->Gap().train_ranges.front());
+  RoaSettings g = RoaGrid(quick);
+  if (learned.learn.W.allFinite())
+    g.given.push_back({Format("learned_mujoco_%gdeg", plant->Gap().train_ranges.front()), learned.learn.W,
+                       FinalQFunction(learned.learn)});
+  TableRows t;
+  RoaRows(RunRoa(Base(plant, BackendKind::kMujoco, 1), g), t, true);
+  return t;
+}
+
+// The curriculum (docs/roa.md): learn on MuJoCo from growing ranges of initial angles, each stage
+// from the previous stage's W (model-free throughout), and map each stage's region of attraction.
+TableRows Curriculum(const PlantSpec* plant, bool quick) {
+  const std::vector<double> stages = quick ? std::vector<double>{2, 5, 10} : std::vector<double>{2, 5, 10, 15, 20};
+  TableRows t;
+  std::optional<Eigen::MatrixXd> W;
+  for (size_t k = 0; k < stages.size(); ++k) {
+    const LearnReport rep = LearnOnMujoco(plant, stages[k], W ? &*W : nullptr);
+    long samples = 0;
+    for (const IterationRecord& r : rep.learn.history) samples += r.samples;
+    double basin = NAN, returned = NAN, certified = NAN;
+    const bool usable = rep.learn.W.allFinite() && rep.learn.status == LearnStatus::kConverged;
+    if (rep.learn.W.allFinite()) {
+      RoaSettings g = RoaGrid(quick);
+      g.stars = false;
+      g.given.push_back({"stage", rep.learn.W, FinalQFunction(rep.learn)});
+      const RoaResult r = RunRoa(Base(plant, BackendKind::kMujoco, 1), g);
+      const nlohmann::json& j = r.summary["controllers"]["stage"]["plants"]["mujoco"];
+      if (!j["basin_along_x_at_y0"].is_null()) basin = j["basin_along_x_at_y0"].get<double>();
+      returned = j["returned_fraction"].get<double>();
+      for (const RoaCertificate& c : r.certificates)
+        if (c.source == "learned_H" && c.available) certified = c.slice_fraction;
+    }
+    t["curriculum"].push_back(Int(static_cast<long long>(k + 1)) + "," + Num(stages[k]) + "," +
+                              ToString(rep.learn.status) + "," + Int(rep.learn.iterations) + "," + Int(samples) + "," +
+                              Num(rep.W_rel_err) + "," + Num(basin) + "," + Num(returned) + "," + Num(certified) +
+                              "," + Bool(rep.task.success));
+    if (usable) W = rep.learn.W;  // the next stage starts from the last stage that learned
+  }
+  return t;
+}
+
 // The journal key of a run: its experiment and every parameter its result depends on
 // ("robustness cartpole,mujoco before percent=50 seed=1 subset=0"). Keys must differ between
 // runs (a test checks every plan); a seed is given as an integer.
@@ -324,7 +418,7 @@ const std::vector<std::string>& ExperimentNames() {
   static const std::vector<std::string> names = {"convergence", "episode_length", "threshold", "discount",
                                                  "exploration", "lesion_timing",  "robustness",
                                                  "gap",         "recovery",       "samples",
-                                                 "anneal"};
+                                                 "anneal",      "roa",            "curriculum"};
   return names;
 }
 
@@ -347,6 +441,13 @@ std::vector<ExperimentRun> PlanRuns(const ReproduceOptions& opt) {
   if (selected("gap") && std::find(opt.backends.begin(), opt.backends.end(), BackendKind::kMujoco) != opt.backends.end())
     for (const PlantSpec* p : plants)
       if (p->Gap().sweep) add("gap", K("gap", "quick=" + Bool(opt.quick)), [p, q = opt.quick] { return Gap(p, q); });
+  const bool on_mujoco = std::find(opt.backends.begin(), opt.backends.end(), BackendKind::kMujoco) != opt.backends.end();
+  for (const PlantSpec* p : plants) {
+    if (!on_mujoco || !p->Gap().sweep) continue;
+    if (selected("roa")) add("roa", K("roa", "quick=" + Bool(opt.quick)), [p, q = opt.quick] { return Roa(p, q); });
+    if (selected("curriculum"))
+      add("curriculum", K("curriculum", "quick=" + Bool(opt.quick)), [p, q = opt.quick] { return Curriculum(p, q); });
+  }
   for (const auto& b : opt.backends)
     for (const auto& p : plants) {
       if (selected("convergence"))

@@ -152,6 +152,14 @@ const Schemas& ReproduceSchemas() {
                          "W_rel_err_paper:real,task_success:flag"},
         {"gap_openloop", "theta0_deg:real,mujoco_deg:real,linearised_deg:real,euler_deg:real"},
         {"gap_trajectories", "controller,plant,theta0_deg:real,time:real,theta_deg:real"},
+        {"roa", "controller,plant,ix:int,iy:int,x:real,y:real,outcome,time_to_return:real"},
+        {"roa_axes", "axis,name,unit,lo:real,hi:real,points:int"},
+        {"roa_summary", "controller,plant,returned_fraction:real,basin_area:real,basin_x:real"},
+        {"roa_certificates", "controller,source,available:flag,level:real,at_sampled_bound:flag,slice_fraction:real,"
+                             "basin_fraction:real,inside_not_returned:int,violations:int,samples_full:int,p_xx:real,"
+                             "p_xy:real,p_yy:real"},
+        {"curriculum", "stage:int,theta0_max_deg:real,status,iterations:int,samples:int,W_rel_err:real,basin_deg:real,"
+                       "returned_fraction:real,certified_fraction:real,task_success:flag"},
     };
     Schemas s;
     for (const auto& [name, spec] : specs) s[name] = ParseSchema(spec);
