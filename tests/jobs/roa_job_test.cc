@@ -110,6 +110,25 @@ TEST(Roa, EveryCertifiedStartReturns) {
   }
 }
 
+// On the cart's slice (x, ẋ) the grid alone misses where V rises: the pole tips as the cart
+// moves. The full-state samples find those states, lower the level and keep every certified
+// start returning.
+TEST(Roa, FullStateSamplesBoundTheCertificateOffTheSlice) {
+  RoaSettings g = Small(5, 0);
+  g.axes = {"qpos:slider", "qvel:slider"};
+  g.x_range = std::make_pair(-2.0, 2.0);
+  g.y_range = std::make_pair(-4.0, 4.0);
+  const RoaResult slice_only = RunRoa(CartPole(), g);
+  g.samples = 300;
+  const RoaResult sampled = RunRoa(CartPole(), g);
+  ASSERT_EQ(sampled.certificates.size(), 2u);
+  for (size_t i = 0; i < 2; ++i) {
+    SCOPED_TRACE(sampled.certificates[i].controller);
+    EXPECT_LT(sampled.certificates[i].level, slice_only.certificates[i].level);
+    EXPECT_EQ(sampled.certificates[i].inside_not_returned, 0);
+  }
+}
+
 // The slice's origin returns at once, starts near ±60° fall on MuJoCo, and the linear theory
 // predicts a larger basin than MuJoCo shows.
 TEST(Roa, MapShowsTheGap) {

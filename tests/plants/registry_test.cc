@@ -1,6 +1,7 @@
 // The one registry of plants (plants/registry.h).
 #include <gtest/gtest.h>
 
+#include "epinet/core/math.h"
 #include "epinet/plants/registry.h"
 
 namespace epinet {
@@ -59,6 +60,31 @@ TEST(Registry, OnlyTheCartPoleHasANominalDesignAndAnUnstableOpenLoop) {
   }
 }
 
+
+// The region-of-attraction study's return rule: the generic plant's default (every mapped hinge
+// within 0.5°, every slide within 5 mm) and the cart-pole's final |θ| ≤ 0.5° of the gap study.
+TEST(Registry, GenericReturnRuleHoldsEveryMappedJointNearTheOperatingPoint) {
+  Settings s;
+  s.joint_count = 2;
+  s.joint_is_hinge = {0, 1};
+  Eigen::VectorXd O = Eigen::VectorXd::Zero(4);
+  O << 0.004, 0.4 * kDeg, 1.0, 1.0;  // velocities do not count
+  EXPECT_TRUE(AnyModelPlant().Returned(s, O));
+  O(1) = 0.6 * kDeg;
+  EXPECT_FALSE(AnyModelPlant().Returned(s, O));
+  O(1) = -0.4 * kDeg;
+  O(0) = -0.006;
+  EXPECT_FALSE(AnyModelPlant().Returned(s, O));
+}
+
+TEST(Registry, CartPoleReturnsWithinHalfADegree) {
+  Settings s;
+  Eigen::VectorXd O = Eigen::VectorXd::Zero(6);
+  O << 0.3, 0.49 * kDeg, 0.1, 0.1, 5.0, 5.0;
+  EXPECT_TRUE(FindPlant("cartpole").Returned(s, O));
+  O(1) = -0.51 * kDeg;
+  EXPECT_FALSE(FindPlant("cartpole").Returned(s, O));
+}
 
 }  // namespace
 }  // namespace epinet
