@@ -3,11 +3,15 @@
 //    next to the raw mj_step substeps it runs, timed alternately in the same loop so machine
 //    load affects both alike; the counter `ratio` must stay ≤ 1.2;
 //  * a whole paper-settings `learn` of the cart-pole on MuJoCo (target < 0.5 s), and the
-//    theta0_max = 2° run that converges.
+//    theta0_max = 2° run that converges;
+//  * a full 41 × 41 region-of-attraction map of one controller (W* of MuJoCo's linearisation) on
+//    the cart-pole, on MuJoCo and on the linearisation, with its certificate (epinet roa), on
+//    1 and 2 threads (target: well under a minute on 2 cores).
 #include <benchmark/benchmark.h>
 
 #include <chrono>
 
+#include "epinet/jobs/roa_job.h"
 #include "epinet/plants/resolve.h"
 #include "epinet/plants/registry.h"
 #include "epinet/setup/config_keys.h"
@@ -79,6 +83,25 @@ void BM_LearnCartPoleMujoco(benchmark::State& state) {
 }
 // 10 = the paper's training range, 2 = the range that converges on MuJoCo.
 BENCHMARK(BM_LearnCartPoleMujoco)->Arg(10)->Arg(2)->Unit(benchmark::kMillisecond)->Iterations(3);
+
+void BM_RoaMapCartPole(benchmark::State& state) {
+  Config s;
+  s.Set("plant", "cartpole");
+  s.Set("backend", ToString(BackendKind::kMujoco));
+  RoaSettings g;
+  g.points = 41;
+  g.samples = 2000;
+  g.jobs = static_cast<int>(state.range(0));
+  RoaResult r;
+  for (auto _ : state) {
+    r = RunRoa(s, g);
+    benchmark::DoNotOptimize(r.controllers.data());
+  }
+  // The study maps W* of the paper's model too: the time of one controller is half.
+  state.counters["controllers"] = static_cast<double>(r.controllers.size());
+  state.counters["episodes"] = static_cast<double>(r.controllers.size() * 2 * 41 * 41);
+}
+BENCHMARK(BM_RoaMapCartPole)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->Iterations(1)->UseRealTime();
 
 }  // namespace
 }  // namespace epinet

@@ -156,7 +156,8 @@ int DoRoa(RoaFlags f) {
   } else if (!f.plant.empty()) {
     s.values.plant = f.plant;
   } else if (!s.given.count("plant")) {
-    s.values.plant = DefaultStudyPlant().name();
+    // A model without a plant is a generic model, as for learn.
+    s.values.plant = (f.model.empty() && !s.given.count("model") ? DefaultStudyPlant() : AnyModelPlant()).name();
   }
   s.values.backend = BackendKind::kMujoco;
   if (!f.model.empty()) s.Set("model", f.model);
@@ -197,7 +198,8 @@ Subcommand AddRoaCommand(CLI::App& app) {
       "noise-free from each grid point on MuJoCo and on its linearisation, and the inner estimates that\n"
       "sampling certifies for V = Omega'P Omega (P from the known model's Lyapunov equation, and from the\n"
       "learned H); writes roa.csv, roa_summary.csv, certificates.csv, roa.json, roa.png and roa.svg.");
-  c->add_option("--plant", f->plant, "plant (default: the first --policy's, else " +
+  c->add_option("--plant", f->plant, "plant (default: the first --policy's; with --model " +
+                                         std::string(AnyModelPlant().name()) + "; else " +
                                          std::string(DefaultStudyPlant().name()) + ")")
       ->check(CLI::IsMember(PlantNames()));
   c->add_option("--config", f->config, "JSON config (as for learn; the backend is MuJoCo)");

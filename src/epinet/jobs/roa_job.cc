@@ -134,6 +134,11 @@ void SetRange(RoaAxis& a, const std::optional<std::pair<double, double>>& given,
   }
 }
 
+struct EpisodeOut;
+EpisodeOut RunPoint(Plant& plant, const struct Subject& sub, const Eigen::MatrixXd& W, const Eigen::VectorXd& Omega0,
+                    int steps);
+double ProbeHalfRange(const RoaAxis& x, const Subject& sub);
+
 Settings ResolveStudy(const Config& base) {
   Config c = base;
   c.values.backend = BackendKind::kMujoco;
@@ -163,6 +168,10 @@ std::pair<RoaAxis, RoaAxis> AxesFor(const Subject& sub, const RoaSettings& g) {
     const int m = sub.backend->mapping().m();
     x = AxisOf(joint, sub);
     y = AxisOf(m + joint, sub);
+    if (!g.x_range) {
+      xh = ProbeHalfRange(x, sub);
+      yh = xh * rate;
+    }
   }
   SetRange(x, g.x_range, xh > 0 ? xh : DefaultHalf(x, sub, rate), "--x-range");
   SetRange(y, g.y_range, yh > 0 ? yh : DefaultHalf(y, sub, rate), "--y-range");
@@ -290,6 +299,31 @@ EpisodeOut RunPoint(Plant& plant, const Subject& sub, const Eigen::MatrixXd& W, 
 
 // Grid value i of N on [lo, hi]: the ends and a centre at 0 of a symmetric range are exact.
 double GridValue(const RoaAxis& a, int i, int N) { return (a.lo * (N - 1 - i) + a.hi * i) / (N - 1); }
+
+// The generic slice's half range along x: twice the largest start x = δ (δ = 1 deg or 1 cm,
+// doubled while it returns, at most the default range) from which W* of MuJoCo's linearisation
+// returns on MuJoCo, so that the map shows the basin's edge; the default range when W* does not
+// exist, one unit when even the first start is lost.
+double ProbeHalfRange(const RoaAxis& x, const Subject& sub) {
+  const double full = DefaultHalf(x, sub, 1.0);
+  const AugmentedSystem ref = sub.pr.ReferenceSystem();
+  Eigen::MatrixXd W;
+  try {
+    W = DiscountedDare(ref.A, ref.B, sub.pr.cost.Q, sub.pr.cost.R, sub.s.gamma).W;
+  } catch (const std::exception&) {
+    return full;
+  }
+  const std::unique_ptr<MujocoPlant> plant = sub.backend->MakeMujocoPlant(sub.pr);
+  const double unit = x.unit == "deg" ? 1.0 : 0.01;
+  double last = 0;
+  for (double d = unit; d <= full; d *= 2) {
+    Eigen::VectorXd O = Eigen::VectorXd::Zero(sub.s.state_dim());
+    O(x.index) = d * x.scale;
+    if (RunPoint(*plant, sub, W, O, sub.pr.plant().task_steps(sub.s)).p.outcome != "returned") break;
+    last = d;
+  }
+  return last > 0 ? std::min(full, 2 * last) : unit;
+}
 
 // The slice's 1-D basin along x at y = 0 (the grid row nearest y = 0): the largest x ≥ 0 up to
 // which every grid start returned (NaN if the start at x = 0 did not), as `epinet gap` reports it.
