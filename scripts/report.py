@@ -977,8 +977,25 @@ def claims_convergence(conv, t, manifest=None):
                       + (f" ({detail})" if detail else "")
                       + ("; " + "; ".join(extra) if extra else ""))
             word = "not reproduced"
+        # What the verdict rests on: the seeds, and every setting of these runs that is not the paper's.
+        basis = [f"on {plural(len(runs), 'seed')}"]
+        dep = ((manifest or {}).get("departures") or {}).get(f"{p},{b}") or {}
+        if isinstance(dep, dict) and dep:
+            basis.append("settings other than the paper's: " + ", ".join(f"{k} {fmt_setting(v)}" for k, v in sorted(dep.items())))
+        detail = (detail + "; " if detail else "") + "; ".join(basis)
         out.append((f"Algorithm 1 converges to the optimal policy ({TITLE.get(p, p)}, {b})", measured, word, detail))
     return out
+
+
+def fmt_setting(v):
+    """A config value as a claim row names it: numbers as %g, a W0 matrix as its shape."""
+    if isinstance(v, bool):
+        return str(v).lower()
+    if isinstance(v, (int, float)):
+        return f"{v:g}"
+    if isinstance(v, list):
+        return f"a {len(v)}x{len(v[0]) if v and isinstance(v[0], list) else 1} matrix"
+    return f'"{v}"' if isinstance(v, str) else json.dumps(v)
 
 
 def claims_threshold(thr):

@@ -368,3 +368,18 @@ def test_report_html_in_chromium(fixture_dir, tmp_path):
     assert "(1 diverged)" in text
     assert "≥ 10°" in text
     assert "1 failed run left out: cart-pole (mujoco)" in text  # the heatmap's caption
+
+
+def test_convergence_verdict_names_its_seeds_and_every_departure():
+    # A claim row says how many seeds it rests on and every setting the runs used that is not
+    # the paper's (epinet demo and reproduce record them in the manifest's "departures").
+    conv = [{"plant": "cartpole", "backend": "mujoco", "seed": s, "k": 3, "W_rel_err": 2e-3,
+             "status": "converged"} for s in (1, 2, 3)]
+    manifest = {"theta0_max_deg": {"cartpole,mujoco": 2.0},
+                "departures": {"cartpole,mujoco": {"W0": "paper", "tol": 0.001, "theta0_max": 2.0}}}
+    [(_, _, word, detail)] = report.claims_convergence(conv, {}, manifest)
+    assert word == "confirmed approximately"
+    assert "on 3 seeds" in detail
+    assert "settings other than the paper's: W0 \"paper\", theta0_max 2, tol 0.001" in detail
+    [(_, _, _, plain)] = report.claims_convergence(conv[:1], {}, {})
+    assert plain.endswith("on 1 seed") and "other than the paper's" not in plain

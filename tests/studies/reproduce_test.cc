@@ -12,6 +12,7 @@
 #include <nlohmann/json.hpp>
 
 #include "epinet/core/error.h"
+#include "epinet/plants/resolve.h"
 #include "epinet/studies/reproduce.h"
 
 namespace epinet {
@@ -254,6 +255,23 @@ TEST_F(Reproduce, ResumedRunGivesTheSameTables) {
   const ReproduceStats r2 = RunReproduce(o2);
   EXPECT_EQ(r2.resumed, 0);
   EXPECT_EQ(r2.journal.mismatch, 1u);
+}
+
+// What a claim rests on beyond the paper's settings: nothing on the linear model; on MuJoCo the
+// cart-pole's dependent defaults (W0 "paper", tol 1e-3) and a training range a caller set.
+TEST(PaperDepartures, NameEverySettingThatIsNotThePapers) {
+  auto settings = [](const char* plant, const char* backend, double theta0_max = 0) {
+    Config c;
+    c.Set("plant", plant);
+    c.Set("backend", backend);
+    if (theta0_max > 0) c.Set("theta0_max", theta0_max);
+    return Resolve(c);
+  };
+  EXPECT_EQ(PaperDepartures(settings("cartpole", "linear")), nlohmann::json::object());
+  EXPECT_EQ(PaperDepartures(settings("pointmass", "mujoco")), nlohmann::json::object());
+  EXPECT_EQ(PaperDepartures(settings("cartpole", "mujoco", 2.0)),
+            (nlohmann::json{{"W0", "paper"}, {"tol", 0.001}, {"theta0_max", 2.0}}));
+  EXPECT_EQ(PaperDepartures(settings("cartpole", "linear", 3.0)), (nlohmann::json{{"theta0_max", 3.0}}));
 }
 
 TEST_F(Reproduce, UnknownExperimentIsRejected) {

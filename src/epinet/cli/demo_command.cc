@@ -127,6 +127,10 @@ int DoDemo(const DemoFlags& f) {
       if (settings[i].used.count("theta0_max"))
         ranges[std::string(runs[i].plant->name()) + "," + ToString(runs[i].backend)] = settings[i].theta0_max_deg;
     m["theta0_max_deg"] = ranges;
+    json departures = json::object();
+    for (size_t i = 0; i < runs.size(); ++i)
+      departures[std::string(runs[i].plant->name()) + "," + ToString(runs[i].backend)] = PaperDepartures(settings[i]);
+    m["departures"] = departures;
     m["seed"] = seed;
     WriteFileAtomic(ro.out + "/manifest.json", m.dump(2) + "\n");
   }

@@ -381,6 +381,15 @@ std::string K(const std::string& experiment, const Parts&... parts) {
 
 }  // namespace
 
+nlohmann::json PaperDepartures(const Settings& run) {
+  const Settings paper = Resolve(Base(&FindPlant(run.plant), BackendKind::kLinear, run.seed));
+  const nlohmann::json a = SettingsToJson(run), b = SettingsToJson(paper);
+  nlohmann::json out = nlohmann::json::object();
+  for (const char* key : {"W0", "tol", "theta0_max", "solver", "T", "sigma2", "gamma", "dt", "strategy", "max_iter", "n"})
+    if (a.contains(key) && (!b.contains(key) || a[key] != b[key])) out[key] = a[key];
+  return out;
+}
+
 TableRows ConvergenceTables(const LearnReport& rep, const PlantBackend& backend, bool detail) {
   const Problem& pr = rep.problem;
   TableRows t;
@@ -512,6 +521,14 @@ void WriteTables(const ReproduceOptions& opt, const std::vector<std::string>& ex
   spec.fields["quick"] = opt.quick;
   spec.fields["backends"] = opt.backends;
   spec.fields["experiments"] = experiments;
+  // What the convergence runs' claims rest on beyond the paper's settings (the report names it).
+  if (std::find(experiments.begin(), experiments.end(), "convergence") != experiments.end()) {
+    nlohmann::json departures = nlohmann::json::object();
+    for (const PlantSpec* p : PaperPlants())
+      for (BackendKind b : opt.backends)
+        departures[Key(p, b)] = PaperDepartures(Resolve(Base(p, b, 1)));
+    spec.fields["departures"] = departures;
+  }
   spec.fields["mujoco_warnings"] = mujoco_warnings;
   spec.fields["wall_s"] = wall_s;
   if (runs_resumed >= 0) {

@@ -15,6 +15,7 @@
 
 #include "epinet/core/journal.h"
 #include "epinet/core/kinds.h"
+#include "epinet/setup/settings.h"
 #include "epinet/studies/output_tables.h"
 
 namespace epinet {
@@ -69,6 +70,12 @@ std::string ReproduceJournalFingerprint();
 // "trajectories" (the learned and the optimal policy's task checks). `epinet demo` reports its
 // runs with them.
 TableRows ConvergenceTables(const LearnReport& rep, const PlantBackend& backend, bool detail);
+
+// The settings of a run that differ from the paper's for its plant (the same plant and seed on
+// the linear model, the paper's settings), among the keys a claim rests on: W0, tol,
+// theta0_max, solver, T, sigma2, gamma, dt, strategy, max_iter, n. A JSON object key → the
+// run's value (config.json's form); empty when the run used the paper's settings.
+nlohmann::json PaperDepartures(const Settings& run);
 
 // Writes one CSV per table (run i's rows under run id i, for i in `mine`) and manifest.json into
 // opt.out, each atomically (WriteTableSet with reproduce's keys: quick, backends, experiments,
