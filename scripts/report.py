@@ -28,6 +28,7 @@ from collections import defaultdict
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 
 from report_doc import Doc, code, link  # noqa: E402
+import roa_lib  # noqa: E402
 from report_lib import (FAIL_COLOR, ReportError, basin, fail_style, fmt_censored,  # noqa: E402
                         fmt_censored_range, fmt_failures, fmt_num, fmt_range, is_ok, panel_message,
                         plural, read_csv, save_figure, split_ok, status_grid, status_word,
@@ -1262,6 +1263,9 @@ def build(d, manifest, t, figs_items):
             doc.table(["controller", "backend", "θmax", "status", "episodes", "‖W−W*‖/‖W*‖", "vs paper's W*", "task"], rows,
                       caption="Training runs of the study (the MuJoCo ones learn at θ0 ~ U(−θmax, θmax)); a failed run has "
                               "no result, only the error of its last iterate.")
+    roa = roa_lib.from_tables(t) if roa_lib.has_roa(t) else None
+    if roa is not None or t.get("curriculum"):
+        roa_lib.section(doc, roa, t.get("curriculum", []))
     rec, smp, ann = t.get("recovery", []), t.get("samples", []), t.get("anneal", [])
     if rec or smp or ann:
         doc.heading(2, "Beyond the paper")
@@ -1338,6 +1342,8 @@ FIG_TITLES = {
     "fig_exploration": "exploration σ²",
     "fig_lesions": "lesions before, during and after learning",
     "fig_gap": "the nonlinear gap",
+    "fig_roa": "regions of attraction",
+    "fig_curriculum": "the curriculum on MuJoCo",
     "fig_samples": "environment steps against accuracy",
 }
 
@@ -1397,6 +1403,11 @@ def make_figures(plt, d, t):
         fig_lesions(F, t["lesion_timing"], t.get("lesion_trajectories", []), t.get("lesion_runs", []))
     if t.get("gap"):
         fig_gap(F, t["gap"], t.get("gap_trajectories", []))
+    roa = roa_lib.from_tables(t) if roa_lib.has_roa(t) else None
+    if roa is not None:
+        roa_lib.fig_roa(F, roa)
+    if t.get("curriculum"):
+        roa_lib.fig_curriculum(F, t["curriculum"], roa)
     if t.get("samples"):
         runs = defaultdict(list)
         for r in t["samples"]:

@@ -195,9 +195,9 @@ def cert_label(cert):
     word = SOURCE_WORDS.get(cert["source"], cert["source"])
     if not cert.get("available"):
         return f"{word}: no certificate" + (f" ({cert['why_not']})" if cert.get("why_not") else "")
-    bound = ", at the largest sampled level" if cert.get("at_sampled_bound") else ""
-    basin = f", {pct(cert['basin_fraction'])} of the basin" if cert.get("basin_fraction") is not None else ""
-    return f"{word}: {pct(cert['slice_fraction'])} of the slice{basin}{bound}"
+    ge = "≥ " if cert.get("at_sampled_bound") else ""  # no sampled state broke it: the set may be larger
+    basin = f", {ge}{pct(cert['basin_fraction'])} of the basin" if cert.get("basin_fraction") is not None else ""
+    return f"{word}: {ge}{pct(cert['slice_fraction'])} of the slice{basin}"
 
 
 # ---- drawing -----------------------------------------------------------------------------------
@@ -321,7 +321,8 @@ def draw_panel(plt, ax, data, c, norm, cmap):
     stroke = [pe.Stroke(linewidth=7, foreground="white"), pe.Normal()]
     if b is not None:
         ax.plot([0, b], [y0, y0], color=BASIN_COLOR, lw=4.5, solid_capstyle="butt", path_effects=stroke, zorder=4)
-        handles.append(Line2D([], [], color=BASIN_COLOR, lw=4.5, label=f"{along}: 0 to {b:g} {ax_x['unit']}"))
+        end = " ≥ " if b >= ax_x["hi"] else " "  # every start up to the grid's end returned
+        handles.append(Line2D([], [], color=BASIN_COLOR, lw=4.5, label=f"{along}: 0 to{end}{b:g} {ax_x['unit']}"))
     else:
         handles.append(Line2D([], [], color="none", label=f"{along}: none (the start at 0 does not return)"))
     ax.set_xlim(xe[0], xe[-1])
@@ -382,3 +383,234 @@ def draw_roa(plt, data, title=None):
                            "the linear prediction and the certified sets" % (data.axes["x"]["name"],
                                                                              data.axes["y"]["name"])))
     return fig
+
+
+# ---- the reproduce report's section (report.py) ------------------------------------------------
+
+REPORT_TABLES = ("roa", "roa_axes", "roa_certificates", "roa_summary")
+REFERENCE = "W_star_mujoco"  # W* of MuJoCo's discrete linearisation: what the curriculum is measured against
+
+
+def has_roa(t):
+    """Whether a reproduce directory's tables (report.load) hold the slice: all four ROA tables."""
+    return all(t.get(n) for n in REPORT_TABLES)
+
+
+def fmt_basin_x(data, c, plant="mujoco"):
+    """The 1-D basin along x at y = 0 in the x axis' unit; '≥' where it reaches the grid's end."""
+    b = data.basin_x(c, plant)
+    a = data.axes["x"]
+    if b is None:
+        return "none (the start at 0 does not return)"
+    from report_lib import fmt_censored
+    return fmt_censored(b, a["hi"] if b >= a["hi"] else None, "g", f" {a['unit']}")
+
+
+def cert_cell(cert):
+    """'2.9 % / 12.6 %' (share of the slice / of the basin); '≥' on both where the level is the
+    largest sampled one, so the certified set may be larger; 'not available' without P."""
+    if cert is None:
+        return "–"
+    if not cert.get("available"):
+        return "not available"
+    ge = "≥ " if cert.get("at_sampled_bound") else ""
+    return f"{ge}{pct(cert['slice_fraction'])} / {ge}{pct(cert['basin_fraction'])}"
+
+
+def controller_rows(data):
+    """Rows of the report's table: one per controller, and the controllers whose certificates have
+    grid points inside that did not return (a bug)."""
+    from report_doc import strong
+    rows, bad = [], []
+    for c in data.controllers:
+        by = {e["source"]: e for e in data.certs.get(c, [])}
+        wrong = [e for e in by.values() if bug_text(e)]
+        if wrong:
+            bad.append(c)
+            flag = strong("; ".join(f"{e['inside_not_returned']} in {SOURCE_WORDS[e['source']]}: a bug" for e in wrong))
+        else:
+            flag = "0" if by else "–"
+        rows.append([c, pct(data.returned_fraction(c, "mujoco")), pct(data.returned_fraction(c, "linearised")),
+                     fmt_basin_x(data, c, "mujoco"), fmt_basin_x(data, c, "linearised"),
+                     cert_cell(by.get("lyapunov")), cert_cell(by.get("learned_H")), flag])
+    return rows, bad
+
+
+def reference_basin(data):
+    """(basin along x at y = 0 on MuJoCo of W*_MuJoCo, its returned share) or (None, None)."""
+    if data is None or REFERENCE not in data.controllers:
+        return None, None
+    return data.basin_x(REFERENCE), data.returned_fraction(REFERENCE, "mujoco")
+
+
+def stage_word(r):
+    return f"stage {r['stage']}, θmax {r['theta0_max_deg']:g}°"
+
+
+def curriculum_sentence(cur, data):
+    """What the curriculum's data show, in plain words, from the data: how many stages converged,
+    their error, and whether a converged stage's basin beats W*_MuJoCo's from the ROA table."""
+    from report_lib import fmt_range, is_ok, status_word
+    stages = sorted(cur, key=lambda r: r["stage"])
+    ok = [r for r in stages if is_ok(r["status"])]
+    bad = [r for r in stages if not is_ok(r["status"])]
+    s = f"{len(ok)} of {len(stages)} curriculum stages converged"
+    if bad:
+        s += " (" + "; ".join(f"stage {r['stage']} at θmax {r['theta0_max_deg']:g}° {status_word(r['status'])}"
+                              for r in bad) + \
+             ": no result, left out of every comparison)"
+    if not ok:
+        return s + "."
+    s += f"; ‖W−W*‖/‖W*‖ of MuJoCo's linearisation {fmt_range([r['W_rel_err'] for r in ok], '.1e')}"
+    best = max(ok, key=lambda r: (r["basin_deg"] if math.isfinite(r["basin_deg"]) else -math.inf, -r["stage"]))
+    ref, ref_share = reference_basin(data)
+    if not math.isfinite(best["basin_deg"]):
+        return s + "; no converged stage has a basin along θ."
+    s += f"; the largest basin along θ at θ̇ = 0 is {best['basin_deg']:g}° ({stage_word(best)})"
+    if data is None or REFERENCE not in data.controllers:
+        return s + ". W*_MuJoCo is not in this directory's ROA table: there is no basin to compare it with."
+    if data.axes["x"]["unit"] != "deg":
+        return s + (f". The ROA slice's x axis is {axis_label(data.axes['x'])}, not an angle in degrees: its basins "
+                    "are not compared with the stages'.")
+    if ref is None:
+        return s + ". W*_MuJoCo has no basin along θ on MuJoCo (its start at 0 does not return)."
+    beat = [r for r in ok if math.isfinite(r["basin_deg"]) and r["basin_deg"] > ref]
+    if beat:
+        s += (f": {len(beat)} of {len(ok)} converged stages have a larger basin on MuJoCo than W*_MuJoCo "
+              f"({ref:g}°, the optimum of the linear theory)")
+    elif any(r["basin_deg"] == ref for r in ok):
+        s += f": no stage beats W*_MuJoCo's basin on MuJoCo ({ref:g}°); the best matches it"
+    else:
+        s += f": no stage reaches W*_MuJoCo's basin on MuJoCo ({ref:g}°)"
+    shares = [r for r in ok if math.isfinite(r["returned_fraction"])]
+    if shares and ref_share is not None:
+        top = max(shares, key=lambda r: (r["returned_fraction"], -r["stage"]))
+        s += (f"; the largest share of the ROA slice that returns on MuJoCo is {pct(top['returned_fraction'])} "
+              f"({stage_word(top)}), against {pct(ref_share)} under W*_MuJoCo")
+    return s + "."
+
+
+def curriculum_rows(cur):
+    from report_lib import fmt_num, is_ok
+    rows = []
+    for r in sorted(cur, key=lambda r: r["stage"]):
+        ok = is_ok(r["status"])
+
+        def val(v, f):  # a failed stage's measurements are of its last iterate: no result
+            return f(v) if ok else "–"
+        rows.append([str(r["stage"]), f"{r['theta0_max_deg']:g}°", r["status"] or "–", str(r["iterations"]),
+                     str(r["samples"]),
+                     fmt_num(r["W_rel_err"]) if ok else f"– (failed; last iterate {fmt_num(r['W_rel_err'])})",
+                     val(r["basin_deg"], lambda v: f"{v:g}°" if math.isfinite(v) else "none"),
+                     val(r["returned_fraction"], pct), val(r["certified_fraction"], pct),
+                     "success" if r["task_success"] else "failed"])
+    return rows
+
+
+def section(doc, data, cur):
+    """The report's "Regions of attraction" section: the per-controller table of the slice
+    (data: RoaData or None) and the curriculum's table and sentence (cur: rows or [])."""
+    from report_doc import code
+    doc.heading(2, "Regions of attraction (MuJoCo cart-pole)")
+    if data is not None:
+        ax_x, ax_y = data.axes["x"], data.axes["y"]
+        rows, bad = controller_rows(data)
+        along = f"basin along {ax_x['name']} at {ax_y['name']} = 0"
+        doc.table(["controller", "returned on MuJoCo", "on the linearisation", f"{along}, MuJoCo", "linearisation",
+                   "Lyapunov certificate: slice / basin", "learned-H certificate: slice / basin",
+                   "certified, did not return"], rows,
+                  caption=[f"Each controller run noise-free from every point of a {ax_x['points']}×{ax_y['points']} "
+                           f"grid on the slice {ax_x['name']} ∈ [{ax_x['lo']:g}, {ax_x['hi']:g}] {ax_x['unit']} × "
+                           f"{ax_y['name']} ∈ [{ax_y['lo']:g}, {ax_y['hi']:g}] {ax_y['unit']}, on MuJoCo and on "
+                           "MuJoCo's own linearisation; the basin is the largest start ≥ 0 up to which every start "
+                           "returns (“≥” at the grid's end). A certificate is the largest level V < c on which V "
+                           "decreased over one control period at every sampled state: evidence, not a proof; its "
+                           "share of the slice and of the MuJoCo basin (“≥” where no sample broke it). A grid point "
+                           "inside a certified set that did not return is a bug and is in bold. As ",
+                           code("epinet roa"), " computes it (docs/roa.md)."])
+        if bad:
+            doc.para(f"Warning: the certificate of {', '.join(bad)} contains grid points that did not return on "
+                     "MuJoCo; a certificate must not, so this is a bug in the certification, not a finding.")
+    if cur:
+        doc.table(["stage", "θmax", "status", "episodes", "samples", "‖W−W*‖/‖W*‖", "basin along θ", "ROA slice returned",
+                   "certified (learned H)", "task"], curriculum_rows(cur),
+                  caption="Curriculum on MuJoCo: each stage learns at θ0 ~ U(−θmax, θmax) from the previous stage's W; "
+                          "‖W−W*‖/‖W*‖ against W* of MuJoCo's linearisation; the basin along θ at θ̇ = 0 and the "
+                          "shares of the ROA slice that return on MuJoCo and that the learned-H certificate covers. "
+                          "A stage that did not converge has no result, only the error of its last iterate.")
+        doc.para(curriculum_sentence(cur, data))
+
+
+def fig_roa(F, data):
+    fig = draw_roa(F.plt, data)
+    ax_x, ax_y = data.axes["x"], data.axes["y"]
+    F.add(fig, "fig_roa",
+          f"Regions of attraction on the slice {ax_x['name']} × {ax_y['name']}, one panel per controller: MuJoCo's "
+          "map (returns shaded by their time to return, the other outcomes in flat colours), the boundary of the "
+          "linearisation's basin (dash-dot), the certified ellipses (Lyapunov solid, learned H dashed, with their "
+          "shares of the slice and of the basin) and the 1-D basin along the x axis at y = 0 (green); a panel "
+          "titled in red has a certificate containing a point that did not return.",
+          "Maps of the returned and lost initial states per controller with the linear basin's boundary and the "
+          "certified ellipses")
+
+
+def fig_curriculum(F, cur, data):
+    """‖W−W*‖/‖W*‖ per stage (log), the basin along θ and the ROA shares per stage, against
+    W*_MuJoCo's where the ROA table has it; failed stages grey ×, never joined to the results."""
+    from matplotlib.lines import Line2D
+    from report_lib import fail_style, is_ok
+    plt = F.plt
+    stages = sorted(cur, key=lambda r: r["stage"])
+    ok = [r for r in stages if is_ok(r["status"])]
+    bad = [r for r in stages if not is_ok(r["status"])]
+    ref, ref_share = reference_basin(data)
+    fig, axes = plt.subplots(1, 3, figsize=(15, 5.6))
+    ticks = [r["stage"] for r in stages]
+    labels = [f"{r['stage']}\n≤ {r['theta0_max_deg']:g}°" for r in stages]
+    fail_kw = {k: v for k, v in fail_style().items() if k not in ("ls", "lw")}
+
+    def series(ax, key, scale=1.0, color="C0", marker="o", label=None, log=False):
+        pts = [(r["stage"], r[key] * scale) for r in ok if math.isfinite(r[key]) and (not log or r[key] > 0)]
+        ax.plot([p[0] for p in pts], [p[1] for p in pts], "-", marker=marker, color=color, ms=6, label=label)
+        fpts = [(r["stage"], r[key] * scale) for r in bad if math.isfinite(r[key]) and (not log or r[key] > 0)]
+        ax.plot([p[0] for p in fpts], [p[1] for p in fpts], ls="none", **fail_kw)
+
+    ax = axes[0]
+    series(ax, "W_rel_err", log=True, label="converged stage")
+    ax.set_yscale("log")
+    ax.set_ylabel("‖W − W*‖ / ‖W*‖")
+    ax.set_title("error against W* of MuJoCo's linearisation")
+    ax = axes[1]
+    series(ax, "basin_deg", label="basin of the stage's W")
+    if ref is not None:
+        ax.axhline(ref, color="k", ls=":", lw=1.5, label=f"W*_MuJoCo: {ref:g}°")
+    ax.set_ylabel("basin along θ at θ̇ = 0, MuJoCo (deg)")
+    ax.set_title("basin along θ per stage")
+    ax = axes[2]
+    series(ax, "returned_fraction", 100, label="ROA slice: returned on MuJoCo")
+    series(ax, "certified_fraction", 100, color="C3", marker="s", label="ROA slice: certified (learned H)")
+    if ref_share is not None:
+        ax.axhline(100 * ref_share, color="k", ls=":", lw=1.5, label=f"W*_MuJoCo returned: {pct(ref_share)}")
+    ax.set_ylabel("share of the ROA slice (%)")
+    ax.set_title("ROA shares per stage")
+    fail_handle = Line2D([], [], ls="none", label="stage that did not converge (not a result)", **fail_kw)
+    for ax in axes:
+        ax.set_xticks(ticks)
+        ax.set_xticklabels(labels)
+        ax.set_xlabel("stage (θmax of its training)")
+        if len(ticks) == 1:
+            ax.set_xlim(ticks[0] - 1, ticks[0] + 1)
+        h, lab = ax.get_legend_handles_labels()
+        if bad:
+            h, lab = h + [fail_handle], lab + [fail_handle.get_label()]
+        if h:
+            ax.legend(h, lab, loc="upper center", bbox_to_anchor=(0.5, -0.22), fontsize=9, frameon=False)
+    n_bad = len(bad)
+    fig.suptitle("Curriculum on MuJoCo: " + (f"{len(ok)} of {len(stages)} stages converged" +
+                                              (f", {n_bad} failed (grey ×)" if n_bad else "")))
+    F.add(fig, "fig_curriculum",
+          "Curriculum on MuJoCo per stage: the error against W* of MuJoCo's linearisation (log), the basin along θ "
+          "at θ̇ = 0 and the shares of the ROA slice that return and that the learned-H certificate covers, against "
+          "W*_MuJoCo's (dotted) where the ROA table has it; a stage that did not converge is a grey ×, not joined "
+          "to the results.",
+          "Per-stage error, basin and region-of-attraction shares of the curriculum")

@@ -71,7 +71,8 @@ endif()
 
 # The report (scripts/report.py): its claims, figures and report.html on a synthetic reproduce
 # directory, the page opened in headless Chromium (screenshot, every figure loaded, no console
-# errors). Pure Python: the same under the sanitizers.
+# errors); and the figure scripts (plot_gap.py, plot_roa.py) on hand-written outputs: every
+# test_*.py of tests/report. Pure Python: the same under the sanitizers.
 add_test(NAME report.HtmlInChromium
          COMMAND ${EPINET_PYTHON_DEFAULT} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/report
          WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})

@@ -4,9 +4,14 @@ writes (schema.json, the schemas of studies/table_schema.cc), a few rows each, w
 of every status (fell, diverged, max_iter, rank_deficient) and a basin that reaches the end of
 its grid, so the report's honesty logic is exercised. Deterministic; a few hundred kB at most.
 
-Usage: make_fixture.py DIR [--noise] [--no-version]
+The regions of attraction (roa*, a 5x5 slice of two controllers, one with a certificate that
+holds a point that did not return) and a curriculum of three stages (the last one fell) are
+written too, unless --no-roa: reproduce directories made before those experiments lack them.
+
+Usage: make_fixture.py DIR [--noise] [--no-version] [--no-roa]
   --noise       also write the one-problem exploration tables (exploration_noise*.csv)
   --no-version  leave version/git_commit out of manifest.json
+  --no-roa      leave the roa* and curriculum tables out
 """
 import json
 import math
@@ -16,7 +21,8 @@ import sys
 HERE = os.path.dirname(os.path.abspath(__file__))
 # The schema of every table the program writes, as its manifests record it ("schema"; ctest
 # test_table_schema checks this file against studies/table_schema.cc), and two tables of the
-# report's own that no command writes yet: one problem learned under several noise seeds.
+# report's own that no command writes yet: one problem learned under several noise seeds, and
+# the regions of attraction and the curriculum (the columns `epinet reproduce` is to write).
 with open(os.path.join(HERE, "schema.json"), encoding="utf-8") as _f:
     SCHEMA = json.load(_f)
 SCHEMA.update({
@@ -24,6 +30,14 @@ SCHEMA.update({
                          "W_rel_err:real,iterations:int,task_success:flag",
     "exploration_noise_w": "run:int,plant:text,backend:text,sigma2:real,problem_seed:int,noise_seed:int,element:text,"
                            "value:real,optimum:real",
+    "roa": "run:int,controller:text,plant:text,ix:int,iy:int,x:real,y:real,outcome:text,time_to_return:real",
+    "roa_axes": "run:int,axis:text,name:text,unit:text,lo:real,hi:real,points:int",
+    "roa_certificates": "run:int,controller:text,source:text,available:flag,level:real,at_sampled_bound:flag,"
+                        "slice_fraction:real,basin_fraction:real,inside_not_returned:int,violations:int,"
+                        "samples_full:int,p_xx:real,p_xy:real,p_yy:real",
+    "roa_summary": "run:int,controller:text,plant:text,returned_fraction:real,basin_area:real,basin_x:real",
+    "curriculum": "run:int,stage:int,theta0_max_deg:real,status:text,iterations:int,samples:int,W_rel_err:real,"
+                  "basin_deg:real,returned_fraction:real,certified_fraction:real,task_success:flag",
 })
 # CSV headers without the leading run id.
 HEADERS = {k: ",".join(c.partition(":")[0] for c in v.split(",")[1:]) for k, v in SCHEMA.items()}
@@ -47,7 +61,61 @@ def wstar(p, b, i, j, seed=1):
     return round((3.0 if p == "cartpole" else 1.0) * math.sin(1.3 * i + 0.7 * j + 0.1 * seed) * (8 + 4 * (b == "mujoco")), 4)
 
 
-def make(d, noise=False, version=True):
+ROA_X = [-40.0, -20.0, 0.0, 20.0, 40.0]
+ROA_Y = [-200.0, -100.0, 0.0, 100.0, 200.0]
+ROA_CONTROLLERS = ["W_star_mujoco", "learned_mujoco_curriculum"]
+
+
+def roa_outcome(c, plant, ix, iy):
+    """A diamond of returns around the centre: |ix−2| + |iy−2| ≤ 3 on the linearisation, ≤ 1 for
+    W* and ≤ 2 for the learned W on MuJoCo, whose corners are diverged, limit and stayed."""
+    r = abs(ix - 2) + abs(iy - 2)
+    if plant == "linearised":
+        return "returned" if r <= 3 else "fell"
+    corners = {(0, 0): "diverged", (4, 0): "limit", (4, 4): "stayed"}
+    if c != "W_star_mujoco" and (ix, iy) in corners:
+        return corners[(ix, iy)]
+    return "returned" if r <= (1 if c == "W_star_mujoco" else 2) else "fell"
+
+
+def make_roa(T):
+    """roa* and curriculum. Returned shares (of 25): W* 5 (20 %) on MuJoCo, learned 13 (52 %),
+    both 25 − 4 = 21 (84 %) on the linearisation; basins along x at y = 0: W* 20 on MuJoCo, the
+    rest reach the grid's end (40). The learned H's certificate holds 1 point that did not return."""
+    for axis, name, unit, vals in (("x", "qpos:hinge", "deg", ROA_X), ("y", "qvel:hinge", "deg/s", ROA_Y)):
+        T["roa_axes"].append([axis, name, unit, vals[0], vals[-1], len(vals)])
+    for c in ROA_CONTROLLERS:
+        for plant in ("mujoco", "linearised"):
+            n_ret = 0
+            for iy, y in enumerate(ROA_Y):
+                for ix, x in enumerate(ROA_X):
+                    o = roa_outcome(c, plant, ix, iy)
+                    n_ret += o == "returned"
+                    tr = 0.5 + 0.4 * (abs(ix - 2) + abs(iy - 2)) if o == "returned" else float("nan")
+                    T["roa"].append([c, plant, ix, iy, x, y, o, tr])
+            basin = None
+            for ix in range(2, 5):
+                if roa_outcome(c, plant, ix, 2) != "returned":
+                    break
+                basin = ROA_X[ix]
+            T["roa_summary"].append([c, plant, n_ret / 25, n_ret * 2000.0, float("nan") if basin is None else basin])
+    nan = float("nan")
+    P = (0.02, 0.001, 0.0004)
+    T["roa_certificates"] += [
+        ["W_star_mujoco", "lyapunov", 1, 1.0, 0, 0.04, 0.2, 0, 120, 500, *P],
+        ["W_star_mujoco", "learned_H", 0, nan, 0, nan, nan, 0, 0, 0, nan, nan, nan],
+        ["learned_mujoco_curriculum", "lyapunov", 1, 1.5, 0, 0.08, 0.1538, 0, 110, 500, *P],
+        ["learned_mujoco_curriculum", "learned_H", 1, 2.0, 1, 0.12, 0.2308, 1, 0, 500, *P],
+    ]
+    # The last stage fell: its basin (30°, of the last iterate) beats W*'s 20° but is not a result.
+    T["curriculum"] += [
+        [1, 2.0, "converged", 4, 2000, 2.4e-3, 16.0, 0.36, 0.08, 1],
+        [2, 5.0, "converged", 5, 2500, 8.1e-3, 24.0, 0.52, 0.12, 1],
+        [3, 10.0, "fell", 1, 500, 6.8, 30.0, 0.6, 0.0, 0],
+    ]
+
+
+def make(d, noise=False, version=True, roa=True):
     os.makedirs(d, exist_ok=True)
     T = {k: [] for k in HEADERS}
     # Convergence: every run converges except the MuJoCo cart-pole's seed 1 (fell at k = 0).
@@ -205,6 +273,8 @@ def make(d, noise=False, version=True):
             for k in range(41 if not falls else 14):
                 v = th * math.exp(-0.25 * k) * math.cos(0.5 * k) if not falls else th * 1.3 ** k
                 T["gap_trajectories"].append(["W_star_mujoco", pl, th, 0.1 * k, min(v, 97.0)])
+    if roa:
+        make_roa(T)
     written = []
     run = 0
     for name, rows in T.items():
@@ -232,4 +302,4 @@ if __name__ == "__main__":
     if not args or args[0].startswith("-"):
         print(__doc__, file=sys.stderr)
         sys.exit(2)
-    make(args[0], noise="--noise" in args, version="--no-version" not in args)
+    make(args[0], noise="--noise" in args, version="--no-version" not in args, roa="--no-roa" not in args)

@@ -210,7 +210,7 @@ def test_schema_types_decide_how_cells_are_read(tmp_path):
 # ---- outputs -----------------------------------------------------------------------------------
 
 FIGS = ["fig_convergence", "fig_heatmaps", "fig_activity", "fig_trajectories", "fig_episode_length", "fig_discount",
-        "fig_exploration", "fig_lesions", "fig_gap", "fig_samples"]
+        "fig_exploration", "fig_lesions", "fig_gap", "fig_roa", "fig_curriculum", "fig_samples"]
 
 
 def test_figures_and_reports_are_written(fixture_dir):
@@ -257,6 +257,88 @@ def test_noise_data_are_used_when_present(tmp_path):
     assert "one problem (same b)" in caption and "1 failed run left out" in caption
     claims = report.claims_exploration(t["exploration"], t["exploration_noise"], t["exploration_noise_w"])
     assert all("one problem" in c[1] for c in claims)
+
+
+# ---- regions of attraction and the curriculum ------------------------------------------------
+
+def _section(md, title="## Regions of attraction"):
+    assert title in md
+    rest = md[md.index(title):]
+    return rest[:rest.index("\n## ", 1)]
+
+
+def _table_row(text, first):
+    row, = [ln for ln in text.splitlines() if ln.startswith(f"| {first} |")]
+    return [c.strip() for c in row.strip("|").split("|")]
+
+
+def test_roa_table_gives_each_controllers_numbers(fixture_dir):
+    sec = _section((fixture_dir / "report.md").read_text())
+    # W*: 5/25 return on MuJoCo, 21/25 on the linearisation; basin 20 deg on MuJoCo, the grid's
+    # end (40) on the linearisation; Lyapunov 4 % of the slice, 20 % of the basin; no learned H.
+    assert _table_row(sec, "W_star_mujoco") == ["W_star_mujoco", "20.0 %", "84.0 %", "20 deg", "≥ 40 deg",
+                                                "4.0 % / 20.0 %", "not available", "0"]
+
+
+def test_roa_certificate_with_a_point_that_did_not_return_is_flagged(fixture_dir):
+    sec = _section((fixture_dir / "report.md").read_text())
+    row = _table_row(sec, "learned_mujoco_curriculum")
+    assert row[5:] == ["8.0 % / 15.4 %", "≥ 12.0 % / ≥ 23.1 %", "**1 in learned H (model-free): a bug**"]
+    assert "Warning: the certificate of learned_mujoco_curriculum contains grid points that did not return" in sec
+
+
+def test_curriculum_failed_stage_has_no_result(fixture_dir):
+    sec = _section((fixture_dir / "report.md").read_text())
+    assert _table_row(sec, "3")[2:] == ["fell", "1", "500", "– (failed; last iterate 6.8e+00)", "–", "–", "–", "failed"]
+    assert _table_row(sec, "2")[5:9] == ["8.1e-03", "24°", "52.0 %", "12.0 %"]
+
+
+def test_curriculum_sentence_compares_converged_stages_with_w_star(fixture_dir):
+    sec = _section((fixture_dir / "report.md").read_text())
+    # The fallen stage's 30° is not a result: the largest basin is stage 2's 24°, above W*'s 20°.
+    assert "2 of 3 curriculum stages converged (stage 3 at θmax 10° fell" in sec
+    assert "the largest basin along θ at θ̇ = 0 is 24° (stage 2, θmax 5°)" in sec
+    assert "1 of 2 converged stages have a larger basin on MuJoCo than W*_MuJoCo (20°" in sec
+    assert "30°" not in sec
+
+
+def test_curriculum_sentence_without_a_larger_basin():
+    cur = [{"stage": 1, "theta0_max_deg": 2.0, "status": "converged", "W_rel_err": 1e-3, "basin_deg": 12.0,
+            "returned_fraction": 0.2}]
+
+    class Data:
+        controllers = ["W_star_mujoco"]
+        axes = {"x": {"unit": "deg", "name": "qpos:hinge"}}
+
+        def basin_x(self, c, plant="mujoco"):
+            return 14.0
+
+        def returned_fraction(self, c, plant):
+            return 0.3
+
+    s = report.roa_lib.curriculum_sentence(cur, Data())
+    assert "no stage reaches W*_MuJoCo's basin on MuJoCo (14°)" in s and "larger basin" not in s
+    assert "W*_MuJoCo is not in this directory's ROA table" in report.roa_lib.curriculum_sentence(cur, None)
+
+
+def test_without_roa_tables_the_section_is_absent(tmp_path):
+    d = tmp_path / "old"
+    make_fixture.make(str(d), roa=False)
+    m = json.loads((d / "manifest.json").read_text())
+    m["tables"] = [n for n in m["tables"] if n in ("convergence", "threshold")]  # cheap: one figure
+    (d / "manifest.json").write_text(json.dumps(m))
+    r = run_report(d)
+    assert r.returncode == 0, r.stderr
+    md = (d / "report.md").read_text()
+    assert "Regions of attraction" not in md and "urriculum" not in md
+    assert not (d / "fig_roa.png").exists() and not (d / "fig_curriculum.png").exists()
+
+
+def test_unknown_outcome_in_roa_table_is_an_error_naming_it(tmp_path):
+    d = _copy_fixture(tmp_path)
+    p = d / "roa.csv"
+    p.write_text(p.read_text().replace(",stayed,", ",wobbled,", 1))
+    _one_line_error(run_report(d), "roa.csv", "wobbled")
 
 
 # ---- report.html in Chromium -------------------------------------------------------------------
