@@ -177,3 +177,15 @@ def roa_lib_style():
     if plt is None:
         pytest.skip("matplotlib is not installed")
     return plt
+
+
+def test_legend_gives_the_basin_censored_at_the_grids_end(tmp_path):
+    # W* returns along the whole y = 0 row (to x = 40, the grid's end): a lower bound; the learned W to 20.
+    data = roa_lib.from_roa_dir(str(write_dir(tmp_path / "roa")))
+    plt = roa_lib_style()
+    fig = roa_lib.draw_roa(plt, data)
+    texts = [[t.get_text() for t in a.get_legend().get_texts()] for a in fig.axes[:2]]
+    plt.close(fig)
+    along = "basin along qpos:hinge at qvel:hinge = 0: "
+    assert along + "0 to ≥ 40 deg" in texts[0]
+    assert along + "0 to 20 deg" in texts[1]
