@@ -17,7 +17,7 @@ import sys
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 
-from report_lib import FAIL_COLOR, ReportError, basin, fmt_censored, read_csv, save_figure, style  # noqa: E402
+from report_lib import FAIL_COLOR, basin, fmt_censored, read_csv, run_one_line, save_figure, style  # noqa: E402
 
 GAP = "theta0_deg:f,controller,plant,success:b,max_abs_theta_deg:f,cost:f"
 TRAJ = "theta0_deg:f,controller,plant,step:i,t:f,theta_deg:f"
@@ -183,21 +183,9 @@ def main(d):
         print("plot_gap.py: matplotlib is not installed for %s (Debian: apt-get install python3-matplotlib); "
               "gap.csv/gap.json were written, gap.png was not" % sys.executable, file=sys.stderr)
         return 3
-    try:
-        if os.path.exists(os.path.join(d, "gap_trajectories.csv")):
-            plot(plt, d)
-        else:
-            plot_mjcf(plt, d)
-    except ReportError as e:
-        print(f"plot_gap.py: error: {e}", file=sys.stderr)
-        return 1
-    except Exception as e:  # one line naming the problem, never a traceback
-        if os.environ.get("EPINET_REPORT_DEBUG"):
-            raise
-        print(f"plot_gap.py: error: {type(e).__name__}: {e} (while plotting {d})".replace("\n", " "), file=sys.stderr)
-        return 1
-    return 0
-
+    if os.path.exists(os.path.join(d, "gap_trajectories.csv")):
+        return run_one_line("plot_gap.py", d, lambda: plot(plt, d))
+    return run_one_line("plot_gap.py", d, lambda: plot_mjcf(plt, d))
 
 if __name__ == "__main__":
     if len(sys.argv) != 2:

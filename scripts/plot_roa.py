@@ -17,7 +17,7 @@ import sys
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 
-from report_lib import ReportError, save_figure, style  # noqa: E402
+from report_lib import run_one_line, save_figure, style  # noqa: E402
 from roa_lib import draw_roa, from_roa_dir  # noqa: E402
 
 
@@ -27,19 +27,8 @@ def main(d):
         print("plot_roa.py: matplotlib is not installed for %s (Debian: apt-get install python3-matplotlib); "
               "roa.csv/roa.json were written, roa.png was not" % sys.executable, file=sys.stderr)
         return 3
-    try:
-        data = from_roa_dir(d)  # read and checked in full before anything is drawn
-        save_figure(plt, draw_roa(plt, data), d, "roa")
-    except ReportError as e:
-        print(f"plot_roa.py: error: {e}", file=sys.stderr)
-        return 1
-    except Exception as e:  # one line naming the problem, never a traceback
-        if os.environ.get("EPINET_REPORT_DEBUG"):
-            raise
-        print(f"plot_roa.py: error: {type(e).__name__}: {e} (while plotting {d})".replace("\n", " "), file=sys.stderr)
-        return 1
-    return 0
-
+    # roa.csv and roa.json are read and checked in full before anything is drawn.
+    return run_one_line("plot_roa.py", d, lambda: save_figure(plt, draw_roa(plt, from_roa_dir(d)), d, "roa"))
 
 if __name__ == "__main__":
     if len(sys.argv) != 2:

@@ -18,7 +18,6 @@ Honesty rules every figure and claim follows:
 * a value capped by its grid (a basin that reaches the end of the θ0 grid, a threshold only
   bounded by the n or T tried) is written "≥ x" and drawn with an arrow marker.
 """
-import json
 import math
 import os
 import statistics
@@ -31,7 +30,7 @@ from report_doc import Doc, code, link  # noqa: E402
 import roa_lib  # noqa: E402
 from report_lib import (FAIL_COLOR, ReportError, basin, fail_style, fmt_censored,  # noqa: E402
                         fmt_censored_range, fmt_failures, fmt_num, fmt_range, is_ok, panel_message,
-                        plural, read_csv, save_figure, split_ok, status_grid, status_word,
+                        plural, read_csv, read_json, save_figure, split_ok, status_grid, status_word,
                         style, summarize_runs, table_schema, STATUS_LEGEND)
 
 PLANTS = ["pointmass", "cartpole"]
@@ -54,13 +53,7 @@ def load(d):
     mpath = os.path.join(d, "manifest.json")
     if not os.path.isdir(d):
         raise ReportError(f"{d}: not a directory")
-    if not os.path.exists(mpath):
-        raise ReportError(f"{mpath}: missing (not an `epinet reproduce` output directory)")
-    try:
-        with open(mpath, encoding="utf-8") as f:
-            manifest = json.load(f)
-    except (OSError, ValueError) as e:
-        raise ReportError(f"{mpath}: malformed ({e})") from None
+    manifest = read_json(mpath, "not an `epinet reproduce` output directory")
     if not isinstance(manifest, dict) or not isinstance(manifest.get("tables"), list):
         raise ReportError(f"{mpath}: malformed (no list of tables)")
     for k in ("quick", "backends", "runs_total"):

@@ -5,8 +5,10 @@ Nothing here needs matplotlib except `style()`, `save_figure()` and the marker h
 import it lazily.
 """
 import csv
+import json
 import math
 import os
+import sys
 
 
 class ReportError(Exception):
@@ -147,6 +149,37 @@ def basin(points):
             return b, False
         b = th
     return b, True  # every start balanced: the true basin is at least the grid's end
+
+
+# ---- input files ---------------------------------------------------------------------------
+
+def read_json(path, missing):
+    """The JSON value in `path`. Raises ReportError naming the file when it is missing (with the
+    reason `missing`, e.g. "not an `epinet reproduce` output directory") or malformed."""
+    if not os.path.exists(path):
+        raise ReportError(f"{path}: missing ({missing})")
+    try:
+        with open(path, encoding="utf-8") as f:
+            return json.load(f)
+    except (OSError, ValueError) as e:
+        raise ReportError(f"{path}: malformed ({e})".replace("\n", " ")) from None
+
+
+def run_one_line(script, d, fn):
+    """fn() for `script` on directory `d`, with its errors as one line on stderr: the
+    ReportError's message, or any other exception's type and message (a traceback only under
+    EPINET_REPORT_DEBUG). Returns the exit status: 0, or 1 after an error."""
+    try:
+        fn()
+    except ReportError as e:
+        print(f"{script}: error: {e}", file=sys.stderr)
+        return 1
+    except Exception as e:  # one line naming the problem, never a traceback
+        if os.environ.get("EPINET_REPORT_DEBUG"):
+            raise
+        print(f"{script}: error: {type(e).__name__}: {e} (while plotting {d})".replace("\n", " "), file=sys.stderr)
+        return 1
+    return 0
 
 
 # ---- CSV reading -----------------------------------------------------------------------------

@@ -10,11 +10,10 @@ A certified set is an ellipse in the slice, {d : d' P_slice d < level} with d = 
 axes' display units; a sampled certificate is evidence, not a proof, and a grid point inside it
 that did not return on MuJoCo (inside_not_returned > 0) is a bug, said in red on its panel.
 """
-import json
 import math
 import os
 
-from report_lib import ReportError, read_csv
+from report_lib import ReportError, read_csv, read_json
 
 OUTCOMES = ("returned", "fell", "diverged", "limit", "stayed")
 ROA_PLANTS = ("mujoco", "linearised")
@@ -89,13 +88,7 @@ def from_roa_dir(d):
     path = os.path.join(d, "roa.csv")
     rows = read_csv(path, ROA_DIR_CSV)
     jpath = os.path.join(d, "roa.json")
-    if not os.path.exists(jpath):
-        raise ReportError(f"{jpath}: missing (written by epinet roa with roa.csv)")
-    try:
-        with open(jpath, encoding="utf-8") as f:
-            info = json.load(f)
-    except (OSError, ValueError) as e:
-        raise ReportError(f"{jpath}: malformed ({e})".replace("\n", " ")) from None
+    info = read_json(jpath, "written by epinet roa with roa.csv")
     try:
         n = int(info["points"])
         axes = {}
