@@ -469,7 +469,8 @@ def curriculum_sentence(cur, data):
         return s + ". W*_MuJoCo has no basin along θ on MuJoCo (its start at 0 does not return)."
     beat = [r for r in ok if math.isfinite(r["basin_deg"]) and r["basin_deg"] > ref]
     if beat:
-        s += (f": {len(beat)} of {len(ok)} converged stages have a larger basin on MuJoCo than W*_MuJoCo "
+        s += (f": {len(beat)} of {len(ok)} converged stages {'has' if len(beat) == 1 else 'have'} a larger basin "
+              f"on MuJoCo than W*_MuJoCo "
               f"({ref:g}°, the optimum of the linear theory)")
     elif any(r["basin_deg"] == ref for r in ok):
         s += f": no stage beats W*_MuJoCo's basin on MuJoCo ({ref:g}°); the best matches it"

@@ -298,7 +298,7 @@ def test_curriculum_sentence_compares_converged_stages_with_w_star(fixture_dir):
     # The fallen stage's 30° is not a result: the largest basin is stage 2's 24°, above W*'s 20°.
     assert "2 of 3 curriculum stages converged (stage 3 at θmax 10° fell" in sec
     assert "the largest basin along θ at θ̇ = 0 is 24° (stage 2, θmax 5°)" in sec
-    assert "1 of 2 converged stages have a larger basin on MuJoCo than W*_MuJoCo (20°" in sec
+    assert "1 of 2 converged stages has a larger basin on MuJoCo than W*_MuJoCo (20°" in sec
     assert "30°" not in sec
 
 
