@@ -578,7 +578,7 @@ def fig_curriculum(F, cur, data):
     series(ax, "basin_deg", label="basin of the stage's W")
     if ref is not None:
         ax.axhline(ref, color="k", ls=":", lw=1.5, label=f"W*_MuJoCo: {ref:g}°")
-    ax.set_ylabel("basin along θ at θ̇ = 0, MuJoCo (deg)")
+    ax.set_ylabel("basin along θ at dθ/dt = 0, MuJoCo (deg)")
     ax.set_title("basin along θ per stage")
     ax = axes[2]
     series(ax, "returned_fraction", 100, label="ROA slice: returned on MuJoCo")

@@ -21,8 +21,7 @@ import sys
 HERE = os.path.dirname(os.path.abspath(__file__))
 # The schema of every table the program writes, as its manifests record it ("schema"; ctest
 # test_table_schema checks this file against studies/table_schema.cc), and two tables of the
-# report's own that no command writes yet: one problem learned under several noise seeds, and
-# the regions of attraction and the curriculum (the columns `epinet reproduce` is to write).
+# report's own that no command writes yet: one problem learned under several noise seeds.
 with open(os.path.join(HERE, "schema.json"), encoding="utf-8") as _f:
     SCHEMA = json.load(_f)
 SCHEMA.update({
@@ -30,14 +29,6 @@ SCHEMA.update({
                          "W_rel_err:real,iterations:int,task_success:flag",
     "exploration_noise_w": "run:int,plant:text,backend:text,sigma2:real,problem_seed:int,noise_seed:int,element:text,"
                            "value:real,optimum:real",
-    "roa": "run:int,controller:text,plant:text,ix:int,iy:int,x:real,y:real,outcome:text,time_to_return:real",
-    "roa_axes": "run:int,axis:text,name:text,unit:text,lo:real,hi:real,points:int",
-    "roa_certificates": "run:int,controller:text,source:text,available:flag,level:real,at_sampled_bound:flag,"
-                        "slice_fraction:real,basin_fraction:real,inside_not_returned:int,violations:int,"
-                        "samples_full:int,p_xx:real,p_xy:real,p_yy:real",
-    "roa_summary": "run:int,controller:text,plant:text,returned_fraction:real,basin_area:real,basin_x:real",
-    "curriculum": "run:int,stage:int,theta0_max_deg:real,status:text,iterations:int,samples:int,W_rel_err:real,"
-                  "basin_deg:real,returned_fraction:real,certified_fraction:real,task_success:flag",
 })
 # CSV headers without the leading run id.
 HEADERS = {k: ",".join(c.partition(":")[0] for c in v.split(",")[1:]) for k, v in SCHEMA.items()}
