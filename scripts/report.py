@@ -18,7 +18,6 @@ Honesty rules every figure and claim follows:
 * a value capped by its grid (a basin that reaches the end of the θ0 grid, a threshold only
   bounded by the n or T tried) is written "≥ x" and drawn with an arrow marker.
 """
-import json
 import math
 import os
 import statistics
@@ -28,9 +27,10 @@ from collections import defaultdict
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 
 from report_doc import Doc, code, link  # noqa: E402
+import roa_lib  # noqa: E402
 from report_lib import (FAIL_COLOR, ReportError, basin, fail_style, fmt_censored,  # noqa: E402
                         fmt_censored_range, fmt_failures, fmt_num, fmt_range, is_ok, panel_message,
-                        plural, read_csv, save_figure, split_ok, status_grid, status_word,
+                        plural, read_csv, read_json, save_figure, split_ok, status_grid, status_word,
                         style, summarize_runs, table_schema, STATUS_LEGEND)
 
 PLANTS = ["pointmass", "cartpole"]
@@ -53,13 +53,7 @@ def load(d):
     mpath = os.path.join(d, "manifest.json")
     if not os.path.isdir(d):
         raise ReportError(f"{d}: not a directory")
-    if not os.path.exists(mpath):
-        raise ReportError(f"{mpath}: missing (not an `epinet reproduce` output directory)")
-    try:
-        with open(mpath, encoding="utf-8") as f:
-            manifest = json.load(f)
-    except (OSError, ValueError) as e:
-        raise ReportError(f"{mpath}: malformed ({e})") from None
+    manifest = read_json(mpath, "not an `epinet reproduce` output directory")
     if not isinstance(manifest, dict) or not isinstance(manifest.get("tables"), list):
         raise ReportError(f"{mpath}: malformed (no list of tables)")
     for k in ("quick", "backends", "runs_total"):
@@ -1279,6 +1273,9 @@ def build(d, manifest, t, figs_items):
             doc.table(["controller", "backend", "θmax", "status", "episodes", "‖W−W*‖/‖W*‖", "vs paper's W*", "task"], rows,
                       caption="Training runs of the study (the MuJoCo ones learn at θ0 ~ U(−θmax, θmax)); a failed run has "
                               "no result, only the error of its last iterate.")
+    roa = roa_lib.from_tables(t) if roa_lib.has_roa(t) else None
+    if roa is not None or t.get("curriculum"):
+        roa_lib.section(doc, roa, t.get("curriculum", []))
     rec, smp, ann = t.get("recovery", []), t.get("samples", []), t.get("anneal", [])
     if rec or smp or ann:
         doc.heading(2, "Beyond the paper")
@@ -1355,6 +1352,8 @@ FIG_TITLES = {
     "fig_exploration": "exploration σ²",
     "fig_lesions": "lesions before, during and after learning",
     "fig_gap": "the nonlinear gap",
+    "fig_roa": "regions of attraction",
+    "fig_curriculum": "the curriculum on MuJoCo",
     "fig_samples": "environment steps against accuracy",
 }
 
@@ -1414,6 +1413,11 @@ def make_figures(plt, d, t):
         fig_lesions(F, t["lesion_timing"], t.get("lesion_trajectories", []), t.get("lesion_runs", []))
     if t.get("gap"):
         fig_gap(F, t["gap"], t.get("gap_trajectories", []))
+    roa = roa_lib.from_tables(t) if roa_lib.has_roa(t) else None
+    if roa is not None:
+        roa_lib.fig_roa(F, roa)
+    if t.get("curriculum"):
+        roa_lib.fig_curriculum(F, t["curriculum"], roa)
     if t.get("samples"):
         runs = defaultdict(list)
         for r in t["samples"]:
