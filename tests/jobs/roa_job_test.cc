@@ -110,22 +110,38 @@ TEST(Roa, EveryCertifiedStartReturns) {
   }
 }
 
-// On the cart's slice (x, ẋ) the grid alone misses where V rises: the pole tips as the cart
-// moves. The full-state samples find those states, lower the level and keep every certified
-// start returning.
-TEST(Roa, FullStateSamplesBoundTheCertificateOffTheSlice) {
+// On the cart's slice (x, ẋ) one step from each grid start misses where V rises: the pole tips
+// as the cart moves, off the slice. Every transition of the grid's MuJoCo episodes is a sample of
+// the map too, and with them no certified start fails to return (with the starts' own steps
+// alone, 4 of the 25 did).
+TEST(Roa, EpisodeTransitionsAreSamplesOfTheMap) {
   RoaSettings g = Small(5, 0);
   g.axes = {"qpos:slider", "qvel:slider"};
   g.x_range = std::make_pair(-2.0, 2.0);
   g.y_range = std::make_pair(-4.0, 4.0);
-  const RoaResult slice_only = RunRoa(CartPole(), g);
-  g.samples = 300;
-  const RoaResult sampled = RunRoa(CartPole(), g);
-  ASSERT_EQ(sampled.certificates.size(), 2u);
+  const RoaResult r = RunRoa(CartPole(), g);
+  ASSERT_EQ(r.certificates.size(), 2u);
+  for (const RoaCertificate& c : r.certificates) {
+    SCOPED_TRACE(c.controller);
+    EXPECT_EQ(c.inside_not_returned, 0);
+    EXPECT_GT(c.inside, 0);
+    EXPECT_GT(c.samples_trajectory, 25 * 10);
+    EXPECT_EQ(c.samples_full, 0);
+  }
+}
+
+// On the (x, θ) slice the full-state samples find violations the grid's episodes do not reach,
+// and lower the level.
+TEST(Roa, FullStateSamplesLowerTheLevelOffTheSlice) {
+  RoaSettings g = Small(5, 0);
+  g.axes = {"qpos:slider", "qpos:hinge"};
+  const RoaResult without = RunRoa(CartPole(), g);
+  g.samples = 400;
+  const RoaResult with = RunRoa(CartPole(), g);
   for (size_t i = 0; i < 2; ++i) {
-    SCOPED_TRACE(sampled.certificates[i].controller);
-    EXPECT_LT(sampled.certificates[i].level, slice_only.certificates[i].level);
-    EXPECT_EQ(sampled.certificates[i].inside_not_returned, 0);
+    SCOPED_TRACE(with.certificates[i].controller);
+    EXPECT_LT(with.certificates[i].level, without.certificates[i].level);
+    EXPECT_EQ(with.certificates[i].inside_not_returned, 0);
   }
 }
 

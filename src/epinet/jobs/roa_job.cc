@@ -135,8 +135,12 @@ void SetRange(RoaAxis& a, const std::optional<std::pair<double, double>>& given,
 }
 
 struct EpisodeOut;
+struct Lyapunov {
+  const Eigen::MatrixXd* P;
+  double floor;  // violations at V below it are MuJoCo's rounding, not the dynamics
+};
 EpisodeOut RunPoint(Plant& plant, const struct Subject& sub, const Eigen::MatrixXd& W, const Eigen::VectorXd& Omega0,
-                    int steps);
+                    int steps, const std::vector<Lyapunov>& Ps = {});
 double ProbeHalfRange(const RoaAxis& x, const Subject& sub);
 
 Settings ResolveStudy(const Config& base) {
@@ -260,27 +264,41 @@ std::pair<Eigen::VectorXd, Eigen::VectorXd> ActuatorLimits(const Subject& sub) {
 
 struct EpisodeOut {
   RoaPoint p;
-  Eigen::VectorXd Omega1;  // the state after one period (NaN where none)
+  // Per Lyapunov candidate (RunPoint's Ps): the smallest V(Ω_t) of a state of the episode whose
+  // successor Ω_{t+1} did not have a smaller V, fell or diverged (inf if none).
+  std::vector<double> violation;
+  long transitions = 0;  // one-period transitions observed (samples of the map)
 };
 
 EpisodeOut RunPoint(Plant& plant, const Subject& sub, const Eigen::MatrixXd& W, const Eigen::VectorXd& Omega0,
-                    int steps) {
+                    int steps, const std::vector<Lyapunov>& Ps) {
   const Settings& s = sub.s;
   const PlantSpec& spec = sub.pr.plant();
   const std::function<bool(const Eigen::VectorXd&)> fell = spec.Fell(s);
   EpisodeOut out;
-  out.Omega1 = Eigen::VectorXd::Constant(Omega0.size(), kNaN);
+  out.violation.assign(Ps.size(), kInf);
+  std::vector<double> v_last(Ps.size()), v_before(Ps.size());  // V(Ω_t), V(Ω_{t−1})
   int last_out = -1;  // the last step not within the return rule
   ClosedLoopOptions o;
   o.steps = steps;
   o.divergence_bound = s.divergence_bound;
   o.stop = fell;
   o.observe = [&](int t, const Eigen::VectorXd& Omega) {
-    if (t == 1) out.Omega1 = Omega;
     if (!spec.Returned(s, Omega)) last_out = t;
+    for (size_t k = 0; k < Ps.size(); ++k) {
+      const double v = Omega.dot(*Ps[k].P * Omega);
+      if (t > 0 && !(v < v_last[k]) && v_last[k] >= Ps[k].floor) out.violation[k] = std::min(out.violation[k], v_last[k]);
+      v_before[k] = v_last[k];
+      v_last[k] = v;
+    }
+    out.transitions += t > 0;
   };
   const LimitCounts l0 = plant.limit_counts();
   const ClosedLoopResult r = RunClosedLoop(plant, W, Omega0, o);
+  for (size_t k = 0; k < Ps.size(); ++k) {
+    if (r.diverged) out.violation[k] = std::min(out.violation[k], v_last[k]);  // its successor diverged
+    if (r.stopped && r.steps > 0) out.violation[k] = std::min(out.violation[k], v_before[k]);  // its successor fell
+  }
   const LimitCounts l1 = plant.limit_counts();
   out.p.limit_steps = (l1.ctrl_clamped - l0.ctrl_clamped) + (l1.joint_limit - l0.joint_limit);
   out.p.time_to_return = kNaN;
@@ -442,9 +460,64 @@ RoaResult RunRoa(const Config& base, const RoaSettings& g) {
     return O;
   };
 
-  // The grid episodes: every (controller, plant, point) its own output, in parallel.
+  // The Lyapunov candidates of each controller: P from the known model (the closed loop's
+  // Lyapunov equation on MuJoCo's linearisation) and P from the learned H.
+  struct Candidate {
+    RoaCertificate cert;
+    Eigen::MatrixXd P;
+    double vmax = 0;  // the largest V of a grid start
+  };
+  std::vector<std::vector<Candidate>> candidates(entries.size());
+  for (size_t ci = 0; ci < entries.size(); ++ci) {
+    const Entry& e = entries[ci];
+    const AugmentedSystem ref = e.subject->pr.ReferenceSystem();
+    const Eigen::MatrixXd Acl = ref.A + ref.B * e.c.W;
+    auto add = [&](const char* source, const std::optional<Eigen::MatrixXd>& P0, const std::string& why_not) {
+      Candidate c;
+      c.cert.controller = e.c.name;
+      c.cert.source = source;
+      c.cert.why_not = why_not;
+      if (P0) {
+        const Eigen::MatrixXd P = 0.5 * (*P0 + P0->transpose());
+        if (!P.allFinite() || Eigen::LLT<Eigen::MatrixXd>(P).info() != Eigen::Success) {
+          c.cert.why_not = "P is not positive definite";
+        } else {
+          c.P = P;
+          c.cert.available = true;
+          for (size_t pi = 0; pi < static_cast<size_t>(N) * N; ++pi) {
+            const Eigen::VectorXd O = start(static_cast<int>(pi % N), static_cast<int>(pi / N), P.rows());
+            c.vmax = std::max(c.vmax, O.dot(P * O));
+          }
+          const Eigen::MatrixXd dP = Acl.transpose() * P * Acl - P;
+          c.cert.decreases_on_linearisation =
+              Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(0.5 * (dP + dP.transpose())).eigenvalues().maxCoeff() < 0;
+        }
+      }
+      candidates[ci].push_back(std::move(c));
+    };
+    try {
+      const Eigen::MatrixXd Qbar = e.subject->pr.cost.Q + e.c.W.transpose() * e.subject->pr.cost.R * e.c.W;
+      add("lyapunov", DiscountedLyapunov(Acl, Qbar, 1.0), "");
+    } catch (const std::exception&) {
+      add("lyapunov", std::nullopt, "the closed loop is unstable on MuJoCo's linearisation (no Lyapunov matrix)");
+    }
+    if (e.H) add("learned_H", ValueFromQFunction(*e.H, e.c.W), "");
+  }
+  // The noise floor of the certificates: below 1e-9 of the slice's largest V (states within
+  // about 3e-5 of its range) whether V decreases over one period is decided by rounding.
+  constexpr double kNoiseFloor = 1e-9;
+  auto usable = [&](size_t ci) {
+    std::vector<Lyapunov> Ps;
+    for (const Candidate& c : candidates[ci])
+      if (c.cert.available) Ps.push_back({&c.P, kNoiseFloor * c.vmax});
+    return Ps;
+  };
+
+  // The grid episodes: every (controller, plant, point) its own output, in parallel. Every
+  // transition of a MuJoCo episode is also a sample of the one-period map for the certificates.
   const size_t per = static_cast<size_t>(N) * N;
-  std::vector<std::vector<Eigen::VectorXd>> omega1(entries.size(), std::vector<Eigen::VectorXd>(per));
+  std::vector<std::vector<std::vector<double>>> along(entries.size(), std::vector<std::vector<double>>(per));
+  std::vector<std::vector<long>> transitions(entries.size(), std::vector<long>(per, 0));
   for (Entry& e : entries) {
     e.c.mujoco.resize(per);
     e.c.linearised.resize(per);
@@ -460,13 +533,15 @@ RoaResult RunRoa(const Config& base, const RoaSettings& g) {
     Entry& e = entries[ci];
     const size_t si = subject_index(e.subject);
     Plant& plant = on_mujoco ? static_cast<Plant&>(*mj[slot][si]) : static_cast<Plant&>(*lin[slot][si]);
-    EpisodeOut o = RunPoint(plant, *e.subject, e.c.W, start(ix, iy, e.subject->s.state_dim()), steps);
+    const std::vector<Lyapunov> Ps = on_mujoco ? usable(ci) : std::vector<Lyapunov>{};
+    EpisodeOut o = RunPoint(plant, *e.subject, e.c.W, start(ix, iy, e.subject->s.state_dim()), steps, Ps);
     o.p.ix = ix;
     o.p.iy = iy;
     o.p.x = GridValue(X, ix, N);
     o.p.y = GridValue(Y, iy, N);
     if (on_mujoco) {
-      omega1[ci][pi] = std::move(o.Omega1);
+      along[ci][pi] = std::move(o.violation);
+      transitions[ci][pi] = o.transitions;
       e.c.mujoco[pi] = o.p;
     } else {
       e.c.linearised[pi] = o.p;
@@ -478,44 +553,23 @@ RoaResult RunRoa(const Config& base, const RoaSettings& g) {
     }
   });
 
-  // Certificates: for each controller, P from the known model and P from the learned H.
+  // Certificates: the smallest V of a violating sample bounds each candidate's level.
   RoaResult res;
   for (size_t ci = 0; ci < entries.size(); ++ci) {
     const Entry& e = entries[ci];
     const Subject& sub = *e.subject;
-    const AugmentedSystem ref = sub.pr.ReferenceSystem();
-    const Eigen::MatrixXd Acl = ref.A + ref.B * e.c.W;
     const int dim = sub.s.state_dim();
-    std::vector<std::pair<std::string, Eigen::MatrixXd>> candidates;
-    std::vector<std::string> missing;
-    try {
-      const Eigen::MatrixXd Qbar = sub.pr.cost.Q + e.c.W.transpose() * sub.pr.cost.R * e.c.W;
-      candidates.push_back({"lyapunov", DiscountedLyapunov(Acl, Qbar, 1.0)});
-    } catch (const std::exception&) {
-      missing.push_back("lyapunov");
-    }
-    if (e.H) candidates.push_back({"learned_H", ValueFromQFunction(*e.H, e.c.W)});
-    for (const std::string& which : missing) {
-      RoaCertificate cert;
-      cert.controller = e.c.name;
-      cert.source = which;
-      cert.why_not = "the closed loop is unstable on MuJoCo's linearisation (no Lyapunov matrix)";
-      res.certificates.push_back(cert);
-    }
-    for (auto& [which, P0] : candidates) {
-      RoaCertificate cert;
-      cert.controller = e.c.name;
-      cert.source = which;
-      const Eigen::MatrixXd P = 0.5 * (P0 + P0.transpose());
-      Eigen::LLT<Eigen::MatrixXd> llt(P);
-      if (llt.info() != Eigen::Success || !P.allFinite()) {
-        cert.why_not = "P is not positive definite";
+    size_t used = 0;  // index among the usable candidates (the episodes' violation vectors)
+    for (Candidate& cand : candidates[ci]) {
+      RoaCertificate& cert = cand.cert;
+      if (!cert.available) {
         res.certificates.push_back(cert);
         continue;
       }
-      const Eigen::MatrixXd dP = Acl.transpose() * P * Acl - P;
-      cert.decreases_on_linearisation =
-          Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(0.5 * (dP + dP.transpose())).eigenvalues().maxCoeff() < 0;
+      const size_t kk = used++;
+      const Eigen::MatrixXd& P = cand.P;
+      const std::string& which = cert.source;
+      Eigen::LLT<Eigen::MatrixXd> llt(P);
       auto V = [&](const Eigen::VectorXd& O) { return O.dot(P * O); };
       const std::function<bool(const Eigen::VectorXd&)> fell = sub.pr.plant().Fell(sub.s);
       // A violation: V does not decrease over one period, the state or its successor fell or diverged.
@@ -532,10 +586,16 @@ RoaResult RunRoa(const Config& base, const RoaSettings& g) {
         const Eigen::VectorXd O = start(ix, iy, dim);
         Vgrid[pi] = V(O);
         vmax = std::max(vmax, Vgrid[pi]);
-        if (Vgrid[pi] > 0 && violates(O, omega1[ci][pi])) {
+        if (fell && fell(O)) {
           ++cert.violations;
           violation_level = std::min(violation_level, Vgrid[pi]);
         }
+        const double v = along[ci][pi][kk];
+        if (std::isfinite(v)) {
+          ++cert.violations;
+          violation_level = std::min(violation_level, v);
+        }
+        cert.samples_trajectory += transitions[ci][pi];
       }
       cert.samples_slice = static_cast<long>(per);
       // Full-state samples: levels uniform in (0, vmax], directions uniform on the ellipsoid
@@ -561,7 +621,7 @@ RoaResult RunRoa(const Config& base, const RoaSettings& g) {
         bad[static_cast<size_t>(k)] = violates(O, O1) ? 1 : 0;
       });
       for (size_t k = 0; k < samples.size(); ++k)
-        if (bad[k]) {
+        if (bad[k] && V(samples[k]) >= kNoiseFloor * cand.vmax) {
           ++cert.violations;
           violation_level = std::min(violation_level, V(samples[k]));
         }
@@ -612,9 +672,11 @@ RoaResult RunRoa(const Config& base, const RoaSettings& g) {
   sm["cell_area"] = cell;
   sm["linear_prediction"] = "the same closed loop on MuJoCo's discrete linearisation at the operating point, with "
                             "the model's control ranges (about the operating control) clamped";
+  sm["noise_floor"] = kNoiseFloor;
   sm["certificate"] =
       "largest level c such that V(Ω') < V(Ω) over one control period on MuJoCo, and neither Ω nor Ω' fell or "
-      "diverged, at every sampled state with V(Ω) < c (the slice's grid and full-state samples): evidence, not "
+      "diverged, at every sampled state with V(Ω) < c (the slice's grid starts, every transition of their MuJoCo "
+      "episodes, and full-state samples) with V(Ω) at least noise_floor times the slice's largest V: evidence, not "
       "a proof";
   json ctrls = json::object();
   for (const RoaController& c : res.controllers) {
@@ -641,6 +703,7 @@ RoaResult RunRoa(const Config& base, const RoaSettings& g) {
                 {"max_sampled_level", cert.max_sampled_level},
                 {"decreases_on_linearisation", cert.decreases_on_linearisation},
                 {"samples_slice", cert.samples_slice},
+                {"samples_trajectory", cert.samples_trajectory},
                 {"samples_full", cert.samples_full},
                 {"state_dim", entries.front().subject->s.state_dim()},
                 {"violations", cert.violations},
@@ -686,11 +749,11 @@ void WriteRoaOutputs(const std::string& dir, const RoaResult& r) {
   std::ostringstream cert;
   cert << "controller,source,available,level,at_sampled_bound,decreases_on_linearisation,samples_slice,"
           "samples_full,violations,inside,inside_not_returned,slice_fraction,basin_fraction,certified_area,"
-          "ellipse_area\n";
+          "ellipse_area,samples_trajectory\n";
   for (const RoaCertificate& c : r.certificates) {
     cert << c.controller << ',' << c.source << ',' << (c.available ? 1 : 0);
     if (!c.available) {
-      cert << ",nan,0,0,0,0,0,0,0,nan,nan,nan,nan\n";
+      cert << ",nan,0,0,0,0,0,0,0,nan,nan,nan,nan,0\n";
       continue;
     }
     const double cell = r.summary["cell_area"].get<double>();
@@ -698,7 +761,7 @@ void WriteRoaOutputs(const std::string& dir, const RoaResult& r) {
          << (c.decreases_on_linearisation ? 1 : 0) << ',' << c.samples_slice << ',' << c.samples_full << ','
          << c.violations << ',' << c.inside << ',' << c.inside_not_returned << ',' << CsvNumber(c.slice_fraction) << ','
          << CsvNumber(c.basin_fraction) << ',' << CsvNumber(c.inside * cell) << ',' << CsvNumber(c.ellipse_area)
-         << '\n';
+         << ',' << c.samples_trajectory << '\n';
   }
   WriteFileAtomic(dir + "/certificates.csv", cert.str());
   WriteFileAtomic(dir + "/roa.json", r.summary.dump(2) + "\n");

@@ -69,7 +69,9 @@ struct RoaCertificate {
   double level = 0;                 // certified: V < level
   bool at_sampled_bound = false;    // no violation up to the largest sampled level
   double max_sampled_level = 0;
-  long samples_slice = 0, samples_full = 0, violations = 0;
+  // Samples of MuJoCo's one-period map: the slice's grid starts, every transition of their
+  // episodes, and the full-state samples; violations among them.
+  long samples_slice = 0, samples_trajectory = 0, samples_full = 0, violations = 0;
   double slice_fraction = 0, basin_fraction = 0;
   long inside = 0, inside_not_returned = 0;
   double ellipse_area = 0;          // display units² (the slice through {V < level})
