@@ -16,6 +16,7 @@
 
 #include "epinet/render/video_writer.h"
 #include "support/process.h"
+#include "support/temp_dir.h"
 
 namespace {
 
@@ -27,12 +28,7 @@ struct CliRun {
   std::string out, err;
 };
 
-std::string Slurp(const fs::path& p) {
-  std::ifstream in(p);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
+using epinet::test::Slurp;
 
 std::vector<std::string> Lines(const std::string& text) {
   std::vector<std::string> v;

@@ -11,29 +11,16 @@
 #include "epinet/core/error.h"
 #include "epinet/core/io.h"
 #include "epinet/core/strict.h"
+#include "support/temp_dir.h"
 
 namespace epinet {
 namespace {
 
 namespace fs = std::filesystem;
 
-std::string Slurp(const fs::path& p) {
-  std::ifstream in(p);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
+using test::Slurp;
 
-class IoTest : public ::testing::Test {
- protected:
-  void SetUp() override {
-    dir_ = fs::temp_directory_path() / ("epinet-io-test-" + std::to_string(::getpid()));
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
-  }
-  void TearDown() override { fs::remove_all(dir_); }
-  fs::path dir_;
-};
+class IoTest : public test::TempDirTest {};
 
 // Temp file + rename: the new contents get a new inode, so a hard link to the old file keeps
 // the old contents (an in-place rewrite would change both names).

@@ -9,29 +9,21 @@
 #include <sstream>
 
 #include "epinet/core/journal.h"
+#include "support/temp_dir.h"
 
 namespace epinet {
 namespace {
 
 namespace fs = std::filesystem;
 
-std::string Slurp(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
+using test::Slurp;
 
-class JournalTest : public ::testing::Test {
+class JournalTest : public test::TempDirTest {
  protected:
   void SetUp() override {
-    dir_ = fs::temp_directory_path() / ("epinet_journal_" + std::to_string(::getpid()));
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
+    test::TempDirTest::SetUp();
     path_ = (dir_ / "journal.jsonl").string();
   }
-  void TearDown() override { fs::remove_all(dir_); }
-  fs::path dir_;
   std::string path_;
 };
 

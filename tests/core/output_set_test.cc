@@ -15,27 +15,20 @@
 #include "epinet/core/error.h"
 #include "epinet/core/io.h"
 #include "epinet/core/output_set.h"
+#include "support/temp_dir.h"
 
 namespace epinet {
 namespace {
 
 namespace fs = std::filesystem;
 
-std::string Slurp(const fs::path& p) {
-  std::ifstream in(p);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
+using test::Slurp;
 
-class OutputSetTest : public ::testing::Test {
+class OutputSetTest : public test::TempDirTest {
  protected:
   void SetUp() override {
-    dir_ = fs::temp_directory_path() / ("epinet-output-set-test-" + std::to_string(::getpid()));
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
+    test::TempDirTest::SetUp();
   }
-  void TearDown() override { fs::remove_all(dir_); }
   OutputSetOptions Resumable(bool resume) {
     OutputSetOptions o;
     o.resumable = true;
@@ -44,7 +37,6 @@ class OutputSetTest : public ::testing::Test {
     o.resume_keeps = {"journal.jsonl", "runs"};
     return o;
   }
-  fs::path dir_;
 };
 
 TEST_F(OutputSetTest, ReplacesTheOldSetWholeAndOnlyAtCommit) {

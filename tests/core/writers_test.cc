@@ -16,18 +16,14 @@
 #include <vector>
 
 #include "epinet/core/io.h"
+#include "support/temp_dir.h"
 
 namespace epinet {
 namespace {
 
 namespace fs = std::filesystem;
 
-std::string Slurp(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
+using test::Slurp;
 
 std::vector<std::string> Listing(const fs::path& dir) {
   std::vector<std::string> names;
@@ -36,16 +32,7 @@ std::vector<std::string> Listing(const fs::path& dir) {
   return names;
 }
 
-class IoDir : public ::testing::Test {
- protected:
-  void SetUp() override {
-    std::string tmpl = (fs::temp_directory_path() / "epinet-io-test-XXXXXX").string();
-    ASSERT_NE(::mkdtemp(tmpl.data()), nullptr);
-    dir_ = tmpl;
-  }
-  void TearDown() override { fs::remove_all(dir_); }
-  fs::path dir_;
-};
+class IoDir : public test::TempDirTest {};
 
 TEST_F(IoDir, NewFileAndFailureLeaveNothingBehind) {
   const fs::path file = dir_ / "a.csv";

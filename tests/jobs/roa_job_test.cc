@@ -14,6 +14,7 @@
 #include "epinet/jobs/roa_job.h"
 #include "epinet/known_model/lqr.h"
 #include "support/mujoco_fixture.h"
+#include "support/temp_dir.h"
 
 namespace epinet {
 namespace {
@@ -35,12 +36,7 @@ RoaSettings Small(int points = 13, int samples = 200) {
   return g;
 }
 
-std::string Slurp(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
+using test::Slurp;
 
 const RoaController& Find(const RoaResult& r, const std::string& name) {
   for (const RoaController& c : r.controllers)

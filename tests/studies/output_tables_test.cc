@@ -14,6 +14,7 @@
 #include "epinet/core/hash.h"
 #include "epinet/core/io.h"
 #include "epinet/studies/output_tables.h"
+#include "support/temp_dir.h"
 
 namespace epinet {
 namespace {
@@ -21,12 +22,7 @@ namespace {
 namespace fs = std::filesystem;
 using json = nlohmann::json;
 
-std::string Slurp(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
+using test::Slurp;
 
 // ---- shards ----------------------------------------------------------------------------------
 

@@ -14,6 +14,7 @@
 #include "epinet/core/error.h"
 #include "epinet/plants/resolve.h"
 #include "epinet/studies/reproduce.h"
+#include "support/temp_dir.h"
 
 namespace epinet {
 namespace {
@@ -39,12 +40,7 @@ std::vector<std::map<std::string, std::string>> ReadCsv(const fs::path& p) {
   return rows;
 }
 
-std::string Slurp(const fs::path& p) {
-  std::ifstream in(p);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
+using test::Slurp;
 
 class Reproduce : public ::testing::Test {
  protected:

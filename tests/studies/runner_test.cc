@@ -11,32 +11,25 @@
 
 #include "epinet/core/io.h"
 #include "epinet/studies/runner.h"
+#include "support/temp_dir.h"
 
 namespace epinet {
 namespace {
 
 namespace fs = std::filesystem;
 
-std::string Slurp(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
+using test::Slurp;
 
 const Schemas& TestSchemas() {
   static const Schemas s = {{"squares", ParseSchema("x:int,x2:int")}, {"notes", ParseSchema("note")}};
   return s;
 }
 
-class Runner : public ::testing::Test {
+class Runner : public test::TempDirTest {
  protected:
   void SetUp() override {
-    dir_ = fs::temp_directory_path() / ("epinet_runner_" + std::to_string(::getpid()));
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
+    test::TempDirTest::SetUp();
   }
-  void TearDown() override { fs::remove_all(dir_); }
   // Run i writes the row "i,i²" to squares; runs 0–2 form group "a", the others "b".
   std::vector<PlannedRun> Plan(size_t n = 5) {
     std::vector<PlannedRun> plan;
@@ -56,7 +49,6 @@ class Runner : public ::testing::Test {
     return o;
   }
   std::string JournalPath() const { return (dir_ / kJournalFile).string(); }
-  fs::path dir_;
   std::atomic<int> calls_{0};
 };
 

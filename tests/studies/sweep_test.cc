@@ -17,6 +17,7 @@
 #include "epinet/studies/runner.h"
 #include "epinet/studies/sweep.h"
 #include "support/process.h"
+#include "support/temp_dir.h"
 
 namespace epinet {
 namespace {
@@ -24,12 +25,7 @@ namespace {
 namespace fs = std::filesystem;
 using json = nlohmann::json;
 
-std::string Slurp(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
+using test::Slurp;
 
 std::string Cells(const SweepRun& r, const std::vector<std::string>& columns) {
   std::string s;
