@@ -171,6 +171,9 @@ class CartPole final : public PlantSpec {
   std::optional<RoaSlice> DefaultRoaSlice(const Settings&) const override { return RoaSlice{1, 3, 60.0, 0.0}; }
   bool Returned(const Settings& s, const Eigen::VectorXd& Omega) const override { return GapSuccess(s, Omega); }
   std::string ReturnRule() const override { return "final |theta| <= 0.5 deg (the gap study's rule)"; }
+  std::pair<std::vector<std::string>, std::vector<std::string>> CoordinateNames(int) const override {
+    return {{"p", "theta"}, {"v", "omega"}};
+  }
   std::pair<double, double> PlotCoordinates(const Problem&, const Eigen::VectorXd& Om) const override {
     return {Om(0), Om(1) / kDeg};
   }

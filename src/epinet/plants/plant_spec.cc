@@ -99,6 +99,15 @@ std::string PlantSpec::ReturnRule() const {
                 kReturnedHingeDeg, kReturnedSlide);
 }
 
+std::pair<std::vector<std::string>, std::vector<std::string>> PlantSpec::CoordinateNames(int m) const {
+  std::pair<std::vector<std::string>, std::vector<std::string>> out;
+  for (int i = 0; i < m; ++i) {
+    out.first.push_back("p" + std::to_string(i + 1));
+    out.second.push_back("v" + std::to_string(i + 1));
+  }
+  return out;
+}
+
 std::pair<double, double> PlantSpec::PlotCoordinates(const Problem& pr, const Eigen::VectorXd& Omega) const {
   (void)pr;
   return {Omega(0), Omega(1)};

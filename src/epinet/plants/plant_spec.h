@@ -168,6 +168,9 @@ class PlantSpec {
   virtual std::optional<RoaSlice> DefaultRoaSlice(const Settings& s) const;
   virtual bool Returned(const Settings& s, const Eigen::VectorXd& Omega) const;
   virtual std::string ReturnRule() const;
+  // The names of the plant's m positions and m velocities in Ω on the linear model (default
+  // p1 … pm, v1 … vm; the cart-pole's p, theta, v, omega). MuJoCo runs name their joints.
+  virtual std::pair<std::vector<std::string>, std::vector<std::string>> CoordinateNames(int m) const;
   // The two plant coordinates of a trajectory plot (e.g. p1, p2 or p, θ in degrees).
   virtual std::pair<double, double> PlotCoordinates(const Problem& problem, const Eigen::VectorXd& Omega) const;
   // What the renderer shows (overlays, decorations, framing).

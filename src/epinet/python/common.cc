@@ -229,18 +229,14 @@ py::dict ProblemDict(const Problem& pr) {
 std::vector<std::string> PositionNames(const Problem& pr) {
   if (pr.backend_info.is_object() && pr.backend_info.contains("joints"))
     return pr.backend_info["joints"].get<std::vector<std::string>>();
-  if (pr.settings.plant == "cartpole") return {"p", "theta"};
-  std::vector<std::string> out;
-  for (int i = 0; i < pr.m; ++i) out.push_back("p" + std::to_string(i + 1));
-  return out;
+  return pr.plant().CoordinateNames(pr.m).first;
 }
 
 std::vector<std::string> StateNames(const Problem& pr) {
   const std::vector<std::string> pos = PositionNames(pr);
   std::vector<std::string> out = pos;
-  if (pr.settings.plant == "cartpole" && pr.backend_info.is_null()) {
-    out.push_back("v");
-    out.push_back("omega");
+  if (pr.backend_info.is_null()) {  // the linear model: the plant's own names
+    for (const std::string& v : pr.plant().CoordinateNames(pr.m).second) out.push_back(v);
   } else {
     for (const std::string& p : pos) out.push_back(p.size() > 1 && p[0] == 'p' && std::isdigit(p[1]) ? "v" + p.substr(1) : p + "_vel");
   }

@@ -53,7 +53,7 @@ py::object Linearize(const py::args& args, const py::kwargs& kwargs) {
   const double eps = a.Number("eps", kLinearizeEps);
   if (!(eps > 0) || eps > 1e-2)
     throw ConfigError("linearize(): eps must lie in (0, 0.01] (a finite-difference step), got " + std::to_string(eps));
-  const std::string plant = a.Str("plant").value_or("cartpole");
+  const std::string plant = a.Str("plant").value_or(DefaultStudyPlant().name());
   std::string path = a.Has("model") ? ModelPath(*a.Path("model")) : std::string();
   nlohmann::json out;
   {
