@@ -146,22 +146,6 @@ LearnReport RunLearn(const Settings& s, const PlantBackend& backend, const Learn
   return rep;
 }
 
-void CheckWritableOutput(const std::string& dir) {
-  namespace fs = std::filesystem;
-  if (dir.empty()) throw ConfigError("the output directory must not be empty");
-  std::error_code ec;
-  fs::path p = fs::absolute(dir, ec);
-  if (fs::exists(p, ec)) {
-    if (!fs::is_directory(p, ec)) throw ConfigError("output path " + dir + " exists and is not a directory");
-    if (::access(p.c_str(), W_OK) != 0) throw ConfigError("output directory " + dir + " is not writable");
-    return;
-  }
-  fs::path parent = p.parent_path();
-  while (!parent.empty() && !fs::exists(parent, ec)) parent = parent.parent_path();
-  if (parent.empty() || !fs::is_directory(parent, ec) || ::access(parent.c_str(), W_OK) != 0)
-    throw ConfigError("cannot create output directory " + dir + " (" + parent.string() + " is not a writable directory)");
-}
-
 json ProblemJson(const Problem& pr) {
   const Settings& s = pr.settings;
   const AugmentedSystem sys = pr.PaperSystem();

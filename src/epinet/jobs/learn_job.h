@@ -82,7 +82,4 @@ std::string LearnSummary(const LearnReport& report);
 // lesioned run counts as the others: it succeeds when the lesioned network converges.
 std::string LearnFailure(const LearnReport& report);
 
-// @throws ConfigError if `dir` cannot be created or written (checked before any work is done).
-void CheckWritableOutput(const std::string& dir);
-
 }  // namespace epinet
