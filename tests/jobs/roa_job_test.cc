@@ -141,6 +141,26 @@ TEST(Roa, FullStateSamplesLowerTheLevelOffTheSlice) {
   }
 }
 
+// A grid start already past the fall angle violates: the level stays below its V (V of a slice
+// start is d'P_slice d in the axes' units).
+TEST(Roa, StartsPastTheFallAngleBoundTheLevel) {
+  RoaSettings g = Small(5, 0);
+  g.x_range = std::make_pair(-100.0, 100.0);  // ±100° > fall_angle 90°
+  g.y_range = std::make_pair(-10.0, 10.0);
+  const RoaResult r = RunRoa(CartPole(), g);
+  int fallen = 0;
+  for (const RoaCertificate& c : r.certificates) {
+    ASSERT_TRUE(c.available);
+    for (const RoaPoint& p : Find(r, c.controller).mujoco) {
+      if (std::abs(p.x) <= 90.0) continue;
+      ++fallen;
+      const Eigen::Vector2d d(p.x, p.y);
+      EXPECT_LE(c.level, d.dot(c.P_slice * d) * (1 + 1e-12)) << c.controller << " at " << p.x << ", " << p.y;
+    }
+  }
+  EXPECT_EQ(fallen, 2 * 2 * 5);  // two certificates × two columns × five rows
+}
+
 // The slice's origin returns at once, starts near ±60° fall on MuJoCo, and the linear theory
 // predicts a larger basin than MuJoCo shows.
 TEST(Roa, MapShowsTheGap) {
