@@ -13,6 +13,7 @@
 #include "epinet/jobs/gap_job.h"
 #include "epinet/jobs/roa_job.h"
 #include "epinet/known_model/lqr.h"
+#include "epinet/plants/resolve.h"
 #include "support/mujoco_fixture.h"
 #include "support/temp_dir.h"
 
@@ -139,6 +140,28 @@ TEST(Roa, FullStateSamplesLowerTheLevelOffTheSlice) {
     EXPECT_LT(with.certificates[i].level, without.certificates[i].level);
     EXPECT_EQ(with.certificates[i].inside_not_returned, 0);
   }
+}
+
+// Without feedback the point mass stays where it starts: a start off the target neither returns
+// nor falls ("stayed"), the target itself has returned at once, and with no stable closed loop
+// the known model has no Lyapunov matrix to certify with.
+TEST(Roa, UncontrolledPointMassStays) {
+  Config c;
+  c.Set("plant", "pointmass");
+  c.Set("backend", ToString(BackendKind::kMujoco));
+  RoaSettings g = Small(3, 0);
+  g.stars = false;
+  const int n = Resolve(c).n, dim = Resolve(c).state_dim();
+  g.given.push_back({"zero", Eigen::MatrixXd::Zero(n, dim), std::nullopt});
+  const RoaResult r = RunRoa(c, g);
+  const RoaController& zero = Find(r, "zero");
+  for (const RoaPoint& p : zero.mujoco) {
+    SCOPED_TRACE(std::to_string(p.x) + ", " + std::to_string(p.y));
+    EXPECT_EQ(p.outcome, p.x == 0 && p.y == 0 ? "returned" : "stayed");
+  }
+  ASSERT_EQ(r.certificates.size(), 1u);
+  EXPECT_FALSE(r.certificates[0].available);
+  EXPECT_NE(r.certificates[0].why_not.find("unstable"), std::string::npos);
 }
 
 // A grid start already past the fall angle violates: the level stays below its V (V of a slice
