@@ -61,15 +61,18 @@ TEST(Roa, CartPoleSliceIsThetaByThetaDot) {
 }
 
 // A generic model: the joint whose position dominates the least stable open-loop mode. On the
-// tilted double pole that is a hinge, not the cart's slide.
+// tilted double pole that is the upper hinge, not the cart's slide or the lower hinge.
 TEST(Roa, GenericSliceFollowsTheLeastStableMode) {
   Config c;
   c.Set("plant", "mjcf");
   c.Set("backend", ToString(BackendKind::kMujoco));
   c.Set("model", mjtest::TestDataPath("mjcf/tilted_double_pole.xml"));
   const auto [x, y] = ResolveRoaAxes(c, Small());
-  EXPECT_EQ(x.name.substr(0, 10), "qpos:hinge");
-  EXPECT_EQ(y.name, "qvel:" + x.name.substr(5));
+  EXPECT_EQ(x.name, "qpos:hinge2");  // the upper pole leads the unstable mode
+  EXPECT_EQ(y.name, "qvel:hinge2");
+  // The held arm: its least stable mode is the shoulder's, its most stable the elbow's.
+  c.Set("model", mjtest::TestDataPath("mjcf/held_arm.xml"));
+  EXPECT_EQ(ResolveRoaAxes(c, Small()).first.name, "qpos:shoulder");
 }
 
 // The θ̇0 = 0 row of the MuJoCo map gives W*_mujoco's basin of `epinet gap` to one grid step.
