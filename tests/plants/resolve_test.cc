@@ -2,6 +2,8 @@
 // checks, and the refusal of keys the resolved plant and backend do not use.
 #include <gtest/gtest.h>
 
+#include <filesystem>
+
 #include "epinet/plants/registry.h"
 #include "epinet/plants/resolve.h"
 #include "epinet/setup/config_keys.h"
@@ -111,6 +113,23 @@ TEST(Resolve, KeysThePlantUsesAreAccepted) {
   c.Set("backend", "mujoco");
   c.Set("fall_angle", 30.0);
   EXPECT_EQ(ErrorOf(c), "");
+}
+
+// A model named relative to the working directory is recorded absolute (config.json, and a
+// policy read back from another directory, find it); an absolute one is kept as given.
+TEST(ModelRules, ARelativeModelPathIsRecordedAbsolute) {
+  namespace fs = std::filesystem;
+  const fs::path shipped = fs::path(EPINET_SOURCE_DIR) / "models" / "cartpole.xml";
+  Config c;
+  c.Set("plant", "cartpole");
+  c.Set("backend", "mujoco");
+  c.Set("model", fs::relative(shipped).string());
+  ASSERT_TRUE(fs::path(c.values.model).is_relative());
+  const Settings s = Resolve(c);
+  EXPECT_TRUE(fs::path(s.model).is_absolute());
+  EXPECT_TRUE(fs::equivalent(s.model, shipped));
+  c.Set("model", shipped.string());
+  EXPECT_EQ(Resolve(c).model, shipped.string());
 }
 
 TEST(ModelRules, AModelWithoutAPlantIsTheAnyModelPlantOnMujoco) {

@@ -1,5 +1,7 @@
 #include "epinet/plants/resolve.h"
 
+#include <filesystem>
+
 #include "epinet/plants/registry.h"
 #include "epinet/setup/config_keys.h"
 
@@ -16,6 +18,13 @@ void ApplyModelRules(Config& c, bool model_without_plant) {
 
 Settings Resolve(const Config& c, const ResolveOptions& options) {
   Settings s = c.values;
+  // A model file named relative to the working directory is recorded absolute, so that the run's
+  // config.json — and a policy read back by render, roa or Python's load — finds it from anywhere.
+  if (!s.model.empty() && std::filesystem::path(s.model).is_relative()) {
+    std::error_code ec;
+    const std::filesystem::path abs = std::filesystem::absolute(s.model, ec);
+    if (!ec) s.model = abs.lexically_normal().string();
+  }
   const PlantSpec& spec = FindPlant(s.plant);
   if (!spec.has_linear_model()) {
     if (s.backend == BackendKind::kLinear && c.Given("backend"))
