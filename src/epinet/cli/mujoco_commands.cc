@@ -46,6 +46,24 @@ int DoLinearize(const LinearizeFlags& f) {
   return 0;
 }
 
+// A study's config: --config, then --set in order (as learn reads them).
+Config StudyConfig(const std::string& file, const std::vector<std::string>& sets) {
+  Config s;
+  if (!file.empty()) s = ConfigFromFile(file, s);
+  ApplySetArguments(s, sets);
+  return s;
+}
+
+// The MuJoCo studies' common flags on top: the backend, --model and --seed.
+void OnMujoco(Config& s, const std::string& model, const std::optional<long long>& seed) {
+  s.values.backend = BackendKind::kMujoco;
+  if (!model.empty()) s.Set("model", model);
+  if (seed) {
+    if (*seed < 0) throw ConfigError("--seed must be non-negative");
+    s.Set("seed", *seed);
+  }
+}
+
 constexpr int kMaxGapGrid = 100000;  // initial angles of the gap grid
 
 struct GapFlags {
@@ -59,16 +77,9 @@ struct GapFlags {
 
 int DoGap(const GapFlags& f) {
   RouteMujocoWarningsToStderr();
-  Config s;
-  if (!f.config.empty()) s = ConfigFromFile(f.config, s);
-  ApplySetArguments(s, f.sets);
+  Config s = StudyConfig(f.config, f.sets);
   s.values.plant = f.plant;
-  s.values.backend = BackendKind::kMujoco;
-  if (!f.model.empty()) s.Set("model", f.model);
-  if (f.seed) {
-    if (*f.seed < 0) throw ConfigError("--seed must be non-negative");
-    s.Set("seed", *f.seed);
-  }
+  OnMujoco(s, f.model, f.seed);
   const PlantSpec& spec = FindPlant(f.plant);
   if (spec.takes_any_model()) {  // the generic model's gap (docs/method.md §9)
     const std::string out =
@@ -137,9 +148,7 @@ std::optional<std::pair<double, double>> ParseRange(const std::vector<std::strin
 
 int DoRoa(RoaFlags f) {
   RouteMujocoWarningsToStderr();
-  Config s;
-  if (!f.config.empty()) s = ConfigFromFile(f.config, s);
-  ApplySetArguments(s, f.sets);
+  Config s = StudyConfig(f.config, f.sets);
   // Without --plant the study is on the plant of the first policy (and its model), else the
   // config's plant.
   if (f.plant.empty() && !f.roa.policies.empty()) {
@@ -159,12 +168,7 @@ int DoRoa(RoaFlags f) {
     // A model without a plant is a generic model, as for learn.
     s.values.plant = (f.model.empty() && !s.given.count("model") ? DefaultStudyPlant() : AnyModelPlant()).name();
   }
-  s.values.backend = BackendKind::kMujoco;
-  if (!f.model.empty()) s.Set("model", f.model);
-  if (f.seed) {
-    if (*f.seed < 0) throw ConfigError("--seed must be non-negative");
-    s.Set("seed", *f.seed);
-  }
+  OnMujoco(s, f.model, f.seed);
   f.roa.x_range = ParseRange(f.x_range, "--x-range");
   f.roa.y_range = ParseRange(f.y_range, "--y-range");
   if (f.roa.jobs < 0 || f.roa.jobs > 4096) throw ConfigError("--jobs must lie in [0, 4096]");

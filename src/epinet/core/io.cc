@@ -125,6 +125,15 @@ nlohmann::json MatrixToJson(const Eigen::Ref<const Eigen::MatrixXd>& M) {
   return rows;
 }
 
+Eigen::MatrixXd MatrixField(const nlohmann::json& j, const char* key, const std::string& path) {
+  if (!j.contains(key)) throw ConfigError(path + " has no \"" + key + "\"");
+  try {
+    return MatrixFromJson(j[key]);
+  } catch (const std::invalid_argument& e) {
+    throw ConfigError(path + " \"" + key + "\": " + e.what());
+  }
+}
+
 Eigen::MatrixXd MatrixFromJson(const nlohmann::json& j) {
   if (!j.is_array() || j.empty()) throw std::invalid_argument("a matrix must be a non-empty array of rows");
   const size_t rows = j.size();

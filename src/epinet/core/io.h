@@ -35,6 +35,9 @@ void EnsureDirectory(const std::string& dir);
 nlohmann::json MatrixToJson(const Eigen::Ref<const Eigen::MatrixXd>& M);
 // @throws std::invalid_argument if `j` is not a rectangular array of arrays of finite numbers.
 Eigen::MatrixXd MatrixFromJson(const nlohmann::json& j);
+// j[key] of the JSON file `path` as a matrix.  @throws ConfigError naming the file and key when
+// it is missing or not a matrix.
+Eigen::MatrixXd MatrixField(const nlohmann::json& j, const char* key, const std::string& path);
 
 // A number for CSV: shortest round-trip form, "nan"/"inf" for non-finite values.
 std::string CsvNumber(double v);

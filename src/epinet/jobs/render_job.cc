@@ -28,15 +28,6 @@ namespace fs = std::filesystem;
 
 json ReadJson(const std::string& path) { return ReadJsonFile(path); }
 
-Eigen::MatrixXd MatrixField(const json& j, const char* key, const std::string& path) {
-  if (!j.contains(key)) throw ConfigError(path + " has no \"" + key + "\"");
-  try {
-    return MatrixFromJson(j[key]);
-  } catch (const std::invalid_argument& e) {
-    throw ConfigError(path + " \"" + key + "\": " + e.what());
-  }
-}
-
 // The policy to render and the problem it belongs to.
 struct Source {
   Problem problem;

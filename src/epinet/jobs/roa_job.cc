@@ -191,15 +191,6 @@ struct Policy {
   std::unique_ptr<Subject> subject;
 };
 
-Eigen::MatrixXd MatrixField(const json& j, const char* key, const std::string& path) {
-  if (!j.contains(key)) throw ConfigError(path + " has no \"" + key + "\"");
-  try {
-    return MatrixFromJson(j[key]);
-  } catch (const std::invalid_argument& e) {
-    throw ConfigError(path + " \"" + key + "\": " + e.what());
-  }
-}
-
 Policy LoadPolicy(const std::string& path, const Settings& study) {
   std::error_code ec;
   if (!fs::is_regular_file(path, ec)) throw ConfigError("--policy " + path + ": no such file");
